@@ -1,0 +1,140 @@
+//! Second derivatives `∂₂²W`, `∂₁²W`, `∂₁∂₂W`, assembled into a sparse matrix
+//! with the topology's fixed [`crate::HessianPattern`] (values overwritten in
+//! place; the pattern is never rebuilt).
+
+use faer::sparse::SparseColMat;
+use nalgebra::SMatrix;
+
+use super::ShellEnergy;
+use crate::error::EnergyError;
+use crate::geometry::gather;
+use crate::par;
+
+/// Elements evaluated in parallel per batch before the (sequential, ordered)
+/// scatter; bounds the scratch memory.
+const BATCH: usize = 4096;
+
+/// Which second derivative to assemble.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HessianKind {
+    /// `∂₂²W`: deformed–deformed (symmetric).
+    Deformed,
+    /// `∂₁²W`: reference–reference (symmetric).
+    Reference,
+    /// `∂₁∂₂W`: rows reference, columns deformed (not symmetric).
+    Mixed,
+}
+
+impl ShellEnergy {
+    /// `∂₂²W[reference, deformed]` into `out` (which must have this energy's
+    /// pattern, e.g. from `self.pattern().zeros()`).
+    pub fn hessian_deformed(
+        &self,
+        reference: &[f64],
+        deformed: &[f64],
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<(), EnergyError> {
+        self.hessian(HessianKind::Deformed, reference, deformed, out)
+    }
+
+    /// `∂₁²W[reference, deformed]` into `out`.
+    pub fn hessian_reference(
+        &self,
+        reference: &[f64],
+        deformed: &[f64],
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<(), EnergyError> {
+        self.hessian(HessianKind::Reference, reference, deformed, out)
+    }
+
+    /// `∂₁∂₂W[reference, deformed]` into `out`: entry `(a, b)` is
+    /// `∂²W / ∂X̄_a ∂X_b`.
+    pub fn hessian_mixed(
+        &self,
+        reference: &[f64],
+        deformed: &[f64],
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<(), EnergyError> {
+        self.hessian(HessianKind::Mixed, reference, deformed, out)
+    }
+
+    /// Any of the three Hessian kinds into `out`.
+    pub fn hessian(
+        &self,
+        kind: HessianKind,
+        reference: &[f64],
+        deformed: &[f64],
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<(), EnergyError> {
+        self.check_pair(reference, deformed)?;
+        self.pattern.check(out)?;
+        let values = out.val_mut();
+        values.fill(0.0);
+        let t = &self.topology;
+        let mem = self.membrane();
+        let bend = self.bending();
+        self.assemble_faces(values, 1.0, |k| {
+            let f = &t.faces()[k];
+            let (r, d) = (gather(reference, f), gather(deformed, f));
+            match kind {
+                HessianKind::Deformed => mem.hessian_deformed(&r, &d),
+                HessianKind::Reference => mem.hessian_reference(&r, &d),
+                HessianKind::Mixed => mem.hessian_mixed(&r, &d),
+            }
+        });
+        self.assemble_hinges(values, self.params.bending_weight, |k| {
+            let h = &t.hinges()[k].vertices;
+            let (r, d) = (gather(reference, h), gather(deformed, h));
+            match kind {
+                HessianKind::Deformed => bend.hessian_deformed(&r, &d),
+                HessianKind::Reference => bend.hessian_reference(&r, &d),
+                HessianKind::Mixed => bend.hessian_mixed(&r, &d),
+            }
+        });
+        Ok(())
+    }
+
+    /// Evaluates `local(k)` for every face (in parallel batches) and scatters
+    /// `scale · local(k)` in face order.
+    pub(crate) fn assemble_faces(
+        &self,
+        values: &mut [f64],
+        scale: f64,
+        local: impl Fn(usize) -> SMatrix<f64, 9, 9> + Sync + Send,
+    ) {
+        let faces = self.topology.faces();
+        for start in (0..faces.len()).step_by(BATCH) {
+            let end = (start + BATCH).min(faces.len());
+            let mats = par::map(end - start, |i| local(start + i));
+            for (i, m) in mats.iter().enumerate() {
+                let k = start + i;
+                self.pattern
+                    .scatter(values, &faces[k], self.pattern.face_blocks(k), m, scale);
+            }
+        }
+    }
+
+    /// As [`Self::assemble_faces`], for hinges.
+    pub(crate) fn assemble_hinges(
+        &self,
+        values: &mut [f64],
+        scale: f64,
+        local: impl Fn(usize) -> SMatrix<f64, 12, 12> + Sync + Send,
+    ) {
+        let hinges = self.topology.hinges();
+        for start in (0..hinges.len()).step_by(BATCH) {
+            let end = (start + BATCH).min(hinges.len());
+            let mats = par::map(end - start, |i| local(start + i));
+            for (i, m) in mats.iter().enumerate() {
+                let k = start + i;
+                self.pattern.scatter(
+                    values,
+                    &hinges[k].vertices,
+                    self.pattern.hinge_blocks(k),
+                    m,
+                    scale,
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,121 @@
+//! Weighted sums over several reference shapes, `F(X) = Σ_i w_i W[X_i, X]`,
+//! and the deformed derivatives of `F` — the objective of the elastic mean.
+//!
+//! The Hessian sum does not assemble one matrix per shape: per element it
+//! sums the reference-dependent coefficients (membrane: `∂W/∂g` and
+//! `∂²W/∂g²` in the three metric entries; bending: `Σ w̄_i` and
+//! `Σ (θ̄_i − θ) w̄_i`) and applies the chain rule through the deformed
+//! geometry once.
+
+use faer::sparse::SparseColMat;
+use nalgebra::{Matrix3, Vector3};
+
+use super::{EnergyParts, ShellEnergy};
+use crate::error::EnergyError;
+use crate::geometry::gather;
+use crate::kernels::FaceMetric;
+
+impl ShellEnergy {
+    fn check_sum(
+        &self,
+        references: &[&[f64]],
+        weights: Option<&[f64]>,
+        deformed: &[f64],
+    ) -> Result<Vec<f64>, EnergyError> {
+        for r in references {
+            self.check_reference(r)?;
+        }
+        self.check_positions("deformed", deformed)?;
+        match weights {
+            Some(w) if w.len() != references.len() => Err(EnergyError::WeightCount {
+                weights: w.len(),
+                shapes: references.len(),
+            }),
+            Some(w) => Ok(w.to_vec()),
+            None => Ok(vec![1.0; references.len()]),
+        }
+    }
+
+    /// `Σ_i w_i W[X_i, X]` (weights default to 1), termwise.
+    pub fn energy_sum(
+        &self,
+        references: &[&[f64]],
+        weights: Option<&[f64]>,
+        deformed: &[f64],
+    ) -> Result<EnergyParts, EnergyError> {
+        let w = self.check_sum(references, weights, deformed)?;
+        let mut acc = EnergyParts {
+            membrane: 0.0,
+            bending: 0.0,
+            total: 0.0,
+        };
+        for (r, wi) in references.iter().zip(&w) {
+            let e = self.energy_unchecked(r, deformed);
+            acc.membrane += wi * e.membrane;
+            acc.bending += wi * e.bending;
+            acc.total += wi * e.total;
+        }
+        Ok(acc)
+    }
+
+    /// `Σ_i w_i ∂₂W[X_i, X]` into `out` (length `3n`, overwritten).
+    pub fn gradient_deformed_sum(
+        &self,
+        references: &[&[f64]],
+        weights: Option<&[f64]>,
+        deformed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EnergyError> {
+        let w = self.check_sum(references, weights, deformed)?;
+        self.check_deformed(deformed)?;
+        out.fill(0.0);
+        for (r, wi) in references.iter().zip(&w) {
+            self.add_gradient_deformed(r, deformed, *wi, out);
+        }
+        Ok(())
+    }
+
+    /// `Σ_i w_i ∂₂²W[X_i, X]` into `out` (this energy's pattern).
+    pub fn hessian_deformed_sum(
+        &self,
+        references: &[&[f64]],
+        weights: Option<&[f64]>,
+        deformed: &[f64],
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<(), EnergyError> {
+        let w = self.check_sum(references, weights, deformed)?;
+        self.check_deformed(deformed)?;
+        self.pattern.check(out)?;
+        let values = out.val_mut();
+        values.fill(0.0);
+        let t = &self.topology;
+        let mem = self.membrane();
+        let bend = self.bending();
+        self.assemble_faces(values, 1.0, |k| {
+            let f = &t.faces()[k];
+            let m = FaceMetric::new(&gather(deformed, f));
+            let mut g = Vector3::zeros();
+            let mut h = Matrix3::zeros();
+            for (r, wi) in references.iter().zip(&w) {
+                let gbar = FaceMetric::new(&gather(r, f)).g;
+                let (gi, hi) = mem.deformed_metric_derivatives(&gbar, &m.g);
+                g += gi * *wi;
+                h += hi * *wi;
+            }
+            mem.hessian_deformed_from_metric_derivatives(&m, &g, &h)
+        });
+        self.assemble_hinges(values, self.params.bending_weight, |k| {
+            let v = &t.hinges()[k].vertices;
+            bend.hessian_deformed_from_coefficients(&gather(deformed, v), |theta| {
+                let (mut sum_w, mut sum_dw) = (0.0, 0.0);
+                for (r, wi) in references.iter().zip(&w) {
+                    let (theta_bar, wbar) = bend.reference_angle_and_weight(&gather(r, v));
+                    sum_w += wi * wbar;
+                    sum_dw += wi * (theta_bar - theta) * wbar;
+                }
+                (sum_w, sum_dw)
+            })
+        });
+        Ok(())
+    }
+}

@@ -1,0 +1,393 @@
+//! Per-hinge bending kernel (paper eq. 8), unweighted.
+//!
+//! # Formula
+//! For an interior edge `e` with faces `T = (x0, x1, x2)` and `T'` containing
+//! `x3` (see [`crate::Hinge`] for the vertex order),
+//!
+//! ```text
+//! W_e = (θ̄ − θ)² |ē|² / D̄,   D̄ = (|T̄| + |T̄'|) / 3,
+//! ```
+//!
+//! `θ` the signed dihedral angle of the deformed hinge, `θ̄`, `|ē|`, `D̄`
+//! from the reference. Dimensionless; multiply by `γ` (length²) in the total.
+//!
+//! # Dihedral angle
+//! In edge vectors `e = x1 − x0`, `a = x2 − x0`, `b = x3 − x0` the face normals
+//! are `n = e × a` and `n' = b × e` and
+//!
+//! ```text
+//! θ = atan2((n × n')·e/|e|, n·n') = atan2(Y, X),
+//! Y = −|e| det[e, a, b],   X = (e·a)(e·b) − |e|² (a·b),
+//! ```
+//!
+//! using `(e×a)×(b×e) = −e det[e,a,b]` and Binet–Cauchy. `θ = 0` for a flat
+//! hinge, positive when `(n × n')·e > 0`. Its derivatives follow from
+//! `θ_X = −Y/r²`, `θ_Y = X/r²`, `θ_XX = −θ_YY = 2XY/r⁴`, `θ_XY = (Y² − X²)/r⁴`
+//! (`r² = X² + Y²`) and the polynomial pieces:
+//! `∇det = [a×b; b×e; e×a]`, `∂²det/∂e∂a = −[b]×`, `∂²det/∂e∂b = [a]×`,
+//! `∂²det/∂a∂b = −[e]×`; `∇|e| = ê`, `∇²|e| = (I − êêᵀ)/|e|`; dot products
+//! have identity blocks.
+//!
+//! # Weight
+//! `w̄ = |ē|²/D̄ = 3 l/(A + A')` with `l = ē·ē`, `A = ½ sqrt(l (ā·ā) − (ē·ā)²)`,
+//! `A' = ½ sqrt(l (b̄·b̄) − (ē·b̄)²)`.
+//!
+//! # Local DOF order
+//! `[x0, x1, x2, x3]`, three coordinates each (12 entries). The mixed block
+//! has reference DOFs as rows, deformed DOFs as columns.
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+use super::local::{spread_gradient, spread_hessian};
+use super::membrane::ElementDerivatives;
+
+type V9 = SVector<f64, 9>;
+type M9 = SMatrix<f64, 9, 9>;
+
+/// `[v]×`, the matrix with `[v]× w = v × w`.
+#[inline]
+fn cross_matrix(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v[2], v[1], v[2], 0.0, -v[0], -v[1], v[0], 0.0)
+}
+
+#[inline]
+fn stack(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>) -> V9 {
+    V9::from_column_slice(&[a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]])
+}
+
+#[inline]
+fn add_block(m: &mut M9, bi: usize, bj: usize, block: &Matrix3<f64>) {
+    for c in 0..3 {
+        for r in 0..3 {
+            m[(3 * bi + r, 3 * bj + c)] += block[(r, c)];
+        }
+    }
+}
+
+/// Adds `s I` to block `(bi, bj)` and, if off-diagonal, to `(bj, bi)`.
+#[inline]
+fn add_identity_pair(m: &mut M9, bi: usize, bj: usize, s: f64) {
+    for r in 0..3 {
+        m[(3 * bi + r, 3 * bj + r)] += s;
+        if bi != bj {
+            m[(3 * bj + r, 3 * bi + r)] += s;
+        }
+    }
+}
+
+#[inline]
+fn sym_outer(u: &V9, v: &V9) -> M9 {
+    let uv = u * v.transpose();
+    uv + uv.transpose()
+}
+
+/// Edge vectors `(e, a, b)` of a hinge `[x0, x1, x2, x3]`.
+#[inline]
+fn hinge_vectors(x: &[Vector3<f64>; 4]) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    (x[1] - x[0], x[2] - x[0], x[3] - x[0])
+}
+
+/// The `(X, Y)` pair whose `atan2` is the dihedral angle.
+#[inline]
+fn angle_xy(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, f64) {
+    let l = e.norm();
+    let det = e.dot(&a.cross(b));
+    let x = e.dot(a) * e.dot(b) - e.dot(e) * a.dot(b);
+    (x, -l * det)
+}
+
+/// The signed dihedral angle `θ ∈ (−π, π]` of the hinge `[x0, x1, x2, x3]`.
+#[inline]
+pub fn hinge_dihedral_angle(x: &[Vector3<f64>; 4]) -> f64 {
+    let (e, a, b) = hinge_vectors(x);
+    let (xx, yy) = angle_xy(&e, &a, &b);
+    yy.atan2(xx)
+}
+
+/// Dihedral angle with its gradient in `(e, a, b)`.
+fn angle_gradient(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, V9) {
+    let l = e.norm();
+    let det = e.dot(&a.cross(b));
+    let (p, q, s, ee) = (e.dot(a), e.dot(b), a.dot(b), e.dot(e));
+    let x = p * q - ee * s;
+    let y = -l * det;
+    let g_det = stack(&a.cross(b), &b.cross(e), &e.cross(a));
+    let ehat = e / l;
+    let zero = Vector3::zeros();
+    let g_l = stack(&ehat, &zero, &zero);
+    let g_y = -(g_l * det + g_det * l);
+    let g_p = stack(a, e, &zero);
+    let g_q = stack(b, &zero, e);
+    let g_s = stack(&zero, b, a);
+    let g_ee = stack(&(2.0 * e), &zero, &zero);
+    let g_x = g_p * q + g_q * p - g_ee * s - g_s * ee;
+    let r2 = x * x + y * y;
+    (y.atan2(x), g_x * (-y / r2) + g_y * (x / r2))
+}
+
+/// Dihedral angle with its gradient and Hessian in `(e, a, b)`.
+fn angle_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, V9, M9) {
+    let l = e.norm();
+    let det = e.dot(&a.cross(b));
+    let (p, q, s, ee) = (e.dot(a), e.dot(b), a.dot(b), e.dot(e));
+    let x = p * q - ee * s;
+    let y = -l * det;
+    let zero = Vector3::zeros();
+
+    // det[e, a, b]
+    let g_det = stack(&a.cross(b), &b.cross(e), &e.cross(a));
+    let mut h_det = M9::zeros();
+    let (cb, ca, ce) = (cross_matrix(b), cross_matrix(a), cross_matrix(e));
+    add_block(&mut h_det, 0, 1, &(-cb));
+    add_block(&mut h_det, 1, 0, &cb);
+    add_block(&mut h_det, 0, 2, &ca);
+    add_block(&mut h_det, 2, 0, &(-ca));
+    add_block(&mut h_det, 1, 2, &(-ce));
+    add_block(&mut h_det, 2, 1, &ce);
+
+    // |e|
+    let ehat = e / l;
+    let g_l = stack(&ehat, &zero, &zero);
+    let mut h_l = M9::zeros();
+    add_block(
+        &mut h_l,
+        0,
+        0,
+        &((Matrix3::identity() - ehat * ehat.transpose()) / l),
+    );
+
+    // Y = −|e| det
+    let g_y = -(g_l * det + g_det * l);
+    let h_y = -(h_l * det + sym_outer(&g_l, &g_det) + h_det * l);
+
+    // X = p q − ee s
+    let g_p = stack(a, e, &zero);
+    let g_q = stack(b, &zero, e);
+    let g_s = stack(&zero, b, a);
+    let g_ee = stack(&(2.0 * e), &zero, &zero);
+    let g_x = g_p * q + g_q * p - g_ee * s - g_s * ee;
+    let mut h_x = sym_outer(&g_p, &g_q) - sym_outer(&g_s, &g_ee);
+    add_identity_pair(&mut h_x, 0, 1, q); // q ∇²p
+    add_identity_pair(&mut h_x, 0, 2, p); // p ∇²q
+    add_identity_pair(&mut h_x, 0, 0, -2.0 * s); // −s ∇²ee
+    add_identity_pair(&mut h_x, 1, 2, -ee); // −ee ∇²s
+
+    // θ = atan2(Y, X)
+    let r2 = x * x + y * y;
+    let r4 = r2 * r2;
+    let (t_x, t_y) = (-y / r2, x / r2);
+    let t_xx = 2.0 * x * y / r4;
+    let t_xy = (y * y - x * x) / r4;
+    let grad = g_x * t_x + g_y * t_y;
+    let hess = (g_x * g_x.transpose() - g_y * g_y.transpose()) * t_xx
+        + sym_outer(&g_x, &g_y) * t_xy
+        + h_x * t_x
+        + h_y * t_y;
+    (y.atan2(x), grad, hess)
+}
+
+/// Area `½ sqrt(l (u·u) − (e·u)²)` of the triangle spanned by `e` and `u`,
+/// with gradient and Hessian in `(e, a, b)`; `u` sits in block `ub` (1 = a, 2 = b).
+fn wing_area_hessian(e: &Vector3<f64>, u: &Vector3<f64>, ub: usize) -> (f64, V9, M9) {
+    let zero = Vector3::zeros();
+    let (ee, uu, eu) = (e.dot(e), u.dot(u), e.dot(u));
+    let d = ee * uu - eu * eu;
+    let place = |ve: &Vector3<f64>, vu: &Vector3<f64>| {
+        if ub == 1 {
+            stack(ve, vu, &zero)
+        } else {
+            stack(ve, &zero, vu)
+        }
+    };
+    let g_ee = place(&(2.0 * e), &zero);
+    let g_uu = place(&zero, &(2.0 * u));
+    let g_eu = place(u, e);
+    let g_d = g_ee * uu + g_uu * ee - g_eu * (2.0 * eu);
+    let mut h_d = sym_outer(&g_ee, &g_uu) - g_eu * g_eu.transpose() * 2.0;
+    add_identity_pair(&mut h_d, 0, 0, 2.0 * uu);
+    add_identity_pair(&mut h_d, ub, ub, 2.0 * ee);
+    add_identity_pair(&mut h_d, 0, ub, -2.0 * eu);
+    let sd = d.sqrt();
+    let area = 0.5 * sd;
+    let g = g_d * (0.25 / sd);
+    let h = h_d * (0.25 / sd) - g_d * g_d.transpose() * (0.125 / (sd * d));
+    (area, g, h)
+}
+
+fn wing_area_gradient(e: &Vector3<f64>, u: &Vector3<f64>, ub: usize) -> (f64, V9) {
+    let zero = Vector3::zeros();
+    let (ee, uu, eu) = (e.dot(e), u.dot(u), e.dot(u));
+    let d = ee * uu - eu * eu;
+    let ge = 2.0 * uu * e - 2.0 * eu * u;
+    let gu = 2.0 * ee * u - 2.0 * eu * e;
+    let g_d = if ub == 1 {
+        stack(&ge, &gu, &zero)
+    } else {
+        stack(&ge, &zero, &gu)
+    };
+    let sd = d.sqrt();
+    (0.5 * sd, g_d * (0.25 / sd))
+}
+
+/// `w̄ = 3 |e|² / (A + A')` of a reference hinge, in `(e, a, b)`.
+#[inline]
+fn weight(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let area = 0.5 * (e.cross(a).norm() + b.cross(e).norm());
+    3.0 * e.dot(e) / area
+}
+
+fn weight_gradient(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, V9) {
+    let (a1, g1) = wing_area_gradient(e, a, 1);
+    let (a2, g2) = wing_area_gradient(e, b, 2);
+    let sum = a1 + a2;
+    let zero = Vector3::zeros();
+    let ee = e.dot(e);
+    let g_ee = stack(&(2.0 * e), &zero, &zero);
+    let w = 3.0 * ee / sum;
+    (w, (g_ee / sum - (g1 + g2) * (ee / (sum * sum))) * 3.0)
+}
+
+fn weight_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, V9, M9) {
+    let (a1, g1, h1) = wing_area_hessian(e, a, 1);
+    let (a2, g2, h2) = wing_area_hessian(e, b, 2);
+    let (sum, g_s, h_s) = (a1 + a2, g1 + g2, h1 + h2);
+    let zero = Vector3::zeros();
+    let ee = e.dot(e);
+    let g_ee = stack(&(2.0 * e), &zero, &zero);
+    let s2 = sum * sum;
+    let w = 3.0 * ee / sum;
+    let g = (g_ee / sum - g_s * (ee / s2)) * 3.0;
+    let mut h = -sym_outer(&g_ee, &g_s) / s2 + g_s * g_s.transpose() * (2.0 * ee / (s2 * sum))
+        - h_s * (ee / s2);
+    add_identity_pair(&mut h, 0, 0, 2.0 / sum);
+    (w, g, h * 3.0)
+}
+
+/// The unweighted bending energy of one hinge (the material factor `γ` is
+/// applied by the caller).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BendingKernel;
+
+impl BendingKernel {
+    /// `(θ̄ − θ)² w̄`.
+    #[inline]
+    pub fn energy(&self, reference: &[Vector3<f64>; 4], deformed: &[Vector3<f64>; 4]) -> f64 {
+        let (e, a, b) = hinge_vectors(reference);
+        let delta = hinge_dihedral_angle(reference) - hinge_dihedral_angle(deformed);
+        delta * delta * weight(&e, &a, &b)
+    }
+
+    /// The reference quantities `(θ̄, w̄)` of a hinge.
+    #[inline]
+    pub fn reference_angle_and_weight(&self, reference: &[Vector3<f64>; 4]) -> (f64, f64) {
+        let (e, a, b) = hinge_vectors(reference);
+        (hinge_dihedral_angle(reference), weight(&e, &a, &b))
+    }
+
+    /// `∂W/∂x` (deformed), 12 entries.
+    pub fn gradient_deformed(
+        &self,
+        reference: &[Vector3<f64>; 4],
+        deformed: &[Vector3<f64>; 4],
+    ) -> SVector<f64, 12> {
+        let (theta_bar, w) = self.reference_angle_and_weight(reference);
+        let (e, a, b) = hinge_vectors(deformed);
+        let (theta, g) = angle_gradient(&e, &a, &b);
+        spread_gradient(&(g * (-2.0 * (theta_bar - theta) * w)))
+    }
+
+    /// `∂W/∂x̄` (reference), 12 entries.
+    pub fn gradient_reference(
+        &self,
+        reference: &[Vector3<f64>; 4],
+        deformed: &[Vector3<f64>; 4],
+    ) -> SVector<f64, 12> {
+        let (e, a, b) = hinge_vectors(reference);
+        let (theta_bar, g_tb) = angle_gradient(&e, &a, &b);
+        let (w, g_w) = weight_gradient(&e, &a, &b);
+        let delta = theta_bar - hinge_dihedral_angle(deformed);
+        spread_gradient(&(g_tb * (2.0 * delta * w) + g_w * (delta * delta)))
+    }
+
+    /// `∂²W/∂x²` from the two reference-dependent coefficients: for
+    /// `W = Σ_i (θ̄_i − θ)² w̄_i` pass `sum_w = Σ w̄_i` and
+    /// `sum_delta_w = Σ (θ̄_i − θ) w̄_i`; the Hessian is
+    /// `2 sum_w ∇θ∇θᵀ − 2 sum_delta_w ∇²θ`.
+    pub(crate) fn hessian_deformed_from_coefficients(
+        &self,
+        deformed: &[Vector3<f64>; 4],
+        coefficients: impl FnOnce(f64) -> (f64, f64),
+    ) -> SMatrix<f64, 12, 12> {
+        let (e, a, b) = hinge_vectors(deformed);
+        let (theta, g, h) = angle_hessian(&e, &a, &b);
+        let (sum_w, sum_delta_w) = coefficients(theta);
+        let h9 = g * g.transpose() * (2.0 * sum_w) - h * (2.0 * sum_delta_w);
+        spread_hessian(&h9)
+    }
+
+    /// `∂²W/∂x²` (deformed, symmetric 12x12).
+    pub fn hessian_deformed(
+        &self,
+        reference: &[Vector3<f64>; 4],
+        deformed: &[Vector3<f64>; 4],
+    ) -> SMatrix<f64, 12, 12> {
+        let (theta_bar, w) = self.reference_angle_and_weight(reference);
+        self.hessian_deformed_from_coefficients(deformed, |theta| (w, (theta_bar - theta) * w))
+    }
+
+    /// `∂²W/∂x̄²` (reference, symmetric 12x12).
+    pub fn hessian_reference(
+        &self,
+        reference: &[Vector3<f64>; 4],
+        deformed: &[Vector3<f64>; 4],
+    ) -> SMatrix<f64, 12, 12> {
+        self.evaluate_all(reference, deformed).hess_reference
+    }
+
+    /// `∂²W/∂x̄∂x`: rows reference, columns deformed.
+    pub fn hessian_mixed(
+        &self,
+        reference: &[Vector3<f64>; 4],
+        deformed: &[Vector3<f64>; 4],
+    ) -> SMatrix<f64, 12, 12> {
+        let (e, a, b) = hinge_vectors(reference);
+        let (theta_bar, g_tb) = angle_gradient(&e, &a, &b);
+        let (w, g_w) = weight_gradient(&e, &a, &b);
+        let (ed, ad, bd) = hinge_vectors(deformed);
+        let (theta, g_t) = angle_gradient(&ed, &ad, &bd);
+        let delta = theta_bar - theta;
+        // ∂/∂x̄ of (−2 δ w̄ ∇θ) = −2 (w̄ ∇θ̄ + δ ∇w̄) ∇θᵀ
+        let h9 = (g_tb * w + g_w * delta) * g_t.transpose() * -2.0;
+        spread_hessian(&h9)
+    }
+
+    /// Value, both gradients and all three Hessians.
+    pub fn evaluate_all(
+        &self,
+        reference: &[Vector3<f64>; 4],
+        deformed: &[Vector3<f64>; 4],
+    ) -> ElementDerivatives<12> {
+        let (e, a, b) = hinge_vectors(reference);
+        let (theta_bar, g_tb, h_tb) = angle_hessian(&e, &a, &b);
+        let (w, g_w, h_w) = weight_hessian(&e, &a, &b);
+        let (ed, ad, bd) = hinge_vectors(deformed);
+        let (theta, g_t, h_t) = angle_hessian(&ed, &ad, &bd);
+        let delta = theta_bar - theta;
+        let gd = g_t * (-2.0 * delta * w);
+        let gr = g_tb * (2.0 * delta * w) + g_w * (delta * delta);
+        let hd = g_t * g_t.transpose() * (2.0 * w) - h_t * (2.0 * delta * w);
+        let hr = g_tb * g_tb.transpose() * (2.0 * w)
+            + sym_outer(&g_tb, &g_w) * (2.0 * delta)
+            + h_tb * (2.0 * delta * w)
+            + h_w * (delta * delta);
+        let hm = (g_tb * w + g_w * delta) * g_t.transpose() * -2.0;
+        ElementDerivatives {
+            value: delta * delta * w,
+            grad_deformed: spread_gradient(&gd),
+            grad_reference: spread_gradient(&gr),
+            hess_deformed: spread_hessian(&hd),
+            hess_reference: spread_hessian(&hr),
+            hess_mixed: spread_hessian(&hm),
+        }
+    }
+}

@@ -1,0 +1,33 @@
+//! Deterministic data parallelism over elements.
+//!
+//! Elements are evaluated in parallel (rayon on native targets, sequentially
+//! on wasm32), but results are always combined in element order, so the
+//! output has the same bits whatever the number of threads.
+
+/// Chunk size for fixed-boundary partial sums.
+const SUM_CHUNK: usize = 1024;
+
+/// `[f(0), f(1), ..., f(n-1)]`, evaluated in parallel, in order.
+pub(crate) fn map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use rayon::prelude::*;
+        (0..n).into_par_iter().with_min_len(256).map(f).collect()
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        (0..n).map(f).collect()
+    }
+}
+
+/// `Σ f(i)`, summed in fixed chunks of [`SUM_CHUNK`] and then over chunks in
+/// order: deterministic regardless of scheduling.
+pub(crate) fn sum(n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
+    let chunks = n.div_ceil(SUM_CHUNK);
+    map(chunks, |c| {
+        let end = ((c + 1) * SUM_CHUNK).min(n);
+        (c * SUM_CHUNK..end).map(&f).sum::<f64>()
+    })
+    .into_iter()
+    .sum()
+}
