@@ -1,0 +1,239 @@
+//! Every per-element derivative against central finite differences, at
+//! random, strongly nonlinear configurations (seeded).
+//!
+//! For each check the error is minimised over a sweep of step sizes and
+//! asserted relative to the size of the derivative: a wrong term (missing
+//! factor, sign, transposed block) gives errors of order 1, round-off and
+//! truncation give ~1e-8.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use shell_energy::kernels::{BendingKernel, MembraneKernel};
+
+const STEPS: [f64; 5] = [1e-3, 3e-4, 1e-4, 3e-5, 1e-5];
+const TOL: f64 = 1e-6;
+
+fn random_point(rng: &mut StdRng, scale: f64) -> Vector3<f64> {
+    Vector3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+    ) * scale
+}
+
+fn to_vec<const V: usize>(x: &[Vector3<f64>; V]) -> DVector<f64> {
+    DVector::from_iterator(3 * V, x.iter().flat_map(|p| p.iter().copied()))
+}
+
+fn from_vec<const V: usize>(v: &DVector<f64>) -> [Vector3<f64>; V] {
+    std::array::from_fn(|k| Vector3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2]))
+}
+
+/// Best relative error over the step sweep of the central difference of
+/// `f` at `x` against `analytic` (a gradient).
+fn check_gradient(
+    name: &str,
+    x: &DVector<f64>,
+    f: impl Fn(&DVector<f64>) -> f64,
+    analytic: &DVector<f64>,
+) {
+    let scale = analytic.norm().max(1e-12);
+    let best = STEPS
+        .iter()
+        .map(|&h| {
+            let fd = DVector::from_fn(x.len(), |i, _| {
+                let mut p = x.clone();
+                let mut m = x.clone();
+                p[i] += h;
+                m[i] -= h;
+                (f(&p) - f(&m)) / (2.0 * h)
+            });
+            (fd - analytic).norm() / scale
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(best < TOL, "{name}: relative FD error {best:e}");
+}
+
+/// As [`check_gradient`] for a matrix of derivatives of a vector function
+/// (`∂g_r/∂x_c` in entry `(r, c)`).
+fn check_jacobian(
+    name: &str,
+    x: &DVector<f64>,
+    g: impl Fn(&DVector<f64>) -> DVector<f64>,
+    analytic: &DMatrix<f64>,
+) {
+    let scale = analytic.norm().max(1e-12);
+    let best = STEPS
+        .iter()
+        .map(|&h| {
+            let mut fd = DMatrix::zeros(analytic.nrows(), x.len());
+            for c in 0..x.len() {
+                let mut p = x.clone();
+                let mut m = x.clone();
+                p[c] += h;
+                m[c] -= h;
+                fd.set_column(c, &((g(&p) - g(&m)) / (2.0 * h)));
+            }
+            (fd - analytic).norm() / scale
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(best < TOL, "{name}: relative FD error {best:e}");
+}
+
+fn dm<const N: usize>(m: &nalgebra::SMatrix<f64, N, N>) -> DMatrix<f64> {
+    DMatrix::from_column_slice(N, N, m.as_slice())
+}
+
+fn dv<const N: usize>(v: &nalgebra::SVector<f64, N>) -> DVector<f64> {
+    DVector::from_column_slice(v.as_slice())
+}
+
+/// A random triangle and a strong random deformation of it.
+fn random_face(rng: &mut StdRng) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
+    loop {
+        let r: [Vector3<f64>; 3] = std::array::from_fn(|_| random_point(rng, 1.0));
+        let d: [Vector3<f64>; 3] = std::array::from_fn(|k| r[k] + random_point(rng, 0.4));
+        let area = |q: &[Vector3<f64>; 3]| (q[1] - q[0]).cross(&(q[2] - q[0])).norm();
+        if area(&r) > 0.3 && area(&d) > 0.3 {
+            return (r, d);
+        }
+    }
+}
+
+/// A random hinge (two triangles on the edge x0-x1, wings on either side)
+/// and a strong random deformation of it.
+fn random_hinge(rng: &mut StdRng) -> ([Vector3<f64>; 4], [Vector3<f64>; 4]) {
+    loop {
+        let x0 = random_point(rng, 0.3);
+        let x1 = x0 + Vector3::new(1.0, 0.0, 0.0) + random_point(rng, 0.3);
+        let x2 = x0 + Vector3::new(0.5, 0.8, 0.0) + random_point(rng, 0.3);
+        let x3 = x0 + Vector3::new(0.5, -0.8, 0.0) + random_point(rng, 0.3);
+        let r = [x0, x1, x2, x3];
+        let d: [Vector3<f64>; 4] = std::array::from_fn(|k| r[k] + random_point(rng, 0.35));
+        let ok = |q: &[Vector3<f64>; 4]| {
+            let e = q[1] - q[0];
+            e.cross(&(q[2] - q[0])).norm() > 0.2 && (q[3] - q[0]).cross(&e).norm() > 0.2
+        };
+        if ok(&r) && ok(&d) {
+            return (r, d);
+        }
+    }
+}
+
+#[test]
+fn membrane_derivatives_match_finite_differences() {
+    let mut rng = StdRng::seed_from_u64(2);
+    for (mu, lambda) in [(1.0, 1.0), (0.7, 2.5)] {
+        let k = MembraneKernel { mu, lambda };
+        for trial in 0..20 {
+            let (r, d) = random_face(&mut rng);
+            let (rv, dvv) = (to_vec(&r), to_vec(&d));
+            let all = k.evaluate_all(&r, &d);
+            assert!((all.value - k.energy(&r, &d)).abs() <= 1e-12 * all.value.abs().max(1.0));
+            let n = format!("membrane trial {trial}");
+            check_gradient(
+                &format!("{n} ∂₂W"),
+                &dvv,
+                |x| k.energy(&r, &from_vec(x)),
+                &dv(&k.gradient_deformed(&r, &d)),
+            );
+            check_gradient(
+                &format!("{n} ∂₁W"),
+                &rv,
+                |x| k.energy(&from_vec(x), &d),
+                &dv(&k.gradient_reference(&r, &d)),
+            );
+            check_jacobian(
+                &format!("{n} ∂₂²W"),
+                &dvv,
+                |x| dv(&k.gradient_deformed(&r, &from_vec(x))),
+                &dm(&k.hessian_deformed(&r, &d)),
+            );
+            check_jacobian(
+                &format!("{n} ∂₁²W"),
+                &rv,
+                |x| dv(&k.gradient_reference(&from_vec(x), &d)),
+                &dm(&k.hessian_reference(&r, &d)),
+            );
+            // Mixed: entry (a, b) = ∂/∂X̄_a of ∂W/∂X_b, i.e. the Jacobian of
+            // the deformed gradient with respect to the reference, transposed.
+            check_jacobian(
+                &format!("{n} ∂₁∂₂W"),
+                &rv,
+                |x| dv(&k.gradient_deformed(&from_vec(x), &d)),
+                &dm(&k.hessian_mixed(&r, &d)).transpose(),
+            );
+            assert_eq!(all.grad_deformed, k.gradient_deformed(&r, &d));
+            assert!((all.hess_mixed - k.hessian_mixed(&r, &d)).norm() < 1e-10);
+            assert!((all.hess_deformed - k.hessian_deformed(&r, &d)).norm() < 1e-10);
+        }
+    }
+}
+
+#[test]
+fn bending_derivatives_match_finite_differences() {
+    let mut rng = StdRng::seed_from_u64(3);
+    let k = BendingKernel;
+    for trial in 0..30 {
+        let (r, d) = random_hinge(&mut rng);
+        let (rv, dvv) = (to_vec(&r), to_vec(&d));
+        let all = k.evaluate_all(&r, &d);
+        assert!((all.value - k.energy(&r, &d)).abs() <= 1e-12 * all.value.abs().max(1.0));
+        let n = format!("bending trial {trial}");
+        check_gradient(
+            &format!("{n} ∂₂W"),
+            &dvv,
+            |x| k.energy(&r, &from_vec(x)),
+            &dv(&k.gradient_deformed(&r, &d)),
+        );
+        check_gradient(
+            &format!("{n} ∂₁W"),
+            &rv,
+            |x| k.energy(&from_vec(x), &d),
+            &dv(&k.gradient_reference(&r, &d)),
+        );
+        check_jacobian(
+            &format!("{n} ∂₂²W"),
+            &dvv,
+            |x| dv(&k.gradient_deformed(&r, &from_vec(x))),
+            &dm(&k.hessian_deformed(&r, &d)),
+        );
+        check_jacobian(
+            &format!("{n} ∂₁²W"),
+            &rv,
+            |x| dv(&k.gradient_reference(&from_vec(x), &d)),
+            &dm(&k.hessian_reference(&r, &d)),
+        );
+        check_jacobian(
+            &format!("{n} ∂₁∂₂W"),
+            &rv,
+            |x| dv(&k.gradient_deformed(&from_vec(x), &d)),
+            &dm(&k.hessian_mixed(&r, &d)).transpose(),
+        );
+        assert!((all.grad_deformed - k.gradient_deformed(&r, &d)).norm() < 1e-10);
+        assert!((all.grad_reference - k.gradient_reference(&r, &d)).norm() < 1e-10);
+        assert!((all.hess_mixed - k.hessian_mixed(&r, &d)).norm() < 1e-10);
+        assert!((all.hess_deformed - k.hessian_deformed(&r, &d)).norm() < 1e-10);
+    }
+}
+
+#[test]
+fn dihedral_angle_sign_and_range() {
+    use shell_energy::kernels::hinge_dihedral_angle;
+    let x0 = Vector3::new(0.0, 0.0, 0.0);
+    let x1 = Vector3::new(1.0, 0.0, 0.0);
+    let x2 = Vector3::new(0.5, 1.0, 0.0);
+    for &phi in &[0.0f64, 0.3, 1.0, 2.0, 3.0, -0.3, -2.5] {
+        // x3 rotated about the edge by phi away from the flat position.
+        let x3 = Vector3::new(0.5, -phi.cos(), -phi.sin());
+        let theta = hinge_dihedral_angle(&[x0, x1, x2, x3]);
+        assert!((theta.abs() - phi.abs()).abs() < 1e-12, "phi {phi} theta {theta}");
+        if phi != 0.0 {
+            // Same magnitude; the sign flips with the folding direction.
+            let mirrored = Vector3::new(0.5, -phi.cos(), phi.sin());
+            let t2 = hinge_dihedral_angle(&[x0, x1, x2, mirrored]);
+            assert!((t2 + theta).abs() < 1e-12);
+        }
+    }
+}
