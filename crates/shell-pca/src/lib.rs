@@ -1,1 +1,20 @@
-//! tmp
+//! # shell-pca
+//!
+//! Statistical shape modelling in shell space (Zhang, Heeren, Rumpf, Smith,
+//! ICCV 2015) on top of [`shell_energy`].
+//!
+//! - [`io`]: reading and writing meshes and mesh sets in correspondence.
+//!
+//! ```
+//! use shell_pca::io::{parse_obj, PolygonMesh};
+//!
+//! let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
+//! let mesh = parse_obj(obj, "square.obj".as_ref())?.triangulate();
+//! assert_eq!(mesh.faces, vec![[0, 1, 2], [0, 2, 3]]);
+//! assert_eq!(mesh.triangulated_polygons, 1);
+//! # Ok::<(), shell_pca::io::MeshError>(())
+//! ```
+
+pub mod io;
+
+pub use shell_energy;
