@@ -83,7 +83,8 @@ pub fn hinge_dihedral_angles(topology: &Topology, positions: &[f64]) -> Vec<f64>
 pub fn first_degenerate_face(topology: &Topology, positions: &[f64]) -> Option<(usize, f64)> {
     topology.faces().iter().enumerate().find_map(|(k, f)| {
         let m = FaceMetric::new(&gather(positions, f));
-        m.is_degenerate().then(|| (k, 0.5 * m.det().max(0.0).sqrt()))
+        m.is_degenerate()
+            .then(|| (k, 0.5 * m.det().max(0.0).sqrt()))
     })
 }
 

@@ -248,11 +248,19 @@ mod tests {
     fn errors_name_the_element() {
         assert!(matches!(
             Topology::new(3, &[[0, 1, 3]]),
-            Err(TopologyError::IndexOutOfRange { face: 0, vertex: 3, .. })
+            Err(TopologyError::IndexOutOfRange {
+                face: 0,
+                vertex: 3,
+                ..
+            })
         ));
         assert!(matches!(
             Topology::new(3, &[[0, 1, 1]]),
-            Err(TopologyError::RepeatedVertex { face: 0, vertex: 1, .. })
+            Err(TopologyError::RepeatedVertex {
+                face: 0,
+                vertex: 1,
+                ..
+            })
         ));
         assert!(matches!(
             Topology::new(4, &[[0, 1, 2]]),
@@ -268,8 +276,14 @@ mod tests {
         );
         assert!(matches!(
             Topology::new(3, &[[0, 1, 2], [2, 1, 0]]),
-            Err(TopologyError::DuplicateFace { first: 0, second: 1 })
+            Err(TopologyError::DuplicateFace {
+                first: 0,
+                second: 1
+            })
         ));
-        assert!(matches!(Topology::new(0, &[]), Err(TopologyError::Empty { .. })));
+        assert!(matches!(
+            Topology::new(0, &[]),
+            Err(TopologyError::Empty { .. })
+        ));
     }
 }

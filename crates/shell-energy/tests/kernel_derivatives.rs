@@ -228,7 +228,10 @@ fn dihedral_angle_sign_and_range() {
         // x3 rotated about the edge by phi away from the flat position.
         let x3 = Vector3::new(0.5, -phi.cos(), -phi.sin());
         let theta = hinge_dihedral_angle(&[x0, x1, x2, x3]);
-        assert!((theta.abs() - phi.abs()).abs() < 1e-12, "phi {phi} theta {theta}");
+        assert!(
+            (theta.abs() - phi.abs()).abs() < 1e-12,
+            "phi {phi} theta {theta}"
+        );
         if phi != 0.0 {
             // Same magnitude; the sign flips with the folding direction.
             let mirrored = Vector3::new(0.5, -phi.cos(), phi.sin());

@@ -4,6 +4,7 @@
 //! ICCV 2015) on top of [`shell_energy`].
 //!
 //! - [`io`]: reading and writing meshes and mesh sets in correspondence.
+//! - [`synthetic`]: meshes made by code (spheres, grids, cylinders).
 //!
 //! ```
 //! use shell_pca::io::{parse_obj, PolygonMesh};
@@ -16,5 +17,6 @@
 //! ```
 
 pub mod io;
+pub mod synthetic;
 
 pub use shell_energy;

@@ -249,9 +249,10 @@ impl MembraneKernel {
         let w_tdb = -mu / (8.0 * s3);
         let w_dd = c * s / (d * d);
         let w_ddb = -lambda / (16.0 * s3) - c / (2.0 * s * d);
-        let w_dbdb =
-            3.0 * mu * t / (16.0 * s5) + 3.0 * lambda * d / (32.0 * s5) + c * l / (4.0 * s3)
-                + k / (4.0 * s3);
+        let w_dbdb = 3.0 * mu * t / (16.0 * s5)
+            + 3.0 * lambda * d / (32.0 * s5)
+            + c * l / (4.0 * s3)
+            + k / (4.0 * s3);
         let alpha = adjugate_vector(g);
         let ab = adjugate_vector(gbar);
         let kk = det_hessian();

@@ -3,8 +3,8 @@
 //! both arguments. Each kernel's module documents its formula, derivation and
 //! local DOF order.
 
-pub(crate) mod local;
 pub mod bending;
+pub(crate) mod local;
 pub mod membrane;
 
 pub use bending::{BendingKernel, hinge_dihedral_angle};

@@ -46,7 +46,10 @@ pub fn read_gltf(path: &Path, mesh_name: Option<&str>) -> Result<PolygonMesh, Me
     if prim.mode() != gltf::mesh::Mode::Triangles {
         return Err(gltf_error(
             path,
-            format!("primitive mode {:?}, only triangles are supported", prim.mode()),
+            format!(
+                "primitive mode {:?}, only triangles are supported",
+                prim.mode()
+            ),
         ));
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));

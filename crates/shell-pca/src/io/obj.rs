@@ -49,7 +49,12 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<PolygonMesh, MeshError> {
                         .parse()
                         .map_err(|_| syntax(line, format!("bad face index {tok:?}")))?;
                     let idx = match i {
-                        0 => return Err(syntax(line, "face index 0 (OBJ indices start at 1)".into())),
+                        0 => {
+                            return Err(syntax(
+                                line,
+                                "face index 0 (OBJ indices start at 1)".into(),
+                            ));
+                        }
                         i if i > 0 => i - 1,
                         i => nv + i,
                     };

@@ -47,7 +47,10 @@ pub fn parse_off(text: &str, path: &Path) -> Result<PolygonMesh, MeshError> {
         .ok_or_else(|| truncated("no OFF header".into()))?;
     let head = first.next().unwrap_or("");
     if !head.ends_with("OFF") {
-        return Err(syntax(line, format!("expected an OFF header, found {head:?}")));
+        return Err(syntax(
+            line,
+            format!("expected an OFF header, found {head:?}"),
+        ));
     }
     // Counts may follow the header on the same line.
     let mut counts: Vec<&str> = first.collect();
@@ -68,9 +71,9 @@ pub fn parse_off(text: &str, path: &Path) -> Result<PolygonMesh, MeshError> {
 
     let mut positions = Vec::with_capacity(3 * nv);
     for i in 0..nv {
-        let (line, mut tok) = t.next_line().ok_or_else(|| {
-            truncated(format!("file ends after {i} of {nv} vertices"))
-        })?;
+        let (line, mut tok) = t
+            .next_line()
+            .ok_or_else(|| truncated(format!("file ends after {i} of {nv} vertices")))?;
         for axis in ["x", "y", "z"] {
             let s = tok
                 .next()

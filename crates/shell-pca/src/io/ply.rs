@@ -61,8 +61,15 @@ impl Scalar {
 
 #[derive(Debug, Clone)]
 enum Property {
-    Scalar { name: String, ty: Scalar },
-    List { name: String, count: Scalar, item: Scalar },
+    Scalar {
+        name: String,
+        ty: Scalar,
+    },
+    List {
+        name: String,
+        count: Scalar,
+        item: Scalar,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -143,7 +150,10 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PolygonMesh, MeshError> {
         let key = tok.next().unwrap_or("");
         if line_no == 1 {
             if key != "ply" {
-                return Err(syntax(1, "not a PLY file (first line is not \"ply\")".into()));
+                return Err(syntax(
+                    1,
+                    "not a PLY file (first line is not \"ply\")".into(),
+                ));
             }
             continue;
         }
@@ -251,7 +261,10 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PolygonMesh, MeshError> {
                 offset: (pos + e.valid_up_to()) as u64,
                 message: "ASCII PLY body is not text".into(),
             })?;
-            let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+            let mut lines = text
+                .lines()
+                .enumerate()
+                .filter(|(_, l)| !l.trim().is_empty());
             for (ei, el) in elements.iter().enumerate() {
                 for item in 0..el.count {
                     let (k, l) = lines.next().ok_or_else(|| MeshError::Truncated {
@@ -267,10 +280,18 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PolygonMesh, MeshError> {
                         let s = tok.next().ok_or_else(|| {
                             syntax(line, format!("{} {item}: missing {what}", el.name))
                         })?;
-                        s.parse::<f64>()
-                            .map_err(|_| syntax(line, format!("{} {item}: bad {what} {s:?}", el.name)))
+                        s.parse::<f64>().map_err(|_| {
+                            syntax(line, format!("{} {item}: bad {what} {s:?}", el.name))
+                        })
                     };
-                    read_record(el, ei, &layout, &mut |_ty, what| next(what), &mut positions, &mut polygons)?;
+                    read_record(
+                        el,
+                        ei,
+                        &layout,
+                        &mut |_ty, what| next(what),
+                        &mut positions,
+                        &mut polygons,
+                    )?;
                 }
             }
         }
@@ -294,7 +315,14 @@ pub fn parse_ply(bytes: &[u8], path: &Path) -> Result<PolygonMesh, MeshError> {
                             ),
                         })
                     };
-                    read_record(el, ei, &layout, &mut |ty, _what| read_scalar(ty), &mut positions, &mut polygons)?;
+                    read_record(
+                        el,
+                        ei,
+                        &layout,
+                        &mut |ty, _what| read_scalar(ty),
+                        &mut positions,
+                        &mut polygons,
+                    )?;
                 }
             }
         }

@@ -182,12 +182,11 @@ pub fn load_mesh_set(inputs: &[PathBuf], options: &LoadOptions) -> Result<MeshSe
         }
         shapes.push(mesh.positions);
     }
-    let topology = Topology::new(shapes[0].len() / 3, &faces).map_err(|source| {
-        MeshError::Topology {
+    let topology =
+        Topology::new(shapes[0].len() / 3, &faces).map_err(|source| MeshError::Topology {
             path: first_path.clone(),
             source,
-        }
-    })?;
+        })?;
     if options.area_check == super::AreaCheck::RequirePositive {
         for (path, x) in paths.iter().zip(&shapes) {
             if let Some((face, area)) = first_degenerate_face(&topology, x) {
@@ -262,11 +261,27 @@ mod tests {
 
     #[test]
     fn natural_order() {
-        let mut v = vec!["10.obj", "2.obj", "1.obj", "a10", "a9", "mesh_0004", "mesh_0000"];
+        let mut v = vec![
+            "10.obj",
+            "2.obj",
+            "1.obj",
+            "a10",
+            "a9",
+            "mesh_0004",
+            "mesh_0000",
+        ];
         v.sort_by(|a, b| natural_cmp(a, b));
         assert_eq!(
             v,
-            ["1.obj", "2.obj", "10.obj", "a9", "a10", "mesh_0000", "mesh_0004"]
+            [
+                "1.obj",
+                "2.obj",
+                "10.obj",
+                "a9",
+                "a10",
+                "mesh_0000",
+                "mesh_0004"
+            ]
         );
     }
 }

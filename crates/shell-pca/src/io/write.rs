@@ -28,8 +28,11 @@ pub fn write_atomically(
         fill(&mut w).map_err(|e| MeshError::io(path, e))?;
         w.flush().map_err(|e| MeshError::io(path, e))?;
     }
-    tmp.as_file().sync_all().map_err(|e| MeshError::io(path, e))?;
-    tmp.persist(path).map_err(|e| MeshError::io(path, e.error))?;
+    tmp.as_file()
+        .sync_all()
+        .map_err(|e| MeshError::io(path, e))?;
+    tmp.persist(path)
+        .map_err(|e| MeshError::io(path, e.error))?;
     Ok(())
 }
 
@@ -43,7 +46,11 @@ pub fn write_mesh(path: &Path, positions: &[f64], faces: &[[usize; 3]]) -> Resul
             message: format!("{} coordinates is not a multiple of 3", positions.len()),
         });
     }
-    if let Some((k, f)) = faces.iter().enumerate().find(|(_, f)| f.iter().any(|&v| v >= n)) {
+    if let Some((k, f)) = faces
+        .iter()
+        .enumerate()
+        .find(|(_, f)| f.iter().any(|&v| v >= n))
+    {
         return Err(MeshError::Write {
             path: path.to_path_buf(),
             message: format!("face {k} {f:?} refers past the {n} vertices"),

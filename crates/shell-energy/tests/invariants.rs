@@ -1,0 +1,309 @@
+//! Structural properties of the energy (DESIGN §2): zero at identity,
+//! rigid-motion invariance, symmetric PSD Hessian at identity with the six
+//! rigid motions in its kernel, scaling laws, determinism across thread
+//! counts, and multi-reference sums equal to the sum of their terms.
+
+mod common;
+
+use common::*;
+use nalgebra::DMatrix;
+use shell_energy::{ShellEnergy, ShellParams};
+
+fn params(positions: &[f64]) -> ShellParams {
+    let d = shell_energy::geometry::bounding_box_diagonal(positions);
+    ShellParams {
+        mu: 1.0,
+        lambda: 1.0,
+        bending_weight: 1e-2 * d * d,
+    }
+}
+
+fn all_cases() -> Vec<Case> {
+    let mut c = synthetic_cases();
+    c.extend(real_cases());
+    c
+}
+
+#[test]
+fn energy_and_gradient_vanish_at_identity() {
+    for case in all_cases() {
+        let x = &case.positions;
+        let e = case.energy(params(x));
+        let w = e.energy(x, x).unwrap();
+        assert!(
+            w.membrane.abs() < 1e-13 && w.bending == 0.0,
+            "{}: {w:?}",
+            case.name
+        );
+        let mut g = vec![0.0; x.len()];
+        e.gradient_deformed(x, x, &mut g).unwrap();
+        // Compare with the gradient's size at a genuine deformation.
+        let mut g_def = vec![0.0; x.len()];
+        e.gradient_deformed(x, &deform(x, &case.faces, 3), &mut g_def)
+            .unwrap();
+        assert!(
+            norm(&g) < 1e-10 * norm(&g_def),
+            "{}: |∂₂W[X,X]| = {:e}",
+            case.name,
+            norm(&g)
+        );
+    }
+}
+
+#[test]
+fn energy_is_rigid_motion_invariant() {
+    for case in all_cases() {
+        let r = &case.positions;
+        let d = deform(r, &case.faces, 11);
+        let e = case.energy(params(r));
+        let w = e.energy(r, &d).unwrap();
+        let tol = 1e-10 * w.total;
+        let moved = [
+            ("deformed moved", e.energy(r, &rigid(&d, 1)).unwrap()),
+            ("reference moved", e.energy(&rigid(r, 2), &d).unwrap()),
+            ("both moved", e.energy(&rigid(r, 3), &rigid(&d, 3)).unwrap()),
+        ];
+        for (what, m) in moved {
+            assert!(
+                (m.total - w.total).abs() < tol
+                    && (m.bending - w.bending).abs() < 1e-10 * w.bending,
+                "{} {what}: {m:?} vs {w:?}",
+                case.name
+            );
+        }
+    }
+}
+
+#[test]
+fn hessian_at_identity_is_symmetric_psd_with_rigid_kernel() {
+    for case in synthetic_cases() {
+        let x = &case.positions;
+        let n = x.len();
+        let e = case.energy(params(x));
+        let mut h = e.pattern().zeros();
+        e.hessian_deformed(x, x, &mut h).unwrap();
+        let dense = DMatrix::from_fn(n, n, |i, j| h.get(i, j).copied().unwrap_or(0.0));
+        let scale = dense.norm();
+        assert!(
+            (&dense - dense.transpose()).norm() < 1e-12 * scale,
+            "{}",
+            case.name
+        );
+        let eig = dense.clone().symmetric_eigen();
+        let mut ev: Vec<f64> = eig.eigenvalues.iter().copied().collect();
+        ev.sort_by(f64::total_cmp);
+        assert!(
+            ev[0] > -1e-10 * scale,
+            "{}: smallest eigenvalue {:e}",
+            case.name,
+            ev[0]
+        );
+        // Exactly six (numerically) zero eigenvalues: the rigid motions.
+        assert!(
+            ev[5].abs() < 1e-9 * scale,
+            "{}: ev[5] = {:e}",
+            case.name,
+            ev[5]
+        );
+        assert!(
+            ev[6] > 1e-7 * scale,
+            "{}: ev[6] = {:e} (extra kernel)",
+            case.name,
+            ev[6]
+        );
+        // And those six are spanned by translations and rotations.
+        for k in 0..6 {
+            let mut v = vec![0.0; n];
+            for i in 0..n / 3 {
+                let p = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
+                if k < 3 {
+                    v[3 * i + k] = 1.0;
+                } else {
+                    // ω × p for ω the (k−3)-th axis.
+                    let w = [
+                        (k == 3) as u8 as f64,
+                        (k == 4) as u8 as f64,
+                        (k == 5) as u8 as f64,
+                    ];
+                    v[3 * i] = w[1] * p[2] - w[2] * p[1];
+                    v[3 * i + 1] = w[2] * p[0] - w[0] * p[2];
+                    v[3 * i + 2] = w[0] * p[1] - w[1] * p[0];
+                }
+            }
+            let hv = matvec(&h, &v);
+            assert!(
+                norm(&hv) < 1e-10 * scale * norm(&v),
+                "{}: rigid mode {k}",
+                case.name
+            );
+        }
+    }
+}
+
+#[test]
+fn hessians_at_a_deformation_are_symmetric() {
+    for case in synthetic_cases() {
+        let r = &case.positions;
+        let d = deform(r, &case.faces, 5);
+        let n = r.len();
+        let e = case.energy(params(r));
+        let mut h = e.pattern().zeros();
+        for reference_side in [false, true] {
+            if reference_side {
+                e.hessian_reference(r, &d, &mut h).unwrap();
+            } else {
+                e.hessian_deformed(r, &d, &mut h).unwrap();
+            }
+            let dense = DMatrix::from_fn(n, n, |i, j| h.get(i, j).copied().unwrap_or(0.0));
+            assert!(
+                (&dense - dense.transpose()).norm() < 1e-12 * dense.norm(),
+                "{}",
+                case.name
+            );
+        }
+    }
+}
+
+#[test]
+fn membrane_scales_with_area_and_bending_is_scale_free() {
+    for case in all_cases() {
+        let r = &case.positions;
+        let d = deform(r, &case.faces, 13);
+        let e = case.energy(params(r));
+        let w = e.energy(r, &d).unwrap();
+        for s in [0.1, 3.0, 250.0] {
+            let scale = |x: &[f64]| x.iter().map(|v| v * s).collect::<Vec<_>>();
+            let ws = e.energy(&scale(r), &scale(&d)).unwrap();
+            assert!((ws.membrane - s * s * w.membrane).abs() < 1e-10 * s * s * w.membrane);
+            assert!((ws.bending - w.bending).abs() < 1e-10 * w.bending);
+        }
+    }
+}
+
+#[test]
+fn results_are_bitwise_identical_for_any_thread_count() {
+    for case in all_cases() {
+        let r = &case.positions;
+        let d = deform(r, &case.faces, 17);
+        let e = case.energy(params(r));
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let w = e.energy(r, &d).unwrap();
+                let mut g = vec![0.0; r.len()];
+                e.gradient_deformed(r, &d, &mut g).unwrap();
+                let mut h = e.pattern().zeros();
+                e.hessian_mixed(r, &d, &mut h).unwrap();
+                let mut hs = e.pattern().zeros();
+                e.hessian_deformed_sum(&[r, &d], None, &d, &mut hs).unwrap();
+                (w, g, h.val().to_vec(), hs.val().to_vec())
+            })
+        };
+        let one = run(1);
+        for t in [2, 3, 4] {
+            assert!(
+                one == run(t),
+                "{}: results differ between 1 and {t} threads",
+                case.name
+            );
+        }
+    }
+}
+
+#[test]
+fn sums_over_references_equal_the_sum_of_their_terms() {
+    for case in all_cases() {
+        let x = &case.positions;
+        let refs: Vec<Vec<f64>> = (0..3).map(|k| deform(x, &case.faces, 20 + k)).collect();
+        let refs: Vec<&[f64]> = refs.iter().map(Vec::as_slice).collect();
+        let weights = [0.5, 1.0, 2.0];
+        let at = deform(x, &case.faces, 30);
+        let e: ShellEnergy = case.energy(params(x));
+
+        let s = e.energy_sum(&refs, Some(&weights), &at).unwrap();
+        let direct: f64 = refs
+            .iter()
+            .zip(weights)
+            .map(|(r, w)| w * e.energy(r, &at).unwrap().total)
+            .sum();
+        assert!((s.total - direct).abs() < 1e-12 * direct);
+
+        let mut g_sum = vec![0.0; x.len()];
+        e.gradient_deformed_sum(&refs, Some(&weights), &at, &mut g_sum)
+            .unwrap();
+        let mut h_sum = e.pattern().zeros();
+        e.hessian_deformed_sum(&refs, Some(&weights), &at, &mut h_sum)
+            .unwrap();
+
+        let mut g_direct = vec![0.0; x.len()];
+        let mut h_direct = vec![0.0; e.pattern().nnz()];
+        let mut g = vec![0.0; x.len()];
+        let mut h = e.pattern().zeros();
+        for (r, w) in refs.iter().zip(weights) {
+            e.gradient_deformed(r, &at, &mut g).unwrap();
+            e.hessian_deformed(r, &at, &mut h).unwrap();
+            g_direct = axpy(&g_direct, w, &g);
+            h_direct = axpy(&h_direct, w, h.val());
+        }
+        assert!(
+            norm(&axpy(&g_sum, -1.0, &g_direct)) < 1e-12 * norm(&g_direct),
+            "{}",
+            case.name
+        );
+        assert!(
+            norm(&axpy(h_sum.val(), -1.0, &h_direct)) < 1e-12 * norm(&h_direct),
+            "{}",
+            case.name
+        );
+    }
+}
+
+#[test]
+fn degenerate_inputs_are_typed_errors() {
+    use shell_energy::EnergyError;
+    let case = &synthetic_cases()[0];
+    let x = &case.positions;
+    let e = case.energy(params(x));
+    // Collapse face 0 of the reference: its three corners onto one point.
+    let f = case.faces[0];
+    let mut flat = x.clone();
+    for &v in &f[1..] {
+        for j in 0..3 {
+            flat[3 * v + j] = x[3 * f[0] + j];
+        }
+    }
+    assert!(matches!(
+        e.energy(&flat, x),
+        Err(EnergyError::DegenerateReferenceFace { face: 0, .. })
+    ));
+    // As deformed shape: the energy is +∞, the gradient a typed error.
+    let w = e.energy(x, &flat).unwrap();
+    assert_eq!(w.total, f64::INFINITY);
+    let mut g = vec![0.0; x.len()];
+    assert!(matches!(
+        e.gradient_deformed(x, &flat, &mut g),
+        Err(EnergyError::DegenerateDeformedFace { .. })
+    ));
+    assert!(matches!(
+        e.energy(x, &x[..x.len() - 3]),
+        Err(EnergyError::WrongLength {
+            which: "deformed",
+            ..
+        })
+    ));
+    let mut nan = x.clone();
+    nan[7] = f64::NAN;
+    assert!(matches!(
+        e.energy(&nan, x),
+        Err(EnergyError::NonFinite { vertex: 2, .. })
+    ));
+    let other = shell_energy::Topology::new(3, &[[0, 1, 2]]).unwrap();
+    let mut wrong = shell_energy::HessianPattern::new(&other).zeros();
+    assert!(matches!(
+        e.hessian_deformed(x, x, &mut wrong),
+        Err(EnergyError::PatternMismatch { .. })
+    ));
+}
