@@ -36,7 +36,10 @@ fn obj_reader_keeps_file_order_and_handles_index_forms() {
           g group\nusemtl x\nf 4/1/1 1/1/1 3/1/1\nf -3//1 -2//1 -4//1\n",
     );
     let m = read(&p).unwrap();
-    assert_eq!(m.positions, vec![0., 0., 0., 1., 0., 0., 1., 1., 0., 0., 1., 0.]);
+    assert_eq!(
+        m.positions,
+        vec![0., 0., 0., 1., 0., 0., 1., 1., 0., 0., 1., 0.]
+    );
     assert_eq!(m.faces, vec![[3, 0, 2], [1, 2, 0]]);
 }
 
@@ -45,15 +48,27 @@ fn errors_name_the_file_and_line() {
     let d = tempfile::tempdir().unwrap();
     let p = write(d.path(), "bad.obj", b"v 0 0 0\nv 1 zero 0\n");
     match read(&p) {
-        Err(MeshError::Syntax { path, line: 2, message }) => {
+        Err(MeshError::Syntax {
+            path,
+            line: 2,
+            message,
+        }) => {
             assert_eq!(path, p);
             assert!(message.contains("zero"), "{message}");
         }
         other => panic!("{other:?}"),
     }
-    let p = write(d.path(), "bad2.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n");
+    let p = write(
+        d.path(),
+        "bad2.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n",
+    );
     assert!(matches!(read(&p), Err(MeshError::Syntax { line: 4, .. })));
-    let p = write(d.path(), "zero.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n");
+    let p = write(
+        d.path(),
+        "zero.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+    );
     assert!(matches!(read(&p), Err(MeshError::Syntax { line: 4, .. })));
     let e = read(&p).unwrap_err().to_string();
     assert!(e.contains("zero.obj:4"), "{e}");
@@ -62,13 +77,33 @@ fn errors_name_the_file_and_line() {
 #[test]
 fn index_out_of_range_names_the_face() {
     let d = tempfile::tempdir().unwrap();
-    let p = write(d.path(), "a.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 7\n");
+    let p = write(
+        d.path(),
+        "a.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 7\n",
+    );
     assert!(matches!(
         read(&p),
-        Err(MeshError::IndexOutOfRange { face: 1, vertex: 6, vertex_count: 3, .. })
+        Err(MeshError::IndexOutOfRange {
+            face: 1,
+            vertex: 6,
+            vertex_count: 3,
+            ..
+        })
     ));
-    let p = write(d.path(), "a.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
-    assert!(matches!(read(&p), Err(MeshError::IndexOutOfRange { face: 0, vertex: 3, .. })));
+    let p = write(
+        d.path(),
+        "a.off",
+        b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
+    );
+    assert!(matches!(
+        read(&p),
+        Err(MeshError::IndexOutOfRange {
+            face: 0,
+            vertex: 3,
+            ..
+        })
+    ));
     let p = write(
         d.path(),
         "a.ply",
@@ -76,7 +111,14 @@ fn index_out_of_range_names_the_face() {
           property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
           0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n",
     );
-    assert!(matches!(read(&p), Err(MeshError::IndexOutOfRange { face: 0, vertex: -1, .. })));
+    assert!(matches!(
+        read(&p),
+        Err(MeshError::IndexOutOfRange {
+            face: 0,
+            vertex: -1,
+            ..
+        })
+    ));
 }
 
 #[test]
@@ -86,7 +128,10 @@ fn topology_errors_name_the_element_and_file() {
     match read(&p) {
         Err(MeshError::Topology {
             path,
-            source: TopologyError::RepeatedVertex { face: 0, vertex: 1, .. },
+            source:
+                TopologyError::RepeatedVertex {
+                    face: 0, vertex: 1, ..
+                },
         }) => assert_eq!(path, p),
         other => panic!("{other:?}"),
     }
@@ -96,35 +141,83 @@ fn topology_errors_name_the_element_and_file() {
         b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n",
     );
     match read(&p) {
-        Err(MeshError::Topology { source: TopologyError::NonManifoldEdge { edge, faces }, .. }) => {
+        Err(MeshError::Topology {
+            source: TopologyError::NonManifoldEdge { edge, faces },
+            ..
+        }) => {
             assert_eq!(edge, [0, 1]);
             assert_eq!(faces, vec![0, 1, 2]);
         }
         other => panic!("{other:?}"),
     }
-    let p = write(d.path(), "unref.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 5\nf 1 2 3\n");
+    let p = write(
+        d.path(),
+        "unref.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 5\nf 1 2 3\n",
+    );
     assert!(matches!(
         read(&p),
-        Err(MeshError::Topology { source: TopologyError::UnreferencedVertex { vertex: 3 }, .. })
+        Err(MeshError::Topology {
+            source: TopologyError::UnreferencedVertex { vertex: 3 },
+            ..
+        })
     ));
 }
 
 #[test]
 fn non_finite_empty_and_unsupported() {
     let d = tempfile::tempdir().unwrap();
-    let p = write(d.path(), "nan.obj", b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
-    assert!(matches!(read(&p), Err(MeshError::NonFinite { vertex: 1, .. })));
-    let p = write(d.path(), "inf.off", b"OFF\n3 1 0\n0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n");
-    assert!(matches!(read(&p), Err(MeshError::NonFinite { vertex: 1, .. })));
+    let p = write(
+        d.path(),
+        "nan.obj",
+        b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    assert!(matches!(
+        read(&p),
+        Err(MeshError::NonFinite { vertex: 1, .. })
+    ));
+    let p = write(
+        d.path(),
+        "inf.off",
+        b"OFF\n3 1 0\n0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n",
+    );
+    assert!(matches!(
+        read(&p),
+        Err(MeshError::NonFinite { vertex: 1, .. })
+    ));
     let p = write(d.path(), "empty.obj", b"# nothing\n");
-    assert!(matches!(read(&p), Err(MeshError::Empty { vertices: 0, faces: 0, .. })));
+    assert!(matches!(
+        read(&p),
+        Err(MeshError::Empty {
+            vertices: 0,
+            faces: 0,
+            ..
+        })
+    ));
     let p = write(d.path(), "nofaces.obj", b"v 0 0 0\n");
-    assert!(matches!(read(&p), Err(MeshError::Empty { vertices: 1, faces: 0, .. })));
+    assert!(matches!(
+        read(&p),
+        Err(MeshError::Empty {
+            vertices: 1,
+            faces: 0,
+            ..
+        })
+    ));
     let p = write(d.path(), "mesh.stl", b"solid\n");
     assert!(matches!(read(&p), Err(MeshError::UnsupportedFormat { .. })));
-    assert!(matches!(read(&d.path().join("missing.obj")), Err(MeshError::Io { .. })));
+    assert!(matches!(
+        read(&d.path().join("missing.obj")),
+        Err(MeshError::Io { .. })
+    ));
     let p = write(d.path(), "line.obj", b"v 0 0 0\nv 1 0 0\nf 1 2\n");
-    assert!(matches!(read(&p), Err(MeshError::ShortPolygon { face: 0, corners: 2, .. })));
+    assert!(matches!(
+        read(&p),
+        Err(MeshError::ShortPolygon {
+            face: 0,
+            corners: 2,
+            ..
+        })
+    ));
 }
 
 #[test]
@@ -132,7 +225,9 @@ fn truncated_files_say_where_they_end() {
     let d = tempfile::tempdir().unwrap();
     let p = write(d.path(), "t.off", b"OFF\n4 2 0\n0 0 0\n1 0 0\n");
     match read(&p) {
-        Err(MeshError::Truncated { message, .. }) => assert!(message.contains("2 of 4 vertices"), "{message}"),
+        Err(MeshError::Truncated { message, .. }) => {
+            assert!(message.contains("2 of 4 vertices"), "{message}")
+        }
         other => panic!("{other:?}"),
     }
     let header = b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n\
@@ -145,14 +240,25 @@ fn truncated_files_say_where_they_end() {
     let p = write(d.path(), "t.ply", &bytes);
     match read(&p) {
         Err(MeshError::Truncated { message, .. }) => {
-            assert!(message.contains(&format!("byte {}", bytes.len())), "{message}");
+            assert!(
+                message.contains(&format!("byte {}", bytes.len())),
+                "{message}"
+            );
             assert!(message.contains("vertex 2"), "{message}");
         }
         other => panic!("{other:?}"),
     }
-    let p = write(d.path(), "h.ply", b"ply\nformat ascii 1.0\nelement vertex 3\n");
+    let p = write(
+        d.path(),
+        "h.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 3\n",
+    );
     assert!(matches!(read(&p), Err(MeshError::Truncated { .. })));
-    let p = write(d.path(), "k.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty quux x\nend_header\n");
+    let p = write(
+        d.path(),
+        "k.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 3\nproperty quux x\nend_header\n",
+    );
     assert!(matches!(read(&p), Err(MeshError::Syntax { line: 4, .. })));
     let p = write(
         d.path(),
@@ -162,7 +268,9 @@ fn truncated_files_say_where_they_end() {
           0 0 0\n1 0 0\n",
     );
     match read(&p) {
-        Err(MeshError::Truncated { message, .. }) => assert!(message.contains("2 of 3 vertex"), "{message}"),
+        Err(MeshError::Truncated { message, .. }) => {
+            assert!(message.contains("2 of 3 vertex"), "{message}")
+        }
         other => panic!("{other:?}"),
     }
 }
@@ -236,9 +344,17 @@ fn ply_variants_all_read_the_same_mesh() {
     ];
     for (k, (format, big, coord, count, index)) in variants.iter().enumerate() {
         let big = *big || format.contains("big");
-        let p = write(d.path(), &format!("v{k}.ply"), &square_ply(format, big, coord, count, index));
+        let p = write(
+            d.path(),
+            &format!("v{k}.ply"),
+            &square_ply(format, big, coord, count, index),
+        );
         let m = read(&p).unwrap_or_else(|e| panic!("{format} {coord} {count} {index}: {e}"));
-        assert_eq!(m.positions, vec![0., 0., 0., 1., 0., 0., 1., 1., 0., 0., 1., 0.], "variant {k}");
+        assert_eq!(
+            m.positions,
+            vec![0., 0., 0., 1., 0., 0., 1., 1., 0., 0., 1., 0.],
+            "variant {k}"
+        );
         assert_eq!(m.faces, vec![[0, 1, 2], [0, 2, 3]], "variant {k}");
     }
 }
@@ -263,7 +379,13 @@ fn writers_round_trip() {
     assert_eq!(m.positions, f32ed, "glb stores f32");
     assert_eq!(m.faces, faces);
     // Naming a mesh that does not exist lists the meshes there are.
-    let named = read_polygon_mesh(&p, &LoadOptions { gltf_mesh: Some("torso".into()), ..Default::default() });
+    let named = read_polygon_mesh(
+        &p,
+        &LoadOptions {
+            gltf_mesh: Some("torso".into()),
+            ..Default::default()
+        },
+    );
     assert!(matches!(named, Err(MeshError::Gltf { .. })));
     // Nothing but the three files (no temporaries) is left.
     assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 3);
@@ -290,7 +412,14 @@ fn gltf_json_with_external_buffer_reads() {
     let p = write(d.path(), "tri.gltf", json.as_bytes());
     // The first mesh has points, not triangles: refused with a reason.
     assert!(matches!(read(&p), Err(MeshError::Gltf { .. })));
-    let m = read_mesh(&p, &LoadOptions { gltf_mesh: Some("tri".into()), ..Default::default() }).unwrap();
+    let m = read_mesh(
+        &p,
+        &LoadOptions {
+            gltf_mesh: Some("tri".into()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_eq!(m.faces, vec![[0, 1, 2]]);
     assert_eq!(m.positions[3], 1.0);
 }
@@ -306,7 +435,11 @@ fn atomic_write_leaves_old_file_on_failure() {
     });
     assert!(matches!(r, Err(MeshError::Io { .. })));
     assert_eq!(std::fs::read_to_string(&p).unwrap(), SQUARE_OBJ);
-    assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1, "no temporary left behind");
+    assert_eq!(
+        std::fs::read_dir(d.path()).unwrap().count(),
+        1,
+        "no temporary left behind"
+    );
     let bad = write_mesh(&d.path().join("no/such/dir/x.ply"), &[0.0; 9], &[[0, 1, 2]]);
     assert!(matches!(bad, Err(MeshError::Io { .. })));
     let bad = write_mesh(&d.path().join("x.ply"), &[0.0; 6], &[[0, 1, 2]]);
@@ -320,23 +453,49 @@ fn sets_check_correspondence() {
     let b = write(d.path(), "b.obj", b"v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n");
     assert!(matches!(
         set(&[a.clone(), b.clone()]),
-        Err(MeshError::VertexCountMismatch { expected: 4, found: 3, .. })
+        Err(MeshError::VertexCountMismatch {
+            expected: 4,
+            found: 3,
+            ..
+        })
     ));
-    let c = write(d.path(), "c.obj", b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\nf 1 2 4\n");
+    let c = write(
+        d.path(),
+        "c.obj",
+        b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\nf 1 2 4\n",
+    );
     assert!(matches!(
         set(&[a.clone(), c]),
-        Err(MeshError::FaceCountMismatch { expected: 2, found: 3, .. })
+        Err(MeshError::FaceCountMismatch {
+            expected: 2,
+            found: 3,
+            ..
+        })
     ));
-    let e = write(d.path(), "e.obj", b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 3 4 1\n");
+    let e = write(
+        d.path(),
+        "e.obj",
+        b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 3 4 1\n",
+    );
     match set(&[a.clone(), e.clone()]) {
-        Err(MeshError::FaceMismatch { face, expected, found, path, first }) => {
+        Err(MeshError::FaceMismatch {
+            face,
+            expected,
+            found,
+            path,
+            first,
+        }) => {
             assert_eq!((face, expected, found), (1, vec![0, 2, 3], vec![2, 3, 0]));
             assert_eq!((path, first), (e, a.clone()));
         }
         other => panic!("{other:?}"),
     }
     // Zero area in any shape of a set (all are reference shapes).
-    let z = write(d.path(), "z.obj", b"v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n");
+    let z = write(
+        d.path(),
+        "z.obj",
+        b"v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n",
+    );
     match set(&[a.clone(), z.clone()]) {
         Err(MeshError::ZeroAreaFace { face: 0, path, .. }) => assert_eq!(path, z),
         other => panic!("{other:?}"),
@@ -353,12 +512,26 @@ fn folders_load_in_natural_order_and_polygons_are_fan_triangulated() {
     }
     write(d.path(), "notes.txt", b"not a mesh");
     let s = set(&[d.path().to_path_buf()]).unwrap();
-    let names: Vec<String> = s.paths.iter().map(|p| p.file_name().unwrap().to_string_lossy().into()).collect();
+    let names: Vec<String> = s
+        .paths
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into())
+        .collect();
     assert_eq!(names, ["1.obj", "2.obj", "10.obj"]);
     assert_eq!(s.faces, vec![[0, 1, 2], [0, 2, 3], [1, 4, 2]]);
-    assert!(matches!(s.warnings[..], [LoadWarning::Triangulated { polygons: 1, triangles: 3, .. }]));
+    assert!(matches!(
+        s.warnings[..],
+        [LoadWarning::Triangulated {
+            polygons: 1,
+            triangles: 3,
+            ..
+        }]
+    ));
     // 1.obj was written third (z = 0.2).
     assert_eq!(s.shapes[0][5], 0.2);
     let empty = tempfile::tempdir().unwrap();
-    assert!(matches!(set(&[empty.path().to_path_buf()]), Err(MeshError::EmptySet { .. })));
+    assert!(matches!(
+        set(&[empty.path().to_path_buf()]),
+        Err(MeshError::EmptySet { .. })
+    ));
 }

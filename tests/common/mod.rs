@@ -12,7 +12,10 @@ pub fn data_dir(test: &str) -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
-        eprintln!("SKIPPED {test}: needs the data folder {} (or SHELLPCA_DATA)", dir.display());
+        eprintln!(
+            "SKIPPED {test}: needs the data folder {} (or SHELLPCA_DATA)",
+            dir.display()
+        );
         None
     }
 }

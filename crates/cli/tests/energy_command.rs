@@ -24,12 +24,29 @@ fn energy_json_has_the_documented_keys() {
     let d = tempfile::tempdir().unwrap();
     let (a, b) = write_pair(d.path());
     let out = shellpca()
-        .args(["energy", a.to_str().unwrap(), b.to_str().unwrap(), "--json", "--bending-weight", "0.01"])
+        .args([
+            "energy",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "--json",
+            "--bending-weight",
+            "0.01",
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["membrane", "bending", "total", "grad_deformed_norm", "grad_reference_norm"] {
+    for key in [
+        "membrane",
+        "bending",
+        "total",
+        "grad_deformed_norm",
+        "grad_reference_norm",
+    ] {
         assert!(v[key].as_f64().unwrap() > 0.0, "{key}: {v}");
     }
     let total = v["membrane"].as_f64().unwrap() + 0.01 * v["bending"].as_f64().unwrap();
@@ -37,9 +54,15 @@ fn energy_json_has_the_documented_keys() {
     assert_eq!(v["bending_weight"].as_f64().unwrap(), 0.01);
 
     // Text output shows the default bending weight rule.
-    let out = shellpca().args(["energy", a.to_str().unwrap(), b.to_str().unwrap()]).output().unwrap();
+    let out = shellpca()
+        .args(["energy", a.to_str().unwrap(), b.to_str().unwrap()])
+        .output()
+        .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("membrane") && text.contains("default: 1e-3 x bbox diagonal^2"), "{text}");
+    assert!(
+        text.contains("membrane") && text.contains("default: 1e-3 x bbox diagonal^2"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -48,7 +71,10 @@ fn energy_of_mismatched_meshes_fails_naming_the_file() {
     let (a, _) = write_pair(d.path());
     let c = d.path().join("c.obj");
     std::fs::write(&c, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    let out = shellpca().args(["energy", a.to_str().unwrap(), c.to_str().unwrap()]).output().unwrap();
+    let out = shellpca()
+        .args(["energy", a.to_str().unwrap(), c.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("c.obj") && err.contains("vertices"), "{err}");

@@ -7,15 +7,29 @@
 /// Chunk size for fixed-boundary partial sums.
 const SUM_CHUNK: usize = 1024;
 
+/// Smallest number of elements one parallel task takes (keeps the
+/// scheduling overhead small against per-element work of ~100 ns).
+const MIN_TASK: usize = 256;
+
 /// `[f(0), f(1), ..., f(n-1)]`, evaluated in parallel, in order.
 pub(crate) fn map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+    map_grained(n, MIN_TASK, f)
+}
+
+/// As [`map`], with at least `min_len` items per task.
+fn map_grained<T: Send>(n: usize, min_len: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
     #[cfg(not(target_arch = "wasm32"))]
     {
         use rayon::prelude::*;
-        (0..n).into_par_iter().with_min_len(256).map(f).collect()
+        (0..n)
+            .into_par_iter()
+            .with_min_len(min_len)
+            .map(f)
+            .collect()
     }
     #[cfg(target_arch = "wasm32")]
     {
+        let _ = min_len;
         (0..n).map(f).collect()
     }
 }
@@ -24,7 +38,7 @@ pub(crate) fn map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Ve
 /// order: deterministic regardless of scheduling.
 pub(crate) fn sum(n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
     let chunks = n.div_ceil(SUM_CHUNK);
-    map(chunks, |c| {
+    map_grained(chunks, 1, |c| {
         let end = ((c + 1) * SUM_CHUNK).min(n);
         (c * SUM_CHUNK..end).map(&f).sum::<f64>()
     })

@@ -96,6 +96,41 @@ fn angle_xy(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, f64) 
     (x, -l * det)
 }
 
+/// The angle of `(x, y)` to within `π/4`: the centre of its quadrant, with
+/// the quadrant taken from the sign bits as `atan2` does (so `−0.0` counts
+/// as negative).
+#[inline]
+fn quadrant_centre(x: f64, y: f64) -> f64 {
+    use std::f64::consts::FRAC_PI_4;
+    match (x.is_sign_negative(), y.is_sign_negative()) {
+        (false, false) => FRAC_PI_4,
+        (true, false) => 3.0 * FRAC_PI_4,
+        (true, true) => -3.0 * FRAC_PI_4,
+        (false, true) => -FRAC_PI_4,
+    }
+}
+
+/// `atan2(y1, x1) − atan2(y2, x2)` (a value in `(−2π, 2π)`, not reduced
+/// modulo 2π) with one `atan2`: the difference modulo 2π is the angle of
+/// `(x1 x2 + y1 y2, y1 x2 − x1 y2)`, and the multiple of 2π is the one that
+/// brings it nearest the difference of the quadrant centres (which is within
+/// `π/2` of the true difference, while other candidates are `3π/2` away).
+#[inline]
+pub(crate) fn angle_difference((x1, y1): (f64, f64), (x2, y2): (f64, f64)) -> f64 {
+    use std::f64::consts::TAU;
+    let d = (y1 * x2 - x1 * y2).atan2(x1 * x2 + y1 * y2);
+    let estimate = quadrant_centre(x1, y1) - quadrant_centre(x2, y2);
+    // The multiple is −1, 0 or 1 (comparisons: `f64::round` is a libm call).
+    let r = (estimate - d) / TAU;
+    if r > 0.5 {
+        d + TAU
+    } else if r < -0.5 {
+        d - TAU
+    } else {
+        d
+    }
+}
+
 /// The signed dihedral angle `θ ∈ (−π, π]` of the hinge `[x0, x1, x2, x3]`.
 #[inline]
 pub fn hinge_dihedral_angle(x: &[Vector3<f64>; 4]) -> f64 {
@@ -268,12 +303,52 @@ fn weight_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64,
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BendingKernel;
 
+#[cfg(test)]
+mod tests {
+    use super::angle_difference;
+
+    #[test]
+    fn one_atan2_difference_equals_the_difference_of_two() {
+        let mut angles: Vec<f64> = (0..200).map(|k| -3.14159 + k as f64 * 0.0314159).collect();
+        angles.extend([
+            std::f64::consts::PI,
+            -std::f64::consts::PI + 1e-15,
+            0.0,
+            1e-300,
+        ]);
+        let points: Vec<(f64, f64)> = angles
+            .iter()
+            .flat_map(|&a| [(a.cos(), a.sin()), (3.7 * a.cos(), 3.7 * a.sin())])
+            .chain([
+                (-1.0, 0.0),
+                (-1.0, -0.0),
+                (1.0, -0.0),
+                (0.0, 1.0),
+                (-0.0, -1.0),
+            ])
+            .collect();
+        for &p in &points {
+            for &q in &points {
+                let exact = p.1.atan2(p.0) - q.1.atan2(q.0);
+                let fast = angle_difference(p, q);
+                assert!(
+                    (exact - fast).abs() < 1e-12,
+                    "{p:?} {q:?}: {exact} vs {fast}"
+                );
+            }
+        }
+    }
+}
+
 impl BendingKernel {
     /// `(θ̄ − θ)² w̄`.
     #[inline]
     pub fn energy(&self, reference: &[Vector3<f64>; 4], deformed: &[Vector3<f64>; 4]) -> f64 {
         let (e, a, b) = hinge_vectors(reference);
-        let delta = hinge_dihedral_angle(reference) - hinge_dihedral_angle(deformed);
+        let (xr, yr) = angle_xy(&e, &a, &b);
+        let (ed, ad, bd) = hinge_vectors(deformed);
+        let (xd, yd) = angle_xy(&ed, &ad, &bd);
+        let delta = angle_difference((xr, yr), (xd, yd));
         delta * delta * weight(&e, &a, &b)
     }
 

@@ -182,7 +182,7 @@ impl Invariants {
             t,
             d,
             s: dbar.sqrt(),
-            log_ratio: d.ln() - dbar.ln(),
+            log_ratio: (d / dbar).ln(),
         }
     }
 }
