@@ -20,6 +20,19 @@ struct Cli {
 enum Command {
     /// Shell energy W[A, B] of deforming A (reference) into B, with gradient norms.
     Energy(EnergyArgs),
+    /// Runs on the embedded demo data set (bent tubes): writes the shapes and
+    /// a report of their shell energies into the output folder.
+    Demo(DemoArgs),
+}
+
+#[derive(Debug, Args)]
+struct DemoArgs {
+    /// Output folder (created; existing files with the same names are replaced).
+    #[arg(short, long, default_value = "shellpca-demo")]
+    output: PathBuf,
+    /// Number of tubes.
+    #[arg(long, default_value_t = 8)]
+    shapes: usize,
 }
 
 /// Material parameters shared by the commands.
@@ -131,10 +144,68 @@ fn energy(args: &EnergyArgs) -> Result<()> {
     Ok(())
 }
 
+fn demo(args: &DemoArgs) -> Result<()> {
+    use shell_pca::io::write_mesh;
+    use std::time::Instant;
+    let start = Instant::now();
+    anyhow::ensure!(args.shapes >= 2, "--shapes must be at least 2");
+    let (shapes, faces, poses) = shell_pca::synthetic::demo_tubes(args.shapes);
+    let meshes = args.output.join("shapes");
+    std::fs::create_dir_all(&meshes)
+        .with_context(|| format!("cannot create {}", meshes.display()))?;
+    let topology = shell_energy::Topology::new(shapes[0].len() / 3, &faces)?;
+    let params = ShellParams::for_shape(&shapes[0]);
+    let energy = ShellEnergy::new(topology, params);
+    println!(
+        "demo: {} bent tubes, {} vertices, {} faces; mu = {}, lambda = {}, gamma = {:.4e} (1e-3 x bbox diagonal^2)",
+        shapes.len(),
+        shapes[0].len() / 3,
+        faces.len(),
+        params.mu,
+        params.lambda,
+        params.bending_weight
+    );
+    let mut rows = Vec::new();
+    let mut csv = String::from("shape,bend_angle_rad,bend_azimuth_rad,membrane,bending,total\n");
+    for (k, (x, pose)) in shapes.iter().zip(&poses).enumerate() {
+        let path = meshes.join(format!("tube_{k:02}.ply"));
+        write_mesh(&path, x, &faces)?;
+        let w = energy.energy(&shapes[0], x)?;
+        println!(
+            "  tube_{k:02}  bend {:5.2} rad towards {:5.2} rad   W[tube_00, tube_{k:02}] = {:.5e} (membrane {:.3e}, bending {:.3e})",
+            pose.angle, pose.azimuth, w.total, w.membrane, w.bending
+        );
+        csv.push_str(&format!(
+            "tube_{k:02},{},{},{},{},{}\n",
+            pose.angle, pose.azimuth, w.membrane, w.bending, w.total
+        ));
+        rows.push(w);
+    }
+    let csv_path = args.output.join("energies.csv");
+    shell_pca::io::write_atomically(&csv_path, |w| {
+        use std::io::Write;
+        w.write_all(csv.as_bytes())
+    })?;
+    println!(
+        "wrote {} meshes to {} and the energy table to {} in {:.2} s",
+        shapes.len(),
+        meshes.display(),
+        csv_path.display(),
+        start.elapsed().as_secs_f64()
+    );
+    println!(
+        "try: shellpca energy {} {}",
+        meshes.join("tube_00.ply").display(),
+        meshes.join("tube_01.ply").display()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Energy(a) => energy(a),
+        Command::Demo(a) => demo(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
