@@ -17,6 +17,7 @@
 //! ```
 
 pub mod io;
+pub mod newton;
 pub mod synthetic;
 
 pub use shell_energy;

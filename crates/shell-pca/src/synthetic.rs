@@ -171,7 +171,10 @@ pub fn bent_tube(
         faces.push([bottom, j, i]);
         faces.push([top, last + i, last + j]);
     }
-    let (d, dperp) = ((azimuth.cos(), azimuth.sin()), (-azimuth.sin(), azimuth.cos()));
+    let (d, dperp) = (
+        (azimuth.cos(), azimuth.sin()),
+        (-azimuth.sin(), azimuth.cos()),
+    );
     let z0 = 0.5 * length - joint_half_length;
     let w2 = 2.0 * joint_half_length;
     if angle != 0.0 {
@@ -242,7 +245,11 @@ pub fn demo_tubes(count: usize) -> (Vec<Vec<f64>>, Vec<[usize; 3]>, Vec<TubePose
     let mut poses = Vec::with_capacity(count);
     let mut faces = Vec::new();
     for k in 0..count {
-        let t = if count > 1 { k as f64 / (count - 1) as f64 } else { 0.0 };
+        let t = if count > 1 {
+            k as f64 / (count - 1) as f64
+        } else {
+            0.0
+        };
         let pose = TubePose {
             angle: 0.2 + 1.2 * ((k * 7) % count.max(1)) as f64 / count.max(1) as f64,
             azimuth: std::f64::consts::PI * t,

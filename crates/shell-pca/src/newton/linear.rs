@@ -1,0 +1,158 @@
+//! Sparse Cholesky with a diagonal shift and fixed DOFs, reusing one
+//! symbolic analysis for every numeric factorisation.
+
+use faer::linalg::cholesky::llt::factor::LltError as DenseLltError;
+use faer::prelude::Solve;
+use faer::sparse::linalg::LltError;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{MatMut, Side};
+use thiserror::Error;
+
+/// A factorisation that could not be carried out.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FactorizationError {
+    /// The (shifted) matrix is not positive definite: pivot `index` failed.
+    #[error("matrix is not positive definite (pivot {index})")]
+    NotPositiveDefinite {
+        /// The failing pivot (in the permuted order).
+        index: usize,
+    },
+    /// Out of memory or an internal error of the sparse solver.
+    #[error("sparse Cholesky failed: {message}")]
+    Solver {
+        /// What faer reported.
+        message: String,
+    },
+}
+
+/// `(H + τ I_free) d = r` with fixed DOFs removed, for matrices `H` of one
+/// pattern.
+///
+/// A fixed DOF `p` is removed by replacing its row and column by those of the
+/// identity (so `d_p = r_p`, and callers set `r_p = 0`); the pattern is not
+/// changed, so the symbolic analysis (AMD ordering, elimination tree,
+/// supernodes) is computed once in [`ShiftedCholesky::new`].
+pub struct ShiftedCholesky {
+    symbolic: SymbolicLlt<usize>,
+    work: SparseColMat<usize, f64>,
+    diagonal: Vec<usize>,
+    fixed: Vec<bool>,
+    factor: Option<Llt<usize, f64>>,
+}
+
+impl ShiftedCholesky {
+    /// Symbolic analysis of `pattern` (which must contain its diagonal).
+    pub fn new(
+        pattern: &SymbolicSparseColMat<usize>,
+        fixed: &[usize],
+    ) -> Result<Self, FactorizationError> {
+        let n = pattern.ncols();
+        let symbolic = SymbolicLlt::try_new(pattern.as_ref(), Side::Lower).map_err(|e| {
+            FactorizationError::Solver {
+                message: format!("{e:?}"),
+            }
+        })?;
+        let mut diagonal = Vec::with_capacity(n);
+        for c in 0..n {
+            let rows = &pattern.row_idx()[pattern.col_ptr()[c]..pattern.col_ptr()[c + 1]];
+            let k = rows
+                .binary_search(&c)
+                .map_err(|_| FactorizationError::Solver {
+                    message: format!("pattern has no diagonal entry in column {c}"),
+                })?;
+            diagonal.push(pattern.col_ptr()[c] + k);
+        }
+        let mut mask = vec![false; n];
+        for &p in fixed {
+            mask[p] = true;
+        }
+        Ok(Self {
+            symbolic,
+            work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),
+            diagonal,
+            fixed: mask,
+            factor: None,
+        })
+    }
+
+    /// Mean absolute diagonal entry of the free DOFs of `h` (the scale for
+    /// shifts).
+    pub fn diagonal_scale(&self, h: &SparseColMat<usize, f64>) -> f64 {
+        let (mut s, mut n) = (0.0, 0usize);
+        for (c, &k) in self.diagonal.iter().enumerate() {
+            if !self.fixed[c] {
+                s += h.val()[k].abs();
+                n += 1;
+            }
+        }
+        if n == 0 {
+            1.0
+        } else {
+            (s / n as f64).max(f64::MIN_POSITIVE)
+        }
+    }
+
+    /// Factorises `H + shift·I` (free DOFs; fixed ones replaced by identity).
+    pub fn factorize(
+        &mut self,
+        h: &SparseColMat<usize, f64>,
+        shift: f64,
+    ) -> Result<(), FactorizationError> {
+        self.factor = None;
+        let (sym, src) = h.parts();
+        let col_ptr = sym.col_ptr();
+        let row_idx = sym.row_idx();
+        let dst = self.work.val_mut();
+        dst.copy_from_slice(src);
+        for c in 0..col_ptr.len() - 1 {
+            let range = col_ptr[c]..col_ptr[c + 1];
+            if self.fixed[c] {
+                dst[range].fill(0.0);
+            } else {
+                for k in range {
+                    if self.fixed[row_idx[k]] {
+                        dst[k] = 0.0;
+                    }
+                }
+            }
+        }
+        for (c, &k) in self.diagonal.iter().enumerate() {
+            if self.fixed[c] {
+                dst[k] = 1.0;
+            } else {
+                dst[k] += shift;
+            }
+        }
+        match Llt::try_new_with_symbolic(self.symbolic.clone(), self.work.as_ref(), Side::Lower) {
+            Ok(f) => {
+                self.factor = Some(f);
+                Ok(())
+            }
+            Err(LltError::Numeric(DenseLltError::NonPositivePivot { index })) => {
+                Err(FactorizationError::NotPositiveDefinite { index })
+            }
+            Err(e) => Err(FactorizationError::Solver {
+                message: format!("{e:?}"),
+            }),
+        }
+    }
+
+    /// Solves in place with the last successful factorisation.
+    ///
+    /// # Panics
+    /// If no factorisation succeeded yet.
+    pub fn solve_in_place(&self, rhs: &mut [f64]) {
+        let f = self
+            .factor
+            .as_ref()
+            .expect("solve_in_place needs a successful factorize first");
+        let n = rhs.len();
+        f.solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, 1));
+    }
+
+    /// Whether DOF `p` is fixed.
+    pub fn is_fixed(&self, p: usize) -> bool {
+        self.fixed[p]
+    }
+}

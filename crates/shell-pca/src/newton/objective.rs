@@ -1,0 +1,25 @@
+//! The function a Newton solve minimises.
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+
+/// A twice differentiable function of `x ∈ R^dim` whose Hessian always has
+/// the same sparsity pattern.
+pub trait Objective {
+    /// Error of an evaluation (e.g. an invalid configuration).
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// Number of unknowns.
+    fn dim(&self) -> usize;
+
+    /// The fixed Hessian pattern (full storage, both triangles).
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize>;
+
+    /// `f(x)`; `+∞` (not an error) where `x` is outside the domain.
+    fn value(&self, x: &[f64]) -> Result<f64, Self::Error>;
+
+    /// `∇f(x)` into `out` (overwritten).
+    fn gradient(&self, x: &[f64], out: &mut [f64]) -> Result<(), Self::Error>;
+
+    /// `∇²f(x)` into `out`, which has [`Self::hessian_pattern`].
+    fn hessian(&self, x: &[f64], out: &mut SparseColMat<usize, f64>) -> Result<(), Self::Error>;
+}

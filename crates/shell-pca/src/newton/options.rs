@@ -1,0 +1,42 @@
+//! Settings of a Newton solve.
+
+/// Tolerances and constants of [`super::minimize`].
+///
+/// The solve stops when the full gradient norm is at most
+/// `max(relative_tolerance · |∇f(x₀)|, absolute_tolerance)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonOptions {
+    /// Stop when `|∇f| ≤ relative_tolerance · |∇f(x₀)|` …
+    pub relative_tolerance: f64,
+    /// … or when `|∇f| ≤ absolute_tolerance` (units of the gradient).
+    pub absolute_tolerance: f64,
+    /// Iteration limit.
+    pub max_iterations: usize,
+    /// Armijo constant `c₁` in `f(x + αd) ≤ f(x) + c₁ α ∇fᵀd`.
+    pub armijo: f64,
+    /// Backtracking factor for the step size (`0 < ρ < 1`).
+    pub backtracking: f64,
+    /// Smallest step size tried before the line search gives up.
+    pub min_step: f64,
+    /// First shift tried when the Hessian is not positive definite,
+    /// relative to the mean absolute diagonal entry.
+    pub initial_shift: f64,
+    /// Factor by which a failing shift grows (and a succeeding one shrinks
+    /// at the next iteration).
+    pub shift_factor: f64,
+}
+
+impl Default for NewtonOptions {
+    fn default() -> Self {
+        Self {
+            relative_tolerance: 1e-8,
+            absolute_tolerance: 1e-10,
+            max_iterations: 100,
+            armijo: 1e-4,
+            backtracking: 0.5,
+            min_step: 1e-10,
+            initial_shift: 1e-6,
+            shift_factor: 10.0,
+        }
+    }
+}

@@ -1,0 +1,67 @@
+//! What a Newton solve tells its caller.
+
+/// Why the solve stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Termination {
+    /// The gradient norm reached the tolerance.
+    Converged,
+    /// The iteration limit was reached first.
+    MaxIterations,
+    /// No step along the Newton direction decreased `f` (the gradient was
+    /// still above the tolerance).
+    LineSearchFailed,
+    /// No decrease was possible because `f` is flat to round-off at the
+    /// current point, whose gradient is within 1000× the tolerance.
+    Stagnated,
+}
+
+/// One iteration, as passed to the progress callback.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Iteration {
+    /// 1-based iteration number.
+    pub iteration: usize,
+    /// `f` after the step.
+    pub value: f64,
+    /// Full gradient norm after the step.
+    pub gradient_norm: f64,
+    /// Accepted step size `α`.
+    pub step_size: f64,
+    /// Shift `τ` used in `H + τI` (0 if the Hessian was positive definite).
+    pub shift: f64,
+    /// Backtracking steps of the line search.
+    pub line_search_steps: usize,
+}
+
+/// The result of [`super::minimize`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewtonReport {
+    /// Why it stopped.
+    pub termination: Termination,
+    /// Iterations performed.
+    pub iterations: usize,
+    /// `f` at the start.
+    pub initial_value: f64,
+    /// `f` at the returned point.
+    pub final_value: f64,
+    /// Full gradient norm at the start.
+    pub initial_gradient_norm: f64,
+    /// Full gradient norm (fixed DOFs included) at the returned point.
+    pub final_gradient_norm: f64,
+    /// The tolerance the gradient norm was compared with.
+    pub tolerance: f64,
+    /// Iterations that needed a shift.
+    pub shifted_iterations: usize,
+    /// The largest shift used.
+    pub max_shift: f64,
+    /// Numeric factorisations performed (including failed attempts).
+    pub factorizations: usize,
+    /// Per-iteration history.
+    pub history: Vec<Iteration>,
+}
+
+impl NewtonReport {
+    /// True when the solve reached the tolerance.
+    pub fn converged(&self) -> bool {
+        self.termination == Termination::Converged
+    }
+}

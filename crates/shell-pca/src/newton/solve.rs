@@ -1,0 +1,193 @@
+//! The Newton loop.
+
+use thiserror::Error;
+
+use super::linear::{FactorizationError, ShiftedCholesky};
+use super::objective::Objective;
+use super::options::NewtonOptions;
+use super::report::{Iteration, NewtonReport, Termination};
+
+/// Why a Newton solve could not run to a [`Termination`].
+#[derive(Debug, Error)]
+pub enum NewtonError<E: std::error::Error + 'static> {
+    /// The objective failed to evaluate.
+    #[error("objective: {0}")]
+    Objective(#[source] E),
+    /// The start point has a non-finite value.
+    #[error("the start point has objective value {0} (must be finite)")]
+    InfeasibleStart(f64),
+    /// `x` or a fixed DOF index does not fit the objective.
+    #[error("dimension mismatch: {0}")]
+    Dimension(String),
+    /// The sparse factorisation failed for a reason other than
+    /// indefiniteness, or no shift made the matrix positive definite.
+    #[error("factorisation: {0}")]
+    Factorization(#[source] FactorizationError),
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Minimises `objective` from `x` (updated in place), keeping the DOFs in
+/// `fixed` at their current values.
+///
+/// Each iteration: gradient `g` and Hessian `H` at `x`; the Newton direction
+/// `d = −(H + τI)⁻¹ g` on the free DOFs, with `τ = 0` when `H` is positive
+/// definite and otherwise the smallest tried shift (starting from
+/// `initial_shift · mean|diag H|`, or a tenth of the previous iteration's
+/// shift, growing by `shift_factor`) for which the Cholesky factorisation
+/// succeeds; then Armijo backtracking from `α = 1`, where a trial point with
+/// a NaN or `+∞` value counts as no decrease. Convergence is tested on the
+/// *full* gradient norm (fixed DOFs included), so an objective invariant
+/// under motions that the fixed DOFs gauge away converges to a true
+/// critical point.
+///
+/// `progress` is called after every accepted step.
+pub fn minimize<O: Objective>(
+    objective: &O,
+    x: &mut [f64],
+    fixed: &[usize],
+    options: &NewtonOptions,
+    mut progress: impl FnMut(&Iteration),
+) -> Result<NewtonReport, NewtonError<O::Error>> {
+    let n = objective.dim();
+    if x.len() != n {
+        return Err(NewtonError::Dimension(format!(
+            "x has {} entries, the objective {n}",
+            x.len()
+        )));
+    }
+    if let Some(&p) = fixed.iter().find(|&&p| p >= n) {
+        return Err(NewtonError::Dimension(format!("fixed DOF {p} >= {n}")));
+    }
+    let pattern = objective.hessian_pattern();
+    let mut chol = ShiftedCholesky::new(pattern, fixed).map_err(NewtonError::Factorization)?;
+    let mut hess =
+        faer::sparse::SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]);
+    let mut grad = vec![0.0; n];
+    let mut dir = vec![0.0; n];
+    let mut trial = vec![0.0; n];
+
+    let mut value = objective.value(x).map_err(NewtonError::Objective)?;
+    if !value.is_finite() {
+        return Err(NewtonError::InfeasibleStart(value));
+    }
+    objective
+        .gradient(x, &mut grad)
+        .map_err(NewtonError::Objective)?;
+    let g0 = norm(&grad);
+    let tolerance = (options.relative_tolerance * g0).max(options.absolute_tolerance);
+    let mut report = NewtonReport {
+        termination: Termination::MaxIterations,
+        iterations: 0,
+        initial_value: value,
+        final_value: value,
+        initial_gradient_norm: g0,
+        final_gradient_norm: g0,
+        tolerance,
+        shifted_iterations: 0,
+        max_shift: 0.0,
+        factorizations: 0,
+        history: Vec::new(),
+    };
+    if g0 <= tolerance {
+        report.termination = Termination::Converged;
+        return Ok(report);
+    }
+
+    let mut last_shift = 0.0f64;
+    let mut gnorm = g0;
+    for it in 1..=options.max_iterations {
+        objective
+            .hessian(x, &mut hess)
+            .map_err(NewtonError::Objective)?;
+        // Factorise H + τI with the smallest working shift.
+        let scale = chol.diagonal_scale(&hess);
+        // Start from a tenth of the last shift; below the initial shift, try
+        // plain Newton again.
+        let shrunk = last_shift / options.shift_factor;
+        let mut shift = if shrunk >= options.initial_shift * scale {
+            shrunk
+        } else {
+            0.0
+        };
+        let mut attempts = 0;
+        loop {
+            report.factorizations += 1;
+            attempts += 1;
+            match chol.factorize(&hess, shift) {
+                Ok(()) => break,
+                Err(FactorizationError::NotPositiveDefinite { .. }) if attempts < 80 => {
+                    shift = if shift == 0.0 {
+                        options.initial_shift * scale
+                    } else {
+                        shift * options.shift_factor
+                    };
+                }
+                Err(e) => return Err(NewtonError::Factorization(e)),
+            }
+        }
+        if shift > 0.0 {
+            report.shifted_iterations += 1;
+            report.max_shift = report.max_shift.max(shift);
+        }
+        last_shift = shift;
+
+        for p in 0..n {
+            dir[p] = if chol.is_fixed(p) { 0.0 } else { -grad[p] };
+        }
+        chol.solve_in_place(&mut dir);
+        let slope: f64 = grad.iter().zip(&dir).map(|(g, d)| g * d).sum();
+
+        // Armijo backtracking; NaN/+∞ never accepted.
+        let mut alpha = 1.0;
+        let mut steps = 0;
+        let accepted = loop {
+            for p in 0..n {
+                trial[p] = x[p] + alpha * dir[p];
+            }
+            let v = objective.value(&trial).map_err(NewtonError::Objective)?;
+            if v.is_finite() && v <= value + options.armijo * alpha * slope {
+                break Some(v);
+            }
+            alpha *= options.backtracking;
+            steps += 1;
+            if alpha < options.min_step || slope >= 0.0 {
+                break None;
+            }
+        };
+        let Some(new_value) = accepted else {
+            report.termination = if gnorm <= 1e3 * tolerance {
+                Termination::Stagnated
+            } else {
+                Termination::LineSearchFailed
+            };
+            break;
+        };
+        x.copy_from_slice(&trial);
+        value = new_value;
+        objective
+            .gradient(x, &mut grad)
+            .map_err(NewtonError::Objective)?;
+        gnorm = norm(&grad);
+        let info = Iteration {
+            iteration: it,
+            value,
+            gradient_norm: gnorm,
+            step_size: alpha,
+            shift,
+            line_search_steps: steps,
+        };
+        report.history.push(info);
+        report.iterations = it;
+        progress(&info);
+        if gnorm <= tolerance {
+            report.termination = Termination::Converged;
+            break;
+        }
+    }
+    report.final_value = value;
+    report.final_gradient_norm = gnorm;
+    Ok(report)
+}

@@ -1,0 +1,179 @@
+//! The Newton solver on small problems with known minimisers.
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+
+use super::*;
+
+/// Tridiagonal full-storage pattern of size `n`.
+fn tridiagonal(n: usize) -> SymbolicSparseColMat<usize> {
+    let mut col_ptr = vec![0];
+    let mut rows = Vec::new();
+    for c in 0..n {
+        for r in c.saturating_sub(1)..(c + 2).min(n) {
+            rows.push(r);
+        }
+        col_ptr.push(rows.len());
+    }
+    SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows)
+}
+
+fn set(h: &mut SparseColMat<usize, f64>, r: usize, c: usize, v: f64) {
+    let (col_ptr, rows) = (
+        h.symbolic().col_ptr().to_vec(),
+        h.symbolic().row_idx().to_vec(),
+    );
+    let k = col_ptr[c] + rows[col_ptr[c]..col_ptr[c + 1]].binary_search(&r).unwrap();
+    h.val_mut()[k] += v;
+}
+
+#[derive(Debug)]
+struct NoError;
+impl std::fmt::Display for NoError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("never")
+    }
+}
+impl std::error::Error for NoError {}
+
+/// The chained Rosenbrock function `Σ 100 (x_{i+1} − x_i²)² + (1 − x_i)²`:
+/// minimiser all ones for n ≤ 3.
+struct Rosenbrock(SymbolicSparseColMat<usize>);
+
+impl Objective for Rosenbrock {
+    type Error = NoError;
+    fn dim(&self) -> usize {
+        self.0.ncols()
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.0
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
+        Ok((0..x.len() - 1)
+            .map(|i| 100.0 * (x[i + 1] - x[i] * x[i]).powi(2) + (1.0 - x[i]).powi(2))
+            .sum())
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
+        g.fill(0.0);
+        for i in 0..x.len() - 1 {
+            let r = x[i + 1] - x[i] * x[i];
+            g[i] += -400.0 * r * x[i] - 2.0 * (1.0 - x[i]);
+            g[i + 1] += 200.0 * r;
+        }
+        Ok(())
+    }
+    fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
+        h.val_mut().fill(0.0);
+        for i in 0..x.len() - 1 {
+            set(h, i, i, 1200.0 * x[i] * x[i] - 400.0 * x[i + 1] + 2.0);
+            set(h, i, i + 1, -400.0 * x[i]);
+            set(h, i + 1, i, -400.0 * x[i]);
+            set(h, i + 1, i + 1, 200.0);
+        }
+        Ok(())
+    }
+}
+
+/// `Σ x_i − log x_i` (minimiser all ones), `+∞` for any `x_i ≤ 0`.
+struct Barrier(SymbolicSparseColMat<usize>);
+
+impl Objective for Barrier {
+    type Error = NoError;
+    fn dim(&self) -> usize {
+        self.0.ncols()
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.0
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
+        if x.iter().any(|&v| v <= 0.0) {
+            return Ok(f64::INFINITY);
+        }
+        Ok(x.iter().map(|v| v - v.ln()).sum())
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
+        for (g, v) in g.iter_mut().zip(x) {
+            *g = 1.0 - 1.0 / v;
+        }
+        Ok(())
+    }
+    fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
+        h.val_mut().fill(0.0);
+        for (i, v) in x.iter().enumerate() {
+            set(h, i, i, 1.0 / (v * v));
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn rosenbrock_from_an_indefinite_start() {
+    // n = 3: the only minimiser is all ones (from n = 4 on a second local
+    // minimum near x₀ = −1 exists). H₀₀ = 1200·0.25 − 400 + 2 < 0 at the start.
+    let f = Rosenbrock(tridiagonal(3));
+    let mut x = vec![-0.5, 1.0, 1.0];
+    let mut calls = 0;
+    let opts = NewtonOptions {
+        relative_tolerance: 1e-14,
+        absolute_tolerance: 1e-12,
+        ..Default::default()
+    };
+    let r = minimize(&f, &mut x, &[], &opts, |_| calls += 1).unwrap();
+    assert!(r.converged(), "{r:?}");
+    assert!(
+        r.shifted_iterations > 0,
+        "the start is indefinite: a shift must be used"
+    );
+    assert_eq!(calls, r.iterations);
+    for v in &x {
+        assert!((v - 1.0).abs() < 1e-8, "{x:?}");
+    }
+    assert!(r.final_gradient_norm <= r.tolerance);
+    // Shifts shrink again: the last iterations are plain Newton steps.
+    assert_eq!(r.history.last().unwrap().shift, 0.0);
+}
+
+#[test]
+fn infinite_trial_values_are_rejected() {
+    let f = Barrier(tridiagonal(3));
+    // Newton's first full step from x = 3 goes to x = 3 − 6 < 0 (value +∞).
+    let mut x = vec![3.0, 0.2, 5.0];
+    let r = minimize(&f, &mut x, &[], &NewtonOptions::default(), |_| {}).unwrap();
+    assert!(r.converged());
+    assert!(r.history[0].line_search_steps > 0);
+    for v in &x {
+        assert!((v - 1.0).abs() < 1e-8);
+    }
+}
+
+#[test]
+fn fixed_dofs_stay_put() {
+    let f = Barrier(tridiagonal(4));
+    let mut x = vec![2.0, 0.5, 3.0, 0.7];
+    let opts = NewtonOptions {
+        absolute_tolerance: 1e-9,
+        ..Default::default()
+    };
+    let r = minimize(&f, &mut x, &[2], &opts, |_| {}).unwrap();
+    // The full gradient cannot vanish (DOF 2 is held away from 1): the solve
+    // ends when no decrease is possible, with the free DOFs at 1.
+    assert_ne!(r.termination, Termination::Converged);
+    assert_eq!(x[2], 3.0);
+    for i in [0, 1, 3] {
+        assert!((x[i] - 1.0).abs() < 1e-8, "{x:?}");
+    }
+}
+
+#[test]
+fn infeasible_start_and_bad_dimensions_are_errors() {
+    let f = Barrier(tridiagonal(2));
+    let mut x = vec![-1.0, 1.0];
+    assert!(matches!(
+        minimize(&f, &mut x, &[], &NewtonOptions::default(), |_| {}),
+        Err(NewtonError::InfeasibleStart(_))
+    ));
+    let mut x = vec![1.0; 3];
+    assert!(matches!(
+        minimize(&f, &mut x, &[], &NewtonOptions::default(), |_| {}),
+        Err(NewtonError::Dimension(_))
+    ));
+}
