@@ -20,9 +20,47 @@ struct Cli {
 enum Command {
     /// Shell energy W[A, B] of deforming A (reference) into B, with gradient norms.
     Energy(EnergyArgs),
+    /// Elastic (Fréchet) mean of a set of shapes in correspondence.
+    Mean(MeanArgs),
     /// Runs on the embedded demo data set (bent tubes): writes the shapes and
     /// a report of their shell energies into the output folder.
     Demo(DemoArgs),
+}
+
+/// Start of the mean's Newton solve.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum InitArg {
+    /// The input with the smallest energy sum.
+    Medoid,
+    /// The Procrustes (Euclidean) mean of the aligned inputs.
+    Euclidean,
+}
+
+#[derive(Debug, Args)]
+struct MeanArgs {
+    /// A folder of meshes (natural order) or a list of mesh files.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output mesh (.ply, .obj or .glb), written atomically.
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    material: MaterialArgs,
+    /// Relative gradient tolerance: stop when |∇F| <= tol · |∇F(start)|.
+    #[arg(long, default_value_t = 1e-8)]
+    tolerance: f64,
+    /// Absolute gradient tolerance (length units).
+    #[arg(long, default_value_t = 1e-10)]
+    absolute_tolerance: f64,
+    /// Newton iteration limit.
+    #[arg(long, default_value_t = 300)]
+    max_iterations: usize,
+    /// Start of the solve.
+    #[arg(long, value_enum, default_value = "medoid")]
+    init: InitArg,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -144,6 +182,121 @@ fn energy(args: &EnergyArgs) -> Result<()> {
     Ok(())
 }
 
+/// Exit status when a solve ends without reaching its tolerance (its result
+/// is still written).
+const NOT_CONVERGED: u8 = 2;
+
+fn mean(args: &MeanArgs) -> Result<ExitCode> {
+    use shell_pca::mean::{MeanInit, MeanOptions, StartUsed, elastic_mean};
+    use shell_pca::newton::{HessianUsed, NewtonOptions};
+    use std::time::Instant;
+    let start = Instant::now();
+    let set = load_mesh_set(&args.inputs, &LoadOptions::default())?;
+    for w in &set.warnings {
+        eprintln!("warning: {w}");
+    }
+    let shapes = set.shape_slices();
+    let params = args.material.params(shapes[0]);
+    eprintln!(
+        "mean of {} shapes, {} vertices, {} faces; mu = {}, lambda = {}, gamma = {:.4e}{}",
+        shapes.len(),
+        set.vertex_count(),
+        set.faces.len(),
+        params.mu,
+        params.lambda,
+        params.bending_weight,
+        if args.material.bending_weight.is_none() {
+            " (default: 1e-3 x bbox diagonal^2 of the first shape)"
+        } else {
+            ""
+        }
+    );
+    let energy = ShellEnergy::new(set.topology.clone(), params);
+    let options = MeanOptions {
+        newton: NewtonOptions {
+            relative_tolerance: args.tolerance,
+            absolute_tolerance: args.absolute_tolerance,
+            max_iterations: args.max_iterations,
+            ..NewtonOptions::default()
+        },
+        init: match args.init {
+            InitArg::Medoid => MeanInit::Medoid,
+            InitArg::Euclidean => MeanInit::EuclideanAverage,
+        },
+        weights: None,
+    };
+    let m = elastic_mean(&energy, &shapes, &options, |it| {
+        eprintln!(
+            "iter {:4}  F = {:.10e}  |grad F| = {:.3e}  step = {:.3e}  shift = {:.1e}{}",
+            it.iteration,
+            it.value,
+            it.gradient_norm,
+            it.step_size,
+            it.shift,
+            if it.hessian == HessianUsed::Projected {
+                "  (projected Hessian)"
+            } else {
+                ""
+            }
+        );
+    })?;
+    shell_pca::io::write_mesh(&args.output, &m.positions, &set.faces)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let r = &m.report;
+    let start_text = match m.start {
+        StartUsed::Medoid { index, .. } => format!("medoid {}", set.paths[index].display()),
+        StartUsed::EuclideanAverage => "Euclidean average".into(),
+        StartUsed::Shape(k) => format!("shape {k}"),
+        StartUsed::Given => "given".into(),
+    };
+    if args.json {
+        let v = serde_json::json!({
+            "output": args.output,
+            "shapes": shapes.len(),
+            "vertices": set.vertex_count(),
+            "iterations": r.iterations,
+            "termination": format!("{:?}", r.termination),
+            "converged": r.converged(),
+            "seconds": seconds,
+            "energy_sum": m.energy_sum,
+            "initial_energy_sum": r.initial_value,
+            "initial_gradient_norm": r.initial_gradient_norm,
+            "final_gradient_norm": r.final_gradient_norm,
+            "tolerance": r.tolerance,
+            "projected_iterations": r.projected_iterations,
+            "shifted_iterations": r.shifted_iterations,
+            "start": start_text,
+            "mu": params.mu,
+            "lambda": params.lambda,
+            "bending_weight": params.bending_weight,
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "{:?} after {} iterations ({} projected, {} shifted) in {:.2} s",
+            r.termination, r.iterations, r.projected_iterations, r.shifted_iterations, seconds
+        );
+        println!(
+            "energy sum {:.10e} (start {:.10e}, {start_text})",
+            m.energy_sum, r.initial_value
+        );
+        println!(
+            "|grad F| {:.3e} (start {:.3e}, tolerance {:.3e})",
+            r.final_gradient_norm, r.initial_gradient_norm, r.tolerance
+        );
+        println!("wrote {}", args.output.display());
+    }
+    if r.converged() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!(
+            "warning: the mean did not reach the tolerance ({:?}); the last iterate was written",
+            r.termination
+        );
+        Ok(ExitCode::from(NOT_CONVERGED))
+    }
+}
+
 fn demo(args: &DemoArgs) -> Result<()> {
     use shell_pca::io::write_mesh;
     use std::time::Instant;
@@ -204,11 +357,12 @@ fn demo(args: &DemoArgs) -> Result<()> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Energy(a) => energy(a),
-        Command::Demo(a) => demo(a),
+        Command::Energy(a) => energy(a).map(|()| ExitCode::SUCCESS),
+        Command::Mean(a) => mean(a),
+        Command::Demo(a) => demo(a).map(|()| ExitCode::SUCCESS),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

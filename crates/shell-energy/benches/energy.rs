@@ -56,7 +56,7 @@ fn bench(c: &mut Criterion) {
             // (a few microseconds, small against the timed work).
             let run = |f: &mut (dyn FnMut() + Send)| pool.install(f);
             g.bench_function("energy", |bn| {
-                bn.iter(|| run(&mut || drop(energy.energy(x0, x1).unwrap())))
+                bn.iter(|| run(&mut || _ = std::hint::black_box(energy.energy(x0, x1).unwrap())))
             });
             g.bench_function("gradient_deformed", |bn| {
                 bn.iter(|| run(&mut || energy.gradient_deformed(x0, x1, &mut grad).unwrap()))

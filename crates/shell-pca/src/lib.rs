@@ -16,7 +16,9 @@
 //! # Ok::<(), shell_pca::io::MeshError>(())
 //! ```
 
+pub mod align;
 pub mod io;
+pub mod mean;
 pub mod newton;
 pub mod synthetic;
 

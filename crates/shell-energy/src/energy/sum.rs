@@ -14,6 +14,14 @@ use super::{EnergyParts, ShellEnergy};
 use crate::error::EnergyError;
 use crate::geometry::gather;
 use crate::kernels::FaceMetric;
+use crate::kernels::psd::project_psd_9;
+
+/// Whether element Hessians are used as they are or projected to PSD.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Projection {
+    Exact,
+    PerElementPsd,
+}
 
 impl ShellEnergy {
     fn check_sum(
@@ -83,6 +91,41 @@ impl ShellEnergy {
         deformed: &[f64],
         out: &mut SparseColMat<usize, f64>,
     ) -> Result<(), EnergyError> {
+        self.hessian_sum(references, weights, deformed, Projection::Exact, out)
+    }
+
+    /// A positive semi-definite stand-in for [`Self::hessian_deformed_sum`],
+    /// for projected-Newton steps where the exact Hessian is indefinite:
+    /// each face's summed membrane block is projected onto the PSD cone
+    /// (eigenvalues clamped at 0), and each hinge's bending block keeps only
+    /// its Gauss–Newton part `2 Σ_i w_i w̄_i ∇θ∇θᵀ` (the curvature term
+    /// `−2 Σ_i w_i (θ̄_i − θ) w̄_i ∇²θ` is what turns indefinite, and its
+    /// projection is very stiff on small triangles, which stalls the
+    /// iteration: measured on `goast-cactus`).
+    pub fn hessian_deformed_sum_projected(
+        &self,
+        references: &[&[f64]],
+        weights: Option<&[f64]>,
+        deformed: &[f64],
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<(), EnergyError> {
+        self.hessian_sum(
+            references,
+            weights,
+            deformed,
+            Projection::PerElementPsd,
+            out,
+        )
+    }
+
+    fn hessian_sum(
+        &self,
+        references: &[&[f64]],
+        weights: Option<&[f64]>,
+        deformed: &[f64],
+        projection: Projection,
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<(), EnergyError> {
         let w = self.check_sum(references, weights, deformed)?;
         self.check_deformed(deformed)?;
         self.pattern.check(out)?;
@@ -102,11 +145,15 @@ impl ShellEnergy {
                 g += gi * *wi;
                 h += hi * *wi;
             }
-            mem.hessian_deformed_from_metric_derivatives(&m, &g, &h)
+            let local = mem.hessian_deformed_from_metric_derivatives(&m, &g, &h);
+            match projection {
+                Projection::Exact => local,
+                Projection::PerElementPsd => project_psd_9(&local),
+            }
         });
         self.assemble_hinges(values, self.params.bending_weight, |k| {
             let v = &t.hinges()[k].vertices;
-            bend.hessian_deformed_from_coefficients(&gather(deformed, v), |theta| {
+            let coefficients = |theta: f64| {
                 let (mut sum_w, mut sum_dw) = (0.0, 0.0);
                 for (r, wi) in references.iter().zip(&w) {
                     let (theta_bar, wbar) = bend.reference_angle_and_weight(&gather(r, v));
@@ -114,7 +161,18 @@ impl ShellEnergy {
                     sum_dw += wi * (theta_bar - theta) * wbar;
                 }
                 (sum_w, sum_dw)
-            })
+            };
+            match projection {
+                Projection::Exact => {
+                    bend.hessian_deformed_from_coefficients(&gather(deformed, v), coefficients)
+                }
+                // Gauss–Newton: keep 2 Σw̄ ∇θ∇θᵀ (PSD), drop the curvature
+                // term −2 Σ(θ̄ − θ)w̄ ∇²θ, which is what turns indefinite.
+                Projection::PerElementPsd => bend
+                    .hessian_deformed_from_coefficients(&gather(deformed, v), |theta| {
+                        (coefficients(theta).0, 0.0)
+                    }),
+            }
         });
         Ok(())
     }

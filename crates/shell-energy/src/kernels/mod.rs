@@ -6,6 +6,7 @@
 pub mod bending;
 pub(crate) mod local;
 pub mod membrane;
+pub mod psd;
 
 pub use bending::{BendingKernel, hinge_dihedral_angle};
 pub use membrane::{ElementDerivatives, FaceMetric, MembraneKernel};

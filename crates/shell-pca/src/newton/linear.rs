@@ -26,7 +26,7 @@ pub enum FactorizationError {
     },
 }
 
-/// `(H + τ I_free) d = r` with fixed DOFs removed, for matrices `H` of one
+/// `(H + τ D) d = r` with fixed DOFs removed, for matrices `H` of one
 /// pattern.
 ///
 /// A fixed DOF `p` is removed by replacing its row and column by those of the
@@ -76,8 +76,7 @@ impl ShiftedCholesky {
         })
     }
 
-    /// Mean absolute diagonal entry of the free DOFs of `h` (the scale for
-    /// shifts).
+    /// Mean absolute diagonal entry of the free DOFs of `h`.
     pub fn diagonal_scale(&self, h: &SparseColMat<usize, f64>) -> f64 {
         let (mut s, mut n) = (0.0, 0usize);
         for (c, &k) in self.diagonal.iter().enumerate() {
@@ -93,13 +92,21 @@ impl ShiftedCholesky {
         }
     }
 
-    /// Factorises `H + shift·I` (free DOFs; fixed ones replaced by identity).
+    /// Factorises `H + τ D` on the free DOFs (fixed ones replaced by the
+    /// identity), `D = diag(|H_cc| + ε)` with `ε = 1e-8 · mean|H_cc|`.
+    ///
+    /// The shift is relative to each DOF's own stiffness (a shift `τ I` of
+    /// the Jacobi-scaled matrix `D^{-1/2} H D^{-1/2}`): meshes with a few very
+    /// small triangles have diagonal entries spread over many orders of
+    /// magnitude, and a uniform `τ I` large enough to fix the stiff ones
+    /// would freeze all the others.
     pub fn factorize(
         &mut self,
         h: &SparseColMat<usize, f64>,
         shift: f64,
     ) -> Result<(), FactorizationError> {
         self.factor = None;
+        let floor = 1e-8 * self.diagonal_scale(h);
         let (sym, src) = h.parts();
         let col_ptr = sym.col_ptr();
         let row_idx = sym.row_idx();
@@ -121,7 +128,7 @@ impl ShiftedCholesky {
             if self.fixed[c] {
                 dst[k] = 1.0;
             } else {
-                dst[k] += shift;
+                dst[k] += shift * (src[k].abs() + floor);
             }
         }
         match Llt::try_new_with_symbolic(self.symbolic.clone(), self.work.as_ref(), Side::Lower) {

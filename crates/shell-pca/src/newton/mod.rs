@@ -1,12 +1,13 @@
 //! A sparse Newton solver for `min_x f(x)` with a Hessian of fixed sparsity.
 //!
 //! - [`Objective`]: what to minimise (value, gradient, Hessian into a fixed
-//!   pattern).
+//!   pattern, optionally a convex stand-in for indefinite regions).
 //! - [`NewtonOptions`]: tolerances, iteration limit, line-search and shift
 //!   constants.
 //! - [`minimize`]: the loop — symbolic Cholesky analysis once per pattern
 //!   (AMD ordering), a numeric factorisation each iteration; an indefinite
-//!   Hessian is shifted `H + τI` (τ grown until the factorisation succeeds,
+//!   Hessian is replaced by the objective's projected (PSD) Hessian when it
+//!   has one, and otherwise shifted `H + τD` (`D` its absolute diagonal; τ grown until the factorisation succeeds,
 //!   shrunk again on later iterations); Armijo backtracking that rejects a
 //!   NaN or `+∞` trial value; DOFs listed as fixed stay where they are.
 //! - [`NewtonReport`]: iterations, final value and gradient norm, shifts, and
@@ -21,7 +22,7 @@ mod solve;
 pub use linear::{FactorizationError, ShiftedCholesky};
 pub use objective::Objective;
 pub use options::NewtonOptions;
-pub use report::{Iteration, NewtonReport, Termination};
+pub use report::{HessianUsed, Iteration, NewtonReport, Termination};
 pub use solve::{NewtonError, minimize};
 
 #[cfg(test)]

@@ -22,4 +22,16 @@ pub trait Objective {
 
     /// `∇²f(x)` into `out`, which has [`Self::hessian_pattern`].
     fn hessian(&self, x: &[f64], out: &mut SparseColMat<usize, f64>) -> Result<(), Self::Error>;
+
+    /// A positive semi-definite stand-in for `∇²f(x)` (e.g. the sum of
+    /// per-element Hessians projected onto the PSD cone), used instead of
+    /// ever larger shifts where `∇²f(x)` is indefinite. Returns `false`
+    /// (the default) if the objective has none.
+    fn convex_hessian(
+        &self,
+        _x: &[f64],
+        _out: &mut SparseColMat<usize, f64>,
+    ) -> Result<bool, Self::Error> {
+        Ok(false)
+    }
 }

@@ -18,8 +18,8 @@ pub struct NewtonOptions {
     pub backtracking: f64,
     /// Smallest step size tried before the line search gives up.
     pub min_step: f64,
-    /// First shift tried when the Hessian is not positive definite,
-    /// relative to the mean absolute diagonal entry.
+    /// First (relative) shift `τ` of `H + τD` tried when the Hessian is not
+    /// positive definite (`D` = absolute diagonal of `H`).
     pub initial_shift: f64,
     /// Factor by which a failing shift grows (and a succeeding one shrinks
     /// at the next iteration).
@@ -35,7 +35,7 @@ impl Default for NewtonOptions {
             armijo: 1e-4,
             backtracking: 0.5,
             min_step: 1e-10,
-            initial_shift: 1e-6,
+            initial_shift: 1e-4,
             shift_factor: 10.0,
         }
     }

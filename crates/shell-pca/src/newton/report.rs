@@ -15,6 +15,15 @@ pub enum Termination {
     Stagnated,
 }
 
+/// Which matrix an iteration's step was computed with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HessianUsed {
+    /// The exact Hessian (possibly shifted).
+    Exact,
+    /// The objective's positive semi-definite stand-in (projected Newton).
+    Projected,
+}
+
 /// One iteration, as passed to the progress callback.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Iteration {
@@ -26,8 +35,10 @@ pub struct Iteration {
     pub gradient_norm: f64,
     /// Accepted step size `α`.
     pub step_size: f64,
-    /// Shift `τ` used in `H + τI` (0 if the Hessian was positive definite).
+    /// Relative shift `τ` used in `H + τD` (0 if `H` was positive definite).
     pub shift: f64,
+    /// The matrix of the step.
+    pub hessian: HessianUsed,
     /// Backtracking steps of the line search.
     pub line_search_steps: usize,
 }
@@ -51,6 +62,8 @@ pub struct NewtonReport {
     pub tolerance: f64,
     /// Iterations that needed a shift.
     pub shifted_iterations: usize,
+    /// Iterations that used the projected (convex) Hessian.
+    pub projected_iterations: usize,
     /// The largest shift used.
     pub max_shift: f64,
     /// Numeric factorisations performed (including failed attempts).

@@ -5,7 +5,7 @@ use thiserror::Error;
 use super::linear::{FactorizationError, ShiftedCholesky};
 use super::objective::Objective;
 use super::options::NewtonOptions;
-use super::report::{Iteration, NewtonReport, Termination};
+use super::report::{HessianUsed, Iteration, NewtonReport, Termination};
 
 /// Why a Newton solve could not run to a [`Termination`].
 #[derive(Debug, Error)]
@@ -33,11 +33,13 @@ fn norm(v: &[f64]) -> f64 {
 /// `fixed` at their current values.
 ///
 /// Each iteration: gradient `g` and Hessian `H` at `x`; the Newton direction
-/// `d = −(H + τI)⁻¹ g` on the free DOFs, with `τ = 0` when `H` is positive
-/// definite and otherwise the smallest tried shift (starting from
-/// `initial_shift · mean|diag H|`, or a tenth of the previous iteration's
-/// shift, growing by `shift_factor`) for which the Cholesky factorisation
-/// succeeds; then Armijo backtracking from `α = 1`, where a trial point with
+/// `d = −H⁻¹ g` on the free DOFs when the Cholesky factorisation of `H`
+/// succeeds. Where `H` is indefinite, `H` is replaced by the objective's
+/// [`Objective::convex_hessian`] if it has one (projected Newton), and
+/// otherwise shifted to `H + τD` (`D` the absolute diagonal, see
+/// [`ShiftedCholesky::factorize`]) with the smallest tried `τ` (from
+/// `initial_shift` or a tenth of the previous iteration's shift, growing by
+/// `shift_factor`) for which the factorisation succeeds; then Armijo backtracking from `α = 1`, where a trial point with
 /// a NaN or `+∞` value counts as no decrease. Convergence is tested on the
 /// *full* gradient norm (fixed DOFs included), so an objective invariant
 /// under motions that the fixed DOFs gauge away converges to a true
@@ -87,6 +89,7 @@ pub fn minimize<O: Objective>(
         final_gradient_norm: g0,
         tolerance,
         shifted_iterations: 0,
+        projected_iterations: 0,
         max_shift: 0.0,
         factorizations: 0,
         history: Vec::new(),
@@ -102,37 +105,55 @@ pub fn minimize<O: Objective>(
         objective
             .hessian(x, &mut hess)
             .map_err(NewtonError::Objective)?;
-        // Factorise H + τI with the smallest working shift.
-        let scale = chol.diagonal_scale(&hess);
-        // Start from a tenth of the last shift; below the initial shift, try
-        // plain Newton again.
-        let shrunk = last_shift / options.shift_factor;
-        let mut shift = if shrunk >= options.initial_shift * scale {
-            shrunk
-        } else {
-            0.0
-        };
-        let mut attempts = 0;
-        loop {
-            report.factorizations += 1;
-            attempts += 1;
-            match chol.factorize(&hess, shift) {
-                Ok(()) => break,
-                Err(FactorizationError::NotPositiveDefinite { .. }) if attempts < 80 => {
-                    shift = if shift == 0.0 {
-                        options.initial_shift * scale
-                    } else {
-                        shift * options.shift_factor
-                    };
+        // Plain Newton when H is positive definite. Otherwise the objective's
+        // convex stand-in if it has one, else H itself, shifted by the
+        // smallest working τ in H + τD (from a tenth of the last shift, or
+        // `initial_shift`, growing by `shift_factor`).
+        report.factorizations += 1;
+        let mut hessian = HessianUsed::Exact;
+        let mut shift = 0.0;
+        if let Err(e) = chol.factorize(&hess, 0.0) {
+            if !matches!(e, FactorizationError::NotPositiveDefinite { .. }) {
+                return Err(NewtonError::Factorization(e));
+            }
+            if objective
+                .convex_hessian(x, &mut hess)
+                .map_err(NewtonError::Objective)?
+            {
+                hessian = HessianUsed::Projected;
+                report.projected_iterations += 1;
+            }
+            shift = if hessian == HessianUsed::Projected {
+                0.0
+            } else {
+                (last_shift / options.shift_factor).max(options.initial_shift)
+            };
+            let mut attempts = 0;
+            loop {
+                report.factorizations += 1;
+                attempts += 1;
+                match chol.factorize(&hess, shift) {
+                    Ok(()) => break,
+                    Err(FactorizationError::NotPositiveDefinite { .. }) if attempts < 80 => {
+                        shift = if shift == 0.0 {
+                            options.initial_shift
+                        } else {
+                            shift * options.shift_factor
+                        };
+                    }
+                    Err(e) => return Err(NewtonError::Factorization(e)),
                 }
-                Err(e) => return Err(NewtonError::Factorization(e)),
             }
         }
         if shift > 0.0 {
             report.shifted_iterations += 1;
             report.max_shift = report.max_shift.max(shift);
         }
-        last_shift = shift;
+        last_shift = if hessian == HessianUsed::Exact {
+            shift
+        } else {
+            0.0
+        };
 
         for p in 0..n {
             dir[p] = if chol.is_fixed(p) { 0.0 } else { -grad[p] };
@@ -177,6 +198,7 @@ pub fn minimize<O: Objective>(
             gradient_norm: gnorm,
             step_size: alpha,
             shift,
+            hessian,
             line_search_steps: steps,
         };
         report.history.push(info);

@@ -1,0 +1,64 @@
+//! Times the elastic mean on real sets (issue 3 targets): the 19 cactus
+//! poses (γ = 1e-3/3, μ = λ = 1, as the GOAST reference run), the first 5
+//! and all 10 FAUST registrations, and the first 10 horse-gallop frames
+//! (default γ rule), from the medoid and from the Euclidean average.
+//!
+//! `cargo run --release -p shell-pca --example mean_timing [--all-starts]`
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use shell_energy::{ShellEnergy, ShellParams};
+use shell_pca::io::{LoadOptions, load_mesh_set, resolve_inputs};
+use shell_pca::mean::{MeanInit, MeanOptions, elastic_mean};
+
+fn main() {
+    let root = std::env::var_os("SHELLPCA_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("../shared/data"));
+    let all_starts = std::env::args().any(|a| a == "--all-starts");
+    let sets: [(&str, &str, usize, Option<f64>); 4] = [
+        ("cactus (19)", "goast-cactus", 19, Some(1e-3 / 3.0)),
+        ("faust (5)", "faust-registrations-subset", 5, None),
+        ("faust (10)", "faust-registrations-subset", 10, None),
+        ("horse (10)", "sumner-horse-gallop", 10, None),
+    ];
+    for (name, dir, count, gamma) in sets {
+        let files = resolve_inputs(&[root.join(dir)]).expect("data");
+        let files: Vec<PathBuf> = files.into_iter().take(count).collect();
+        let set = load_mesh_set(&files, &LoadOptions::default()).expect("set");
+        let shapes = set.shape_slices();
+        let params = match gamma {
+            Some(g) => ShellParams::with_bending_weight(g),
+            None => ShellParams::for_shape(shapes[0]),
+        };
+        let energy = ShellEnergy::new(set.topology.clone(), params);
+        let starts = if all_starts {
+            vec![MeanInit::Medoid, MeanInit::EuclideanAverage]
+        } else {
+            vec![MeanInit::Medoid]
+        };
+        for init in starts {
+            let t = Instant::now();
+            let label = format!("{init:?}");
+            let opts = MeanOptions {
+                init,
+                ..Default::default()
+            };
+            match elastic_mean(&energy, &shapes, &opts, |_| {}) {
+                Ok(m) => println!(
+                    "{name:12} {label:16} γ={:.3e}: {:6.2} s, {:2} iterations ({} shifted), energy sum {:.7}, |∇F| {:.2e} -> {:.2e}, {:?}",
+                    params.bending_weight,
+                    t.elapsed().as_secs_f64(),
+                    m.report.iterations,
+                    m.report.shifted_iterations,
+                    m.energy_sum,
+                    m.report.initial_gradient_norm,
+                    m.report.final_gradient_norm,
+                    m.report.termination
+                ),
+                Err(e) => println!("{name:12} {label:16}: error {e}"),
+            }
+        }
+    }
+}

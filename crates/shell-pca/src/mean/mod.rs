@@ -1,0 +1,257 @@
+//! The elastic (Fréchet) mean `X̂ = argmin_X Σ_i w_i W[X_i, X]` (DESIGN §3).
+//!
+//! The inputs are the *reference* arguments of the energy. The minimisation
+//! is [`crate::newton::minimize`] on `F(X) = Σ_i w_i W[X_i, X]` with gradient
+//! and Hessian from [`shell_energy::ShellEnergy::gradient_deformed_sum`] and
+//! [`shell_energy::ShellEnergy::hessian_deformed_sum`], rigid motions removed
+//! by 3-2-1 pinning ([`frame`]).
+//!
+//! Start: by default the *medoid*, the input with the smallest energy sum
+//! `Σ_i w_i W[X_i, X_j]` — an actual shape, so no degenerate average on
+//! articulated data; [`MeanInit::EuclideanAverage`] (the Procrustes mean)
+//! and explicit starts are available.
+
+pub mod frame;
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use shell_energy::{EnergyError, ShellEnergy};
+use thiserror::Error;
+
+use crate::align::{align_to, rigid_alignment};
+use crate::newton::{Iteration, NewtonError, NewtonOptions, NewtonReport, Objective, minimize};
+use frame::PinnedFrame;
+
+/// Where the mean's Newton solve starts.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum MeanInit {
+    /// The input with the smallest weighted energy sum.
+    #[default]
+    Medoid,
+    /// The Procrustes (Euclidean) mean of the inputs aligned by Kabsch.
+    EuclideanAverage,
+    /// Input number `k`.
+    Shape(usize),
+    /// Given positions (e.g. a warm start from a previous mean).
+    Given(Vec<f64>),
+}
+
+/// Settings of [`elastic_mean`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MeanOptions {
+    /// Newton tolerances and constants.
+    pub newton: NewtonOptions,
+    /// The start.
+    pub init: MeanInit,
+    /// Weights `w_i` (default all 1).
+    pub weights: Option<Vec<f64>>,
+}
+
+/// The start that was actually used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StartUsed {
+    /// The medoid, input `index`, with its energy sum.
+    Medoid {
+        /// Which input.
+        index: usize,
+        /// `Σ_i w_i W[X_i, X_index]`.
+        energy_sum: f64,
+    },
+    /// The Procrustes mean.
+    EuclideanAverage,
+    /// An input chosen by the caller.
+    Shape(usize),
+    /// Positions given by the caller.
+    Given,
+}
+
+/// An elastic mean with the report of its solve.
+#[derive(Debug, Clone)]
+pub struct ElasticMean {
+    /// The mean shape (vertex-interleaved), in the pinned frame.
+    pub positions: Vec<f64>,
+    /// `Σ_i w_i W[X_i, X̂]`.
+    pub energy_sum: f64,
+    /// The Newton report (its gradient norms are of the full gradient).
+    pub report: NewtonReport,
+    /// The start.
+    pub start: StartUsed,
+    /// The pinned frame.
+    pub frame: PinnedFrame,
+}
+
+/// Why a mean could not be computed.
+#[derive(Debug, Error)]
+pub enum MeanError {
+    /// No input shapes.
+    #[error("the mean needs at least one shape")]
+    NoShapes,
+    /// A start index past the inputs, or a start of the wrong length.
+    #[error("invalid start: {0}")]
+    InvalidStart(String),
+    /// All vertices of the start are collinear: no 3-2-1 frame exists.
+    #[error("the start shape is degenerate (collinear vertices)")]
+    DegenerateStart,
+    /// An energy evaluation failed (e.g. a degenerate reference face).
+    #[error(transparent)]
+    Energy(#[from] EnergyError),
+    /// The Newton solve failed.
+    #[error("Newton solve: {0}")]
+    Newton(#[from] NewtonError<EnergyError>),
+}
+
+/// `F(X) = Σ_i w_i W[X_i, X]` as a Newton objective.
+pub struct MeanObjective<'a> {
+    energy: &'a ShellEnergy,
+    references: Vec<&'a [f64]>,
+    weights: Vec<f64>,
+}
+
+impl<'a> MeanObjective<'a> {
+    /// The objective for `references` with `weights` (all 1 if `None`).
+    pub fn new(energy: &'a ShellEnergy, references: &[&'a [f64]], weights: Option<&[f64]>) -> Self {
+        Self {
+            energy,
+            references: references.to_vec(),
+            weights: weights.map_or_else(|| vec![1.0; references.len()], <[f64]>::to_vec),
+        }
+    }
+}
+
+impl Objective for MeanObjective<'_> {
+    type Error = EnergyError;
+
+    fn dim(&self) -> usize {
+        self.energy.topology().dof_count()
+    }
+
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        self.energy.pattern().symbolic()
+    }
+
+    fn value(&self, x: &[f64]) -> Result<f64, EnergyError> {
+        Ok(self
+            .energy
+            .energy_sum(&self.references, Some(&self.weights), x)?
+            .total)
+    }
+
+    fn gradient(&self, x: &[f64], out: &mut [f64]) -> Result<(), EnergyError> {
+        self.energy
+            .gradient_deformed_sum(&self.references, Some(&self.weights), x, out)
+    }
+
+    fn hessian(&self, x: &[f64], out: &mut SparseColMat<usize, f64>) -> Result<(), EnergyError> {
+        self.energy
+            .hessian_deformed_sum(&self.references, Some(&self.weights), x, out)
+    }
+
+    fn convex_hessian(
+        &self,
+        x: &[f64],
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<bool, EnergyError> {
+        self.energy.hessian_deformed_sum_projected(
+            &self.references,
+            Some(&self.weights),
+            x,
+            out,
+        )?;
+        Ok(true)
+    }
+}
+
+/// The Procrustes mean: every shape aligned to the running average (three
+/// rounds, starting from the first shape), then averaged.
+pub fn euclidean_average(shapes: &[&[f64]]) -> Vec<f64> {
+    let mut mean = shapes[0].to_vec();
+    for _ in 0..3 {
+        let mut acc = vec![0.0; mean.len()];
+        for s in shapes {
+            for (a, v) in acc.iter_mut().zip(align_to(s, &mean)) {
+                *a += v;
+            }
+        }
+        mean = acc.into_iter().map(|v| v / shapes.len() as f64).collect();
+    }
+    mean
+}
+
+/// The index and energy sum of the medoid `argmin_j Σ_i w_i W[X_i, X_j]`.
+pub fn medoid(
+    energy: &ShellEnergy,
+    shapes: &[&[f64]],
+    weights: Option<&[f64]>,
+) -> Result<(usize, f64), EnergyError> {
+    let mut best = (0, f64::INFINITY);
+    for (j, x) in shapes.iter().enumerate() {
+        let s = energy.energy_sum(shapes, weights, x)?.total;
+        if s < best.1 {
+            best = (j, s);
+        }
+    }
+    Ok(best)
+}
+
+/// Computes the elastic mean of `shapes` (see the module docs);
+/// `progress` receives every Newton iteration.
+pub fn elastic_mean(
+    energy: &ShellEnergy,
+    shapes: &[&[f64]],
+    options: &MeanOptions,
+    progress: impl FnMut(&Iteration),
+) -> Result<ElasticMean, MeanError> {
+    if shapes.is_empty() {
+        return Err(MeanError::NoShapes);
+    }
+    let weights = options.weights.as_deref();
+    let (start_x, start) = match &options.init {
+        MeanInit::Medoid => {
+            let (index, energy_sum) = medoid(energy, shapes, weights)?;
+            (
+                shapes[index].to_vec(),
+                StartUsed::Medoid { index, energy_sum },
+            )
+        }
+        MeanInit::EuclideanAverage => (euclidean_average(shapes), StartUsed::EuclideanAverage),
+        MeanInit::Shape(k) => {
+            let s = shapes
+                .get(*k)
+                .ok_or_else(|| MeanError::InvalidStart(format!("shape {k} of {}", shapes.len())))?;
+            (s.to_vec(), StartUsed::Shape(*k))
+        }
+        MeanInit::Given(x) => {
+            if x.len() != shapes[0].len() {
+                return Err(MeanError::InvalidStart(format!(
+                    "{} coordinates, the shapes have {}",
+                    x.len(),
+                    shapes[0].len()
+                )));
+            }
+            (x.clone(), StartUsed::Given)
+        }
+    };
+    let frame = PinnedFrame::choose(&start_x).ok_or(MeanError::DegenerateStart)?;
+    let mut x = frame.motion_into(&start_x).apply(&start_x);
+    let objective = MeanObjective::new(energy, shapes, weights);
+    let report = minimize(
+        &objective,
+        &mut x,
+        &frame.fixed_dofs(),
+        &options.newton,
+        progress,
+    )?;
+    let energy_sum = report.final_value;
+    Ok(ElasticMean {
+        positions: x,
+        energy_sum,
+        report,
+        start,
+        frame,
+    })
+}
+
+/// Root-mean-square vertex distance between `a` and `b` after rigidly
+/// aligning `a` to `b`.
+pub fn aligned_rms_distance(a: &[f64], b: &[f64]) -> f64 {
+    crate::align::rms_distance(&rigid_alignment(a, b).apply(a), b)
+}
