@@ -73,6 +73,11 @@ struct DemoArgs {
     shapes: usize,
 }
 
+/// How reports name the default bending weight.
+fn default_rule_note() -> String {
+    format!(" (default: {})", shell_energy::DEFAULT_BENDING_RULE)
+}
+
 /// Material parameters shared by the commands.
 #[derive(Debug, Args)]
 struct MaterialArgs {
@@ -82,8 +87,8 @@ struct MaterialArgs {
     /// Membrane area weight λ.
     #[arg(long, default_value_t = 1.0)]
     lambda: f64,
-    /// Bending weight γ (length²). Default: 1e-3 · (bounding-box diagonal of
-    /// the reference shape)².
+    /// Bending weight γ (length²). Default: (1e-3/3) · (bounding-box
+    /// diagonal of the (first) reference shape)².
     #[arg(long)]
     bending_weight: Option<f64>,
 }
@@ -168,9 +173,9 @@ fn energy(args: &EnergyArgs) -> Result<()> {
             params.lambda,
             params.bending_weight,
             if args.material.bending_weight.is_none() {
-                " (default: 1e-3 x bbox diagonal^2)"
+                default_rule_note()
             } else {
-                ""
+                String::new()
             }
         );
         println!("membrane            {:.12e}", parts.membrane);
@@ -206,9 +211,9 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
         params.lambda,
         params.bending_weight,
         if args.material.bending_weight.is_none() {
-            " (default: 1e-3 x bbox diagonal^2 of the first shape)"
+            default_rule_note()
         } else {
-            ""
+            String::new()
         }
     );
     let energy = ShellEnergy::new(set.topology.clone(), params);
@@ -310,13 +315,14 @@ fn demo(args: &DemoArgs) -> Result<()> {
     let params = ShellParams::for_shape(&shapes[0]);
     let energy = ShellEnergy::new(topology, params);
     println!(
-        "demo: {} bent tubes, {} vertices, {} faces; mu = {}, lambda = {}, gamma = {:.4e} (1e-3 x bbox diagonal^2)",
+        "demo: {} bent tubes, {} vertices, {} faces; mu = {}, lambda = {}, gamma = {:.4e}{}",
         shapes.len(),
         shapes[0].len() / 3,
         faces.len(),
         params.mu,
         params.lambda,
-        params.bending_weight
+        params.bending_weight,
+        default_rule_note()
     );
     let mut rows = Vec::new();
     let mut csv = String::from("shape,bend_angle_rad,bend_azimuth_rad,membrane,bending,total\n");

@@ -59,6 +59,8 @@ pub mod topology;
 
 pub use energy::{EnergyParts, ShellEnergy, hessian::HessianKind};
 pub use error::{EnergyError, TopologyError};
-pub use params::{DEFAULT_BENDING_FACTOR, ShellParams, default_bending_weight};
+pub use params::{
+    DEFAULT_BENDING_FACTOR, DEFAULT_BENDING_RULE, ShellParams, default_bending_weight,
+};
 pub use pattern::HessianPattern;
 pub use topology::{BoundaryEdge, Hinge, Topology};

@@ -1,0 +1,44 @@
+//! `shellpca mean`: progress on stderr, JSON summary, atomically written output.
+
+use std::process::Command;
+
+#[test]
+fn mean_of_demo_tubes_converges_and_writes_the_mesh() {
+    let d = tempfile::tempdir().unwrap();
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(4);
+    for (k, x) in shapes.iter().enumerate() {
+        shell_pca::io::write_mesh(&d.path().join(format!("t{k}.ply")), x, &faces).unwrap();
+    }
+    let out_path = d.path().join("out/mean.obj");
+    std::fs::create_dir_all(out_path.parent().unwrap()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
+        .args([
+            "mean",
+            d.path().to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("iter    1") && stderr.contains("|grad F|"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("default: gamma = (1e-3/3)"), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["converged"], true, "{v}");
+    assert!(v["final_gradient_norm"].as_f64().unwrap() <= v["tolerance"].as_f64().unwrap());
+    assert!(v["energy_sum"].as_f64().unwrap() < v["initial_energy_sum"].as_f64().unwrap());
+    let mean = shell_pca::io::read_mesh(&out_path, &Default::default()).unwrap();
+    assert_eq!(mean.faces, faces);
+    // Only the output itself in the folder: no temporary left behind.
+    assert_eq!(
+        std::fs::read_dir(out_path.parent().unwrap())
+            .unwrap()
+            .count(),
+        1
+    );
+}

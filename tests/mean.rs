@@ -1,0 +1,145 @@
+//! Issue 3: the elastic mean — rigid copies, invariance under rigid motions
+//! and permutations, the full gradient at the result, and convergence on
+//! real data.
+
+mod common;
+
+use nalgebra::{Rotation3, Vector3};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use shell_energy::{ShellEnergy, ShellParams, Topology};
+use shell_pca::align::RigidMotion;
+use shell_pca::io::{LoadOptions, load_mesh_set};
+use shell_pca::mean::{MeanInit, MeanOptions, aligned_rms_distance, elastic_mean};
+use shell_pca::synthetic::demo_tubes;
+
+fn random_motion(rng: &mut StdRng) -> RigidMotion {
+    let axis = Vector3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+    );
+    RigidMotion {
+        rotation: Rotation3::new(axis.normalize() * rng.random_range(0.3..3.0)),
+        translation: Vector3::new(
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-3.0..3.0),
+        ),
+    }
+}
+
+fn tubes(count: usize) -> (ShellEnergy, Vec<Vec<f64>>, f64) {
+    let (shapes, faces, _) = demo_tubes(count);
+    let topology = Topology::new(shapes[0].len() / 3, &faces).unwrap();
+    let energy = ShellEnergy::new(topology, ShellParams::for_shape(&shapes[0]));
+    let diag = shell_energy::geometry::bounding_box_diagonal(&shapes[0]);
+    (energy, shapes, diag)
+}
+
+fn full_gradient_norm(energy: &ShellEnergy, shapes: &[&[f64]], x: &[f64]) -> f64 {
+    let mut g = vec![0.0; x.len()];
+    energy
+        .gradient_deformed_sum(shapes, None, x, &mut g)
+        .unwrap();
+    common::norm(&g)
+}
+
+#[test]
+fn mean_of_rigidly_moved_copies_is_the_shape() {
+    let (energy, shapes, diag) = tubes(3);
+    let shape = &shapes[1];
+    let mut rng = StdRng::seed_from_u64(31);
+    let copies: Vec<Vec<f64>> = (0..4)
+        .map(|_| random_motion(&mut rng).apply(shape))
+        .collect();
+    let refs: Vec<&[f64]> = copies.iter().map(Vec::as_slice).collect();
+    // Start away from every copy: the shape with noise of 0.2% of its size
+    // (a tenth of an edge: large enough to need several Newton steps, small
+    // enough not to fold triangles, which the membrane term cannot see).
+    let start: Vec<f64> = shape
+        .iter()
+        .map(|v| v + 0.002 * diag * rng.random_range(-1.0..1.0))
+        .collect();
+    let opts = MeanOptions {
+        init: MeanInit::Given(start),
+        ..Default::default()
+    };
+    let m = elastic_mean(&energy, &refs, &opts, |_| {}).unwrap();
+    assert!(m.report.converged(), "{:?}", m.report.termination);
+    assert!(m.report.iterations > 1);
+    let d = aligned_rms_distance(&m.positions, shape);
+    assert!(
+        d < 1e-6 * diag,
+        "rms distance {d:e} (diag {diag}), energy sum {}",
+        m.energy_sum
+    );
+    assert!(
+        m.energy_sum.abs() < 1e-12 * diag * diag,
+        "energy sum {}",
+        m.energy_sum
+    );
+}
+
+#[test]
+fn mean_moves_rigidly_with_an_input_and_ignores_order() {
+    let (energy, shapes, diag) = tubes(5);
+    let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+    let base = elastic_mean(&energy, &refs, &MeanOptions::default(), |_| {}).unwrap();
+    assert!(base.report.converged(), "{:?}", base.report);
+    let full = full_gradient_norm(&energy, &refs, &base.positions);
+    assert!(
+        full <= base.report.tolerance,
+        "full |∇F| {full:e} > {:e}",
+        base.report.tolerance
+    );
+    assert!((full - base.report.final_gradient_norm).abs() <= 1e-12 * full.max(1e-300) + 1e-300);
+
+    // Move input 2 rigidly and reverse the order.
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut moved = shapes.clone();
+    moved[2] = random_motion(&mut rng).apply(&shapes[2]);
+    moved.reverse();
+    let refs2: Vec<&[f64]> = moved.iter().map(Vec::as_slice).collect();
+    let other = elastic_mean(&energy, &refs2, &MeanOptions::default(), |_| {}).unwrap();
+    assert!(other.report.converged());
+    let d = aligned_rms_distance(&other.positions, &base.positions);
+    assert!(
+        d < 1e-6 * diag,
+        "means differ by more than a rigid motion: rms {d:e}"
+    );
+    assert!((other.energy_sum - base.energy_sum).abs() < 1e-9 * base.energy_sum);
+
+    // From the Euclidean average: the same minimum.
+    let opts = MeanOptions {
+        init: MeanInit::EuclideanAverage,
+        ..Default::default()
+    };
+    let from_average = elastic_mean(&energy, &refs, &opts, |_| {}).unwrap();
+    assert!(from_average.report.converged());
+    assert!(aligned_rms_distance(&from_average.positions, &base.positions) < 1e-6 * diag);
+}
+
+#[test]
+fn issue_3_mean_of_the_19_cactus_poses() {
+    let Some(dir) = common::data_dir("issue_3_mean_of_the_19_cactus_poses") else {
+        return;
+    };
+    let set = load_mesh_set(&[dir.join("goast-cactus")], &LoadOptions::default()).unwrap();
+    let shapes = set.shape_slices();
+    // GOAST's run: γ = 1e-3 in its scaling (no factor 3) = 1e-3/3 here.
+    let energy = ShellEnergy::new(
+        set.topology.clone(),
+        ShellParams::with_bending_weight(1e-3 / 3.0),
+    );
+    let m = elastic_mean(&energy, &shapes, &MeanOptions::default(), |_| {}).unwrap();
+    eprintln!(
+        "cactus (19): {:?} after {} iterations, energy sum {:.7}, |∇F| {:.2e}",
+        m.report.termination, m.report.iterations, m.energy_sum, m.report.final_gradient_norm
+    );
+    assert!(m.report.converged());
+    // GOAST reaches 0.2205755 with 311 vertices held fixed; unconstrained
+    // must be at least as low.
+    assert!(m.energy_sum <= 0.2205755, "energy sum {}", m.energy_sum);
+    assert!(full_gradient_norm(&energy, &shapes, &m.positions) <= m.report.tolerance);
+}
