@@ -22,8 +22,8 @@ enum Command {
     Energy(EnergyArgs),
     /// Elastic (Fréchet) mean of a set of shapes in correspondence.
     Mean(MeanArgs),
-    /// Runs on the embedded demo data set (bent tubes): writes the shapes and
-    /// a report of their shell energies into the output folder.
+    /// Runs on the embedded demo data set (bent tubes): writes the shapes,
+    /// their elastic mean and Euclidean average, and an energy table.
     Demo(DemoArgs),
 }
 
@@ -340,22 +340,78 @@ fn demo(args: &DemoArgs) -> Result<()> {
         ));
         rows.push(w);
     }
+    // The elastic mean against the linear (Procrustes) average.
+    let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+    let mean = shell_pca::mean::elastic_mean(
+        &energy,
+        &refs,
+        &shell_pca::mean::MeanOptions::default(),
+        |it| {
+            eprintln!(
+                "  mean: iter {:3}  F = {:.8e}  |grad F| = {:.2e}  step {:.2e}",
+                it.iteration, it.value, it.gradient_norm, it.step_size
+            )
+        },
+    )?;
+    let average = shell_pca::mean::euclidean_average(&refs);
+    let average_sum = energy.energy_sum(&refs, None, &average)?.total;
+    let mean_path = args.output.join("elastic_mean.ply");
+    let average_path = args.output.join("euclidean_average.ply");
+    write_mesh(&mean_path, &mean.positions, &faces)?;
+    write_mesh(&average_path, &average, &faces)?;
+    println!(
+        "elastic mean: {:?} after {} Newton iterations, energy sum {:.5e} (|grad| {:.1e})",
+        mean.report.termination,
+        mean.report.iterations,
+        mean.energy_sum,
+        mean.report.final_gradient_norm
+    );
+    println!(
+        "Euclidean average of the aligned tubes: energy sum {average_sum:.5e} ({:.2}x the elastic mean's)",
+        average_sum / mean.energy_sum
+    );
+    let area = |x: &[f64]| -> f64 {
+        shell_energy::geometry::face_areas(energy.topology(), x)
+            .iter()
+            .sum()
+    };
+    let input_area = refs.iter().map(|x| area(x)).sum::<f64>() / refs.len() as f64;
+    println!(
+        "surface area: inputs {:.4} on average, elastic mean {:.4}, Euclidean average {:.4}",
+        input_area,
+        area(&mean.positions),
+        area(&average)
+    );
+    for (k, x) in shapes.iter().enumerate() {
+        let w = energy.energy(x, &mean.positions)?;
+        csv.push_str(&format!(
+            "tube_{k:02}_to_elastic_mean,,,{},{},{}\n",
+            w.membrane, w.bending, w.total
+        ));
+    }
     let csv_path = args.output.join("energies.csv");
     shell_pca::io::write_atomically(&csv_path, |w| {
         use std::io::Write;
         w.write_all(csv.as_bytes())
     })?;
+    anyhow::ensure!(
+        mean.report.converged(),
+        "the demo mean did not converge ({:?})",
+        mean.report.termination
+    );
     println!(
-        "wrote {} meshes to {} and the energy table to {} in {:.2} s",
+        "wrote {} tubes to {}, {} , {} and the energy table {} in {:.2} s",
         shapes.len(),
         meshes.display(),
+        mean_path.display(),
+        average_path.display(),
         csv_path.display(),
         start.elapsed().as_secs_f64()
     );
     println!(
         "try: shellpca energy {} {}",
         meshes.join("tube_00.ply").display(),
-        meshes.join("tube_01.ply").display()
+        mean_path.display()
     );
     Ok(())
 }

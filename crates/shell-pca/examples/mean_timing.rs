@@ -1,7 +1,8 @@
 //! Times the elastic mean on real sets (issue 3 targets): the 19 cactus
 //! poses (γ = 1e-3/3, μ = λ = 1, as the GOAST reference run), the first 5
 //! and all 10 FAUST registrations, and the first 10 horse-gallop frames
-//! (default γ rule), from the medoid and from the Euclidean average.
+//! (default γ rule), from the medoid (and with `--all-starts` also from the
+//! Euclidean average); at most 400 Newton iterations.
 //!
 //! `cargo run --release -p shell-pca --example mean_timing [--all-starts]`
 
@@ -43,15 +44,19 @@ fn main() {
             let label = format!("{init:?}");
             let opts = MeanOptions {
                 init,
+                newton: shell_pca::newton::NewtonOptions {
+                    max_iterations: 400,
+                    ..Default::default()
+                },
                 ..Default::default()
             };
             match elastic_mean(&energy, &shapes, &opts, |_| {}) {
                 Ok(m) => println!(
-                    "{name:12} {label:16} γ={:.3e}: {:6.2} s, {:2} iterations ({} shifted), energy sum {:.7}, |∇F| {:.2e} -> {:.2e}, {:?}",
+                    "{name:12} {label:16} γ={:.3e}: {:6.2} s, {:3} iterations ({} projected), energy sum {:.7}, |∇F| {:.2e} -> {:.2e}, {:?}",
                     params.bending_weight,
                     t.elapsed().as_secs_f64(),
                     m.report.iterations,
-                    m.report.shifted_iterations,
+                    m.report.projected_iterations,
                     m.energy_sum,
                     m.report.initial_gradient_norm,
                     m.report.final_gradient_norm,

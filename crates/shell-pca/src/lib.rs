@@ -23,3 +23,8 @@ pub mod newton;
 pub mod synthetic;
 
 pub use shell_energy;
+
+/// The README's code blocks, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
