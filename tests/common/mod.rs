@@ -6,18 +6,15 @@ use std::path::PathBuf;
 /// The real-data folder (`SHELLPCA_DATA` or `../shared/data`), or `None`
 /// after saying clearly that the calling test skips.
 pub fn data_dir(test: &str) -> Option<PathBuf> {
-    let dir = std::env::var_os("SHELLPCA_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
-    if dir.is_dir() {
-        Some(dir)
-    } else {
+    let default = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    let found = shell_pca::data::shared_data_dir(&default);
+    if found.is_none() {
         eprintln!(
             "SKIPPED {test}: needs the data folder {} (or SHELLPCA_DATA)",
-            dir.display()
+            default.display()
         );
-        None
     }
+    found
 }
 
 pub fn norm(v: &[f64]) -> f64 {

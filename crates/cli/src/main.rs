@@ -73,9 +73,13 @@ struct DemoArgs {
     shapes: usize,
 }
 
-/// How reports name the default bending weight.
-fn default_rule_note() -> String {
-    format!(" (default: {})", shell_energy::DEFAULT_BENDING_RULE)
+/// How reports name the bending weight's origin: the default rule, or
+/// nothing when the user gave it.
+fn rule_note(material: &MaterialArgs) -> String {
+    match material.bending_weight {
+        None => format!(" (default: {})", shell_energy::DEFAULT_BENDING_RULE),
+        Some(_) => String::new(),
+    }
 }
 
 /// Material parameters shared by the commands.
@@ -172,11 +176,7 @@ fn energy(args: &EnergyArgs) -> Result<()> {
             params.mu,
             params.lambda,
             params.bending_weight,
-            if args.material.bending_weight.is_none() {
-                default_rule_note()
-            } else {
-                String::new()
-            }
+            rule_note(&args.material)
         );
         println!("membrane            {:.12e}", parts.membrane);
         println!("bending (unweighted) {:.12e}", parts.bending);
@@ -210,11 +210,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
         params.mu,
         params.lambda,
         params.bending_weight,
-        if args.material.bending_weight.is_none() {
-            default_rule_note()
-        } else {
-            String::new()
-        }
+        rule_note(&args.material)
     );
     let energy = ShellEnergy::new(set.topology.clone(), params);
     let options = MeanOptions {
@@ -315,14 +311,14 @@ fn demo(args: &DemoArgs) -> Result<()> {
     let params = ShellParams::for_shape(&shapes[0]);
     let energy = ShellEnergy::new(topology, params);
     println!(
-        "demo: {} bent tubes, {} vertices, {} faces; mu = {}, lambda = {}, gamma = {:.4e}{}",
+        "demo: {} bent tubes, {} vertices, {} faces; mu = {}, lambda = {}, gamma = {:.4e} (default: {})",
         shapes.len(),
         shapes[0].len() / 3,
         faces.len(),
         params.mu,
         params.lambda,
         params.bending_weight,
-        default_rule_note()
+        shell_energy::DEFAULT_BENDING_RULE
     );
     let mut rows = Vec::new();
     let mut csv = String::from("shape,bend_angle_rad,bend_azimuth_rad,membrane,bending,total\n");

@@ -12,10 +12,9 @@ use shell_energy::{ShellEnergy, ShellParams};
 use shell_pca::io::{LoadOptions, load_mesh_set};
 
 fn data_dir() -> Option<PathBuf> {
-    let dir = std::env::var_os("SHELLPCA_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    dir.is_dir().then_some(dir)
+    shell_pca::data::shared_data_dir(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
+    )
 }
 
 fn bench(c: &mut Criterion) {

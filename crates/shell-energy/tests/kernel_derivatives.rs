@@ -121,6 +121,55 @@ fn random_hinge(rng: &mut StdRng) -> ([Vector3<f64>; 4], [Vector3<f64>; 4]) {
     }
 }
 
+/// Checks value, both gradients and the three Hessians of kernel `$k` at
+/// `($r, $d)` against finite differences, and `evaluate_all` against the
+/// single-purpose methods (the same code for both kernels).
+macro_rules! check_kernel {
+    ($name:expr, $k:expr, $r:expr, $d:expr) => {{
+        let (k, r, d, n) = (&$k, &$r, &$d, $name);
+        let (rv, dvv) = (to_vec(r), to_vec(d));
+        let all = k.evaluate_all(r, d);
+        assert!((all.value - k.energy(r, d)).abs() <= 1e-12 * all.value.abs().max(1.0));
+        check_gradient(
+            &format!("{n} ∂₂W"),
+            &dvv,
+            |x| k.energy(r, &from_vec(x)),
+            &dv(&k.gradient_deformed(r, d)),
+        );
+        check_gradient(
+            &format!("{n} ∂₁W"),
+            &rv,
+            |x| k.energy(&from_vec(x), d),
+            &dv(&k.gradient_reference(r, d)),
+        );
+        check_jacobian(
+            &format!("{n} ∂₂²W"),
+            &dvv,
+            |x| dv(&k.gradient_deformed(r, &from_vec(x))),
+            &dm(&k.hessian_deformed(r, d)),
+        );
+        check_jacobian(
+            &format!("{n} ∂₁²W"),
+            &rv,
+            |x| dv(&k.gradient_reference(&from_vec(x), d)),
+            &dm(&k.hessian_reference(r, d)),
+        );
+        // Mixed: entry (a, b) = ∂/∂X̄_a of ∂W/∂X_b, i.e. the Jacobian of
+        // the deformed gradient with respect to the reference, transposed.
+        check_jacobian(
+            &format!("{n} ∂₁∂₂W"),
+            &rv,
+            |x| dv(&k.gradient_deformed(&from_vec(x), d)),
+            &dm(&k.hessian_mixed(r, d)).transpose(),
+        );
+        assert!((all.grad_deformed - k.gradient_deformed(r, d)).norm() < 1e-10);
+        assert!((all.grad_reference - k.gradient_reference(r, d)).norm() < 1e-10);
+        assert!((all.hess_deformed - k.hessian_deformed(r, d)).norm() < 1e-10);
+        assert!((all.hess_reference - k.hessian_reference(r, d)).norm() < 1e-10);
+        assert!((all.hess_mixed - k.hessian_mixed(r, d)).norm() < 1e-10);
+    }};
+}
+
 #[test]
 fn membrane_derivatives_match_finite_differences() {
     let mut rng = StdRng::seed_from_u64(2);
@@ -128,45 +177,7 @@ fn membrane_derivatives_match_finite_differences() {
         let k = MembraneKernel { mu, lambda };
         for trial in 0..20 {
             let (r, d) = random_face(&mut rng);
-            let (rv, dvv) = (to_vec(&r), to_vec(&d));
-            let all = k.evaluate_all(&r, &d);
-            assert!((all.value - k.energy(&r, &d)).abs() <= 1e-12 * all.value.abs().max(1.0));
-            let n = format!("membrane trial {trial}");
-            check_gradient(
-                &format!("{n} ∂₂W"),
-                &dvv,
-                |x| k.energy(&r, &from_vec(x)),
-                &dv(&k.gradient_deformed(&r, &d)),
-            );
-            check_gradient(
-                &format!("{n} ∂₁W"),
-                &rv,
-                |x| k.energy(&from_vec(x), &d),
-                &dv(&k.gradient_reference(&r, &d)),
-            );
-            check_jacobian(
-                &format!("{n} ∂₂²W"),
-                &dvv,
-                |x| dv(&k.gradient_deformed(&r, &from_vec(x))),
-                &dm(&k.hessian_deformed(&r, &d)),
-            );
-            check_jacobian(
-                &format!("{n} ∂₁²W"),
-                &rv,
-                |x| dv(&k.gradient_reference(&from_vec(x), &d)),
-                &dm(&k.hessian_reference(&r, &d)),
-            );
-            // Mixed: entry (a, b) = ∂/∂X̄_a of ∂W/∂X_b, i.e. the Jacobian of
-            // the deformed gradient with respect to the reference, transposed.
-            check_jacobian(
-                &format!("{n} ∂₁∂₂W"),
-                &rv,
-                |x| dv(&k.gradient_deformed(&from_vec(x), &d)),
-                &dm(&k.hessian_mixed(&r, &d)).transpose(),
-            );
-            assert_eq!(all.grad_deformed, k.gradient_deformed(&r, &d));
-            assert!((all.hess_mixed - k.hessian_mixed(&r, &d)).norm() < 1e-10);
-            assert!((all.hess_deformed - k.hessian_deformed(&r, &d)).norm() < 1e-10);
+            check_kernel!(format!("membrane trial {trial}"), k, r, d);
         }
     }
 }
@@ -174,47 +185,9 @@ fn membrane_derivatives_match_finite_differences() {
 #[test]
 fn bending_derivatives_match_finite_differences() {
     let mut rng = StdRng::seed_from_u64(3);
-    let k = BendingKernel;
     for trial in 0..30 {
         let (r, d) = random_hinge(&mut rng);
-        let (rv, dvv) = (to_vec(&r), to_vec(&d));
-        let all = k.evaluate_all(&r, &d);
-        assert!((all.value - k.energy(&r, &d)).abs() <= 1e-12 * all.value.abs().max(1.0));
-        let n = format!("bending trial {trial}");
-        check_gradient(
-            &format!("{n} ∂₂W"),
-            &dvv,
-            |x| k.energy(&r, &from_vec(x)),
-            &dv(&k.gradient_deformed(&r, &d)),
-        );
-        check_gradient(
-            &format!("{n} ∂₁W"),
-            &rv,
-            |x| k.energy(&from_vec(x), &d),
-            &dv(&k.gradient_reference(&r, &d)),
-        );
-        check_jacobian(
-            &format!("{n} ∂₂²W"),
-            &dvv,
-            |x| dv(&k.gradient_deformed(&r, &from_vec(x))),
-            &dm(&k.hessian_deformed(&r, &d)),
-        );
-        check_jacobian(
-            &format!("{n} ∂₁²W"),
-            &rv,
-            |x| dv(&k.gradient_reference(&from_vec(x), &d)),
-            &dm(&k.hessian_reference(&r, &d)),
-        );
-        check_jacobian(
-            &format!("{n} ∂₁∂₂W"),
-            &rv,
-            |x| dv(&k.gradient_deformed(&from_vec(x), &d)),
-            &dm(&k.hessian_mixed(&r, &d)).transpose(),
-        );
-        assert!((all.grad_deformed - k.gradient_deformed(&r, &d)).norm() < 1e-10);
-        assert!((all.grad_reference - k.gradient_reference(&r, &d)).norm() < 1e-10);
-        assert!((all.hess_mixed - k.hessian_mixed(&r, &d)).norm() < 1e-10);
-        assert!((all.hess_deformed - k.hessian_deformed(&r, &d)).norm() < 1e-10);
+        check_kernel!(format!("bending trial {trial}"), BendingKernel, r, d);
     }
 }
 

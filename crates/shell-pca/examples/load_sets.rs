@@ -7,9 +7,8 @@ use std::time::Instant;
 use shell_pca::io::{LoadOptions, load_mesh_set};
 
 fn main() {
-    let root = std::env::var_os("SHELLPCA_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("../shared/data"));
+    let root = shell_pca::data::shared_data_dir("../shared/data")
+        .expect("the data sets: ../shared/data or SHELLPCA_DATA");
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
         .expect("data folder")
         .filter_map(|e| e.ok().map(|e| e.path()))

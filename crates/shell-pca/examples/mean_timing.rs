@@ -14,9 +14,8 @@ use shell_pca::io::{LoadOptions, load_mesh_set, resolve_inputs};
 use shell_pca::mean::{MeanInit, MeanOptions, elastic_mean};
 
 fn main() {
-    let root = std::env::var_os("SHELLPCA_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("../shared/data"));
+    let root = shell_pca::data::shared_data_dir("../shared/data")
+        .expect("the data sets: ../shared/data or SHELLPCA_DATA");
     let all_starts = std::env::args().any(|a| a == "--all-starts");
     let sets: [(&str, &str, usize, Option<f64>); 4] = [
         ("cactus (19)", "goast-cactus", 19, Some(1e-3 / 3.0)),

@@ -4,6 +4,8 @@
 //! ICCV 2015) on top of [`shell_energy`].
 //!
 //! - [`io`]: reading and writing meshes and mesh sets in correspondence.
+//! - [`align`]: Kabsch alignment; [`newton`]: the sparse Newton solver;
+//!   [`mean`]: the elastic mean; [`data`]: where the real data sets are.
 //! - [`synthetic`]: meshes made by code (spheres, grids, cylinders).
 //!
 //! ```
@@ -17,6 +19,7 @@
 //! ```
 
 pub mod align;
+pub mod data;
 pub mod io;
 pub mod mean;
 pub mod newton;

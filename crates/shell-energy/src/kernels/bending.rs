@@ -169,43 +169,17 @@ fn angle_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, 
     let y = -l * det;
     let zero = Vector3::zeros();
 
-    // det[e, a, b]
+    // Gradients of the pieces: det[e, a, b], |e|, p = e·a, q = e·b,
+    // s = a·b, ee = e·e; then Y = −|e| det and X = p q − ee s.
     let g_det = stack(&a.cross(b), &b.cross(e), &e.cross(a));
-    let mut h_det = M9::zeros();
-    let (cb, ca, ce) = (cross_matrix(b), cross_matrix(a), cross_matrix(e));
-    add_block(&mut h_det, 0, 1, &(-cb));
-    add_block(&mut h_det, 1, 0, &cb);
-    add_block(&mut h_det, 0, 2, &ca);
-    add_block(&mut h_det, 2, 0, &(-ca));
-    add_block(&mut h_det, 1, 2, &(-ce));
-    add_block(&mut h_det, 2, 1, &ce);
-
-    // |e|
     let ehat = e / l;
     let g_l = stack(&ehat, &zero, &zero);
-    let mut h_l = M9::zeros();
-    add_block(
-        &mut h_l,
-        0,
-        0,
-        &((Matrix3::identity() - ehat * ehat.transpose()) / l),
-    );
-
-    // Y = −|e| det
-    let g_y = -(g_l * det + g_det * l);
-    let h_y = -(h_l * det + sym_outer(&g_l, &g_det) + h_det * l);
-
-    // X = p q − ee s
     let g_p = stack(a, e, &zero);
     let g_q = stack(b, &zero, e);
     let g_s = stack(&zero, b, a);
     let g_ee = stack(&(2.0 * e), &zero, &zero);
+    let g_y = -(g_l * det + g_det * l);
     let g_x = g_p * q + g_q * p - g_ee * s - g_s * ee;
-    let mut h_x = sym_outer(&g_p, &g_q) - sym_outer(&g_s, &g_ee);
-    add_identity_pair(&mut h_x, 0, 1, q); // q ∇²p
-    add_identity_pair(&mut h_x, 0, 2, p); // p ∇²q
-    add_identity_pair(&mut h_x, 0, 0, -2.0 * s); // −s ∇²ee
-    add_identity_pair(&mut h_x, 1, 2, -ee); // −ee ∇²s
 
     // θ = atan2(Y, X)
     let r2 = x * x + y * y;
@@ -214,10 +188,43 @@ fn angle_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, 
     let t_xx = 2.0 * x * y / r4;
     let t_xy = (y * y - x * x) / r4;
     let grad = g_x * t_x + g_y * t_y;
-    let hess = (g_x * g_x.transpose() - g_y * g_y.transpose()) * t_xx
-        + sym_outer(&g_x, &g_y) * t_xy
-        + h_x * t_x
-        + h_y * t_y;
+
+    // ∇²θ = θ_XX (∇X∇Xᵀ − ∇Y∇Yᵀ) + θ_XY (∇X∇Yᵀ + ∇Y∇Xᵀ) + θ_X ∇²X + θ_Y ∇²Y,
+    // ∇²X = ∇p∇qᵀ + ∇q∇pᵀ − ∇s∇eeᵀ − ∇ee∇sᵀ + (identity blocks),
+    // ∇²Y = −(det ∇²|e| + |e| ∇²det + ∇|e|∇detᵀ + ∇det∇|e|ᵀ).
+    // All rank-one terms at once as M + Mᵀ with M = Σ_k u_k v_kᵀ.
+    let u = SMatrix::<f64, 9, 6>::from_columns(&[
+        g_x * (0.5 * t_xx),
+        g_y * (-0.5 * t_xx),
+        g_x * t_xy,
+        g_p * t_x,
+        g_s * (-t_x),
+        g_l * (-t_y),
+    ]);
+    let v = SMatrix::<f64, 9, 6>::from_columns(&[g_x, g_y, g_y, g_q, g_ee, g_det]);
+    let m = u * v.transpose();
+    let mut hess = m + m.transpose();
+    // θ_X times the identity blocks of ∇²X.
+    add_identity_pair(&mut hess, 0, 1, t_x * q); // q ∇²p
+    add_identity_pair(&mut hess, 0, 2, t_x * p); // p ∇²q
+    add_identity_pair(&mut hess, 0, 0, -2.0 * t_x * s); // −s ∇²ee
+    add_identity_pair(&mut hess, 1, 2, -t_x * ee); // −ee ∇²s
+    // θ_Y times −det ∇²|e| (block (e, e)) and −|e| ∇²det (cross blocks:
+    // ∂²det/∂e∂a = −[b]×, ∂²det/∂e∂b = [a]×, ∂²det/∂a∂b = −[e]×).
+    add_block(
+        &mut hess,
+        0,
+        0,
+        &((Matrix3::identity() - ehat * ehat.transpose()) * (-t_y * det / l)),
+    );
+    let k = -t_y * l;
+    let (cb, ca, ce) = (cross_matrix(b) * k, cross_matrix(a) * k, cross_matrix(e) * k);
+    add_block(&mut hess, 0, 1, &(-cb));
+    add_block(&mut hess, 1, 0, &cb);
+    add_block(&mut hess, 0, 2, &ca);
+    add_block(&mut hess, 2, 0, &(-ca));
+    add_block(&mut hess, 1, 2, &(-ce));
+    add_block(&mut hess, 2, 1, &ce);
     (y.atan2(x), grad, hess)
 }
 

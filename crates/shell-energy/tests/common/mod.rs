@@ -29,18 +29,15 @@ impl Case {
 
 /// The real-data folder, or `None` (with a message saying the tests skip).
 pub fn data_dir() -> Option<PathBuf> {
-    let dir = std::env::var_os("SHELLPCA_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    if dir.is_dir() {
-        Some(dir)
-    } else {
+    let default = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    let found = shell_pca::data::shared_data_dir(&default);
+    if found.is_none() {
         eprintln!(
             "SKIPPED: real-data checks need {} (or SHELLPCA_DATA)",
-            dir.display()
+            default.display()
         );
-        None
     }
+    found
 }
 
 /// Synthetic meshes: closed, with one boundary loop, with two.
