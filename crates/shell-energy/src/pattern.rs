@@ -167,17 +167,20 @@ impl HessianPattern {
         scale: f64,
     ) {
         debug_assert_eq!(N, 3 * V);
+        let local = local.as_slice(); // column-major, N x N
         for b in 0..V {
             let vb = vertices[b] as usize;
             let start = self.column_start[vb];
             let len = self.column_len[vb];
-            for a in 0..V {
-                let base = start + blocks[V * b + a] as usize;
-                for c in 0..3 {
-                    let col = base + c * len;
-                    let dst = &mut values[col..col + 3];
-                    for r in 0..3 {
-                        dst[r] += scale * local[(3 * a + r, 3 * b + c)];
+            for c in 0..3 {
+                let src_col = &local[(3 * b + c) * N..(3 * b + c + 1) * N];
+                let dst_col = &mut values[start + c * len..start + (c + 1) * len];
+                for a in 0..V {
+                    let at = blocks[V * b + a] as usize;
+                    let dst = &mut dst_col[at..at + 3];
+                    let src = &src_col[3 * a..3 * a + 3];
+                    for (d, s) in dst.iter_mut().zip(src) {
+                        *d += scale * s;
                     }
                 }
             }
