@@ -218,7 +218,11 @@ fn angle_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, 
         &((Matrix3::identity() - ehat * ehat.transpose()) * (-t_y * det / l)),
     );
     let k = -t_y * l;
-    let (cb, ca, ce) = (cross_matrix(b) * k, cross_matrix(a) * k, cross_matrix(e) * k);
+    let (cb, ca, ce) = (
+        cross_matrix(b) * k,
+        cross_matrix(a) * k,
+        cross_matrix(e) * k,
+    );
     add_block(&mut hess, 0, 1, &(-cb));
     add_block(&mut hess, 1, 0, &cb);
     add_block(&mut hess, 0, 2, &ca);
