@@ -14,6 +14,7 @@ use super::{EnergyParts, ShellEnergy};
 use crate::error::EnergyError;
 use crate::geometry::gather;
 use crate::kernels::FaceMetric;
+use crate::kernels::bending::angle_difference;
 use crate::kernels::psd::project_psd_9;
 
 /// Whether element Hessians are used as they are or projected to PSD.
@@ -153,12 +154,12 @@ impl ShellEnergy {
         });
         self.assemble_hinges(values, self.params.bending_weight, |k| {
             let v = &t.hinges()[k].vertices;
-            let coefficients = |theta: f64| {
+            let coefficients = |xy: (f64, f64)| {
                 let (mut sum_w, mut sum_dw) = (0.0, 0.0);
                 for (r, wi) in references.iter().zip(&w) {
-                    let (theta_bar, wbar) = bend.reference_angle_and_weight(&gather(r, v));
+                    let (xy_ref, wbar) = bend.reference_xy_and_weight(&gather(r, v));
                     sum_w += wi * wbar;
-                    sum_dw += wi * (theta_bar - theta) * wbar;
+                    sum_dw += wi * angle_difference(xy_ref, xy) * wbar;
                 }
                 (sum_w, sum_dw)
             };
@@ -169,8 +170,8 @@ impl ShellEnergy {
                 // Gauss–Newton: keep 2 Σw̄ ∇θ∇θᵀ (PSD), drop the curvature
                 // term −2 Σ(θ̄ − θ)w̄ ∇²θ, which is what turns indefinite.
                 Projection::PerElementPsd => bend
-                    .hessian_deformed_from_coefficients(&gather(deformed, v), |theta| {
-                        (coefficients(theta).0, 0.0)
+                    .hessian_deformed_from_coefficients(&gather(deformed, v), |xy| {
+                        (coefficients(xy).0, 0.0)
                     }),
             }
         });

@@ -42,6 +42,8 @@ use super::local::{spread_gradient, spread_hessian};
 use super::membrane::ElementDerivatives;
 
 type V9 = SVector<f64, 9>;
+/// An angle as the `(X, Y)` pair of its `atan2(Y, X)`.
+type Xy = (f64, f64);
 type M9 = SMatrix<f64, 9, 9>;
 
 /// `[v]×`, the matrix with `[v]× w = v × w`.
@@ -116,7 +118,7 @@ fn quadrant_centre(x: f64, y: f64) -> f64 {
 /// brings it nearest the difference of the quadrant centres (which is within
 /// `π/2` of the true difference, while other candidates are `3π/2` away).
 #[inline]
-pub(crate) fn angle_difference((x1, y1): (f64, f64), (x2, y2): (f64, f64)) -> f64 {
+pub(crate) fn angle_difference((x1, y1): Xy, (x2, y2): Xy) -> f64 {
     use std::f64::consts::TAU;
     let d = (y1 * x2 - x1 * y2).atan2(x1 * x2 + y1 * y2);
     let estimate = quadrant_centre(x1, y1) - quadrant_centre(x2, y2);
@@ -140,7 +142,7 @@ pub fn hinge_dihedral_angle(x: &[Vector3<f64>; 4]) -> f64 {
 }
 
 /// Dihedral angle with its gradient in `(e, a, b)`.
-fn angle_gradient(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, V9) {
+fn angle_gradient(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (Xy, V9) {
     let l = e.norm();
     let det = e.dot(&a.cross(b));
     let (p, q, s, ee) = (e.dot(a), e.dot(b), a.dot(b), e.dot(e));
@@ -157,11 +159,11 @@ fn angle_gradient(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64,
     let g_ee = stack(&(2.0 * e), &zero, &zero);
     let g_x = g_p * q + g_q * p - g_ee * s - g_s * ee;
     let r2 = x * x + y * y;
-    (y.atan2(x), g_x * (-y / r2) + g_y * (x / r2))
+    ((x, y), g_x * (-y / r2) + g_y * (x / r2))
 }
 
 /// Dihedral angle with its gradient and Hessian in `(e, a, b)`.
-fn angle_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, V9, M9) {
+fn angle_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (Xy, V9, M9) {
     let l = e.norm();
     let det = e.dot(&a.cross(b));
     let (p, q, s, ee) = (e.dot(a), e.dot(b), a.dot(b), e.dot(e));
@@ -229,7 +231,7 @@ fn angle_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, 
     add_block(&mut hess, 2, 0, &(-ca));
     add_block(&mut hess, 1, 2, &(-ce));
     add_block(&mut hess, 2, 1, &ce);
-    (y.atan2(x), grad, hess)
+    ((x, y), grad, hess)
 }
 
 /// Area `½ sqrt(l (u·u) − (e·u)²)` of the triangle spanned by `e` and `u`,
@@ -329,8 +331,15 @@ impl BendingKernel {
     /// The reference quantities `(θ̄, w̄)` of a hinge.
     #[inline]
     pub fn reference_angle_and_weight(&self, reference: &[Vector3<f64>; 4]) -> (f64, f64) {
+        let ((x, y), w) = self.reference_xy_and_weight(reference);
+        (y.atan2(x), w)
+    }
+
+    /// `θ̄` as its `(X, Y)` pair (no `atan2`), and `w̄`.
+    #[inline]
+    pub(crate) fn reference_xy_and_weight(&self, reference: &[Vector3<f64>; 4]) -> (Xy, f64) {
         let (e, a, b) = hinge_vectors(reference);
-        (hinge_dihedral_angle(reference), weight(&e, &a, &b))
+        (angle_xy(&e, &a, &b), weight(&e, &a, &b))
     }
 
     /// `∂W/∂x` (deformed), 12 entries.
@@ -339,10 +348,10 @@ impl BendingKernel {
         reference: &[Vector3<f64>; 4],
         deformed: &[Vector3<f64>; 4],
     ) -> SVector<f64, 12> {
-        let (theta_bar, w) = self.reference_angle_and_weight(reference);
+        let (xy_ref, w) = self.reference_xy_and_weight(reference);
         let (e, a, b) = hinge_vectors(deformed);
-        let (theta, g) = angle_gradient(&e, &a, &b);
-        spread_gradient(&(g * (-2.0 * (theta_bar - theta) * w)))
+        let (xy, g) = angle_gradient(&e, &a, &b);
+        spread_gradient(&(g * (-2.0 * angle_difference(xy_ref, xy) * w)))
     }
 
     /// `∂W/∂x̄` (reference), 12 entries.
@@ -352,24 +361,26 @@ impl BendingKernel {
         deformed: &[Vector3<f64>; 4],
     ) -> SVector<f64, 12> {
         let (e, a, b) = hinge_vectors(reference);
-        let (theta_bar, g_tb) = angle_gradient(&e, &a, &b);
+        let (xy_ref, g_tb) = angle_gradient(&e, &a, &b);
         let (w, g_w) = weight_gradient(&e, &a, &b);
-        let delta = theta_bar - hinge_dihedral_angle(deformed);
+        let (ed, ad, bd) = hinge_vectors(deformed);
+        let delta = angle_difference(xy_ref, angle_xy(&ed, &ad, &bd));
         spread_gradient(&(g_tb * (2.0 * delta * w) + g_w * (delta * delta)))
     }
 
     /// `∂²W/∂x²` from the two reference-dependent coefficients: for
     /// `W = Σ_i (θ̄_i − θ)² w̄_i` pass `sum_w = Σ w̄_i` and
     /// `sum_delta_w = Σ (θ̄_i − θ) w̄_i`; the Hessian is
-    /// `2 sum_w ∇θ∇θᵀ − 2 sum_delta_w ∇²θ`.
+    /// `2 sum_w ∇θ∇θᵀ − 2 sum_delta_w ∇²θ`. `coefficients` receives the
+    /// deformed angle as its `(X, Y)` pair (see [`angle_difference`]).
     pub(crate) fn hessian_deformed_from_coefficients(
         &self,
         deformed: &[Vector3<f64>; 4],
-        coefficients: impl FnOnce(f64) -> (f64, f64),
+        coefficients: impl FnOnce(Xy) -> (f64, f64),
     ) -> SMatrix<f64, 12, 12> {
         let (e, a, b) = hinge_vectors(deformed);
-        let (theta, g, h) = angle_hessian(&e, &a, &b);
-        let (sum_w, sum_delta_w) = coefficients(theta);
+        let (xy, g, h) = angle_hessian(&e, &a, &b);
+        let (sum_w, sum_delta_w) = coefficients(xy);
         let h9 = g * g.transpose() * (2.0 * sum_w) - h * (2.0 * sum_delta_w);
         spread_hessian(&h9)
     }
@@ -380,8 +391,10 @@ impl BendingKernel {
         reference: &[Vector3<f64>; 4],
         deformed: &[Vector3<f64>; 4],
     ) -> SMatrix<f64, 12, 12> {
-        let (theta_bar, w) = self.reference_angle_and_weight(reference);
-        self.hessian_deformed_from_coefficients(deformed, |theta| (w, (theta_bar - theta) * w))
+        let (xy_ref, w) = self.reference_xy_and_weight(reference);
+        self.hessian_deformed_from_coefficients(deformed, |xy| {
+            (w, angle_difference(xy_ref, xy) * w)
+        })
     }
 
     /// `∂²W/∂x̄²` (reference, symmetric 12x12).
@@ -400,11 +413,11 @@ impl BendingKernel {
         deformed: &[Vector3<f64>; 4],
     ) -> SMatrix<f64, 12, 12> {
         let (e, a, b) = hinge_vectors(reference);
-        let (theta_bar, g_tb) = angle_gradient(&e, &a, &b);
+        let (xy_ref, g_tb) = angle_gradient(&e, &a, &b);
         let (w, g_w) = weight_gradient(&e, &a, &b);
         let (ed, ad, bd) = hinge_vectors(deformed);
-        let (theta, g_t) = angle_gradient(&ed, &ad, &bd);
-        let delta = theta_bar - theta;
+        let (xy, g_t) = angle_gradient(&ed, &ad, &bd);
+        let delta = angle_difference(xy_ref, xy);
         // ∂/∂x̄ of (−2 δ w̄ ∇θ) = −2 (w̄ ∇θ̄ + δ ∇w̄) ∇θᵀ
         let h9 = (g_tb * w + g_w * delta) * g_t.transpose() * -2.0;
         spread_hessian(&h9)
@@ -417,11 +430,11 @@ impl BendingKernel {
         deformed: &[Vector3<f64>; 4],
     ) -> ElementDerivatives<12> {
         let (e, a, b) = hinge_vectors(reference);
-        let (theta_bar, g_tb, h_tb) = angle_hessian(&e, &a, &b);
+        let (xy_ref, g_tb, h_tb) = angle_hessian(&e, &a, &b);
         let (w, g_w, h_w) = weight_hessian(&e, &a, &b);
         let (ed, ad, bd) = hinge_vectors(deformed);
-        let (theta, g_t, h_t) = angle_hessian(&ed, &ad, &bd);
-        let delta = theta_bar - theta;
+        let (xy, g_t, h_t) = angle_hessian(&ed, &ad, &bd);
+        let delta = angle_difference(xy_ref, xy);
         let gd = g_t * (-2.0 * delta * w);
         let gr = g_tb * (2.0 * delta * w) + g_w * (delta * delta);
         let hd = g_t * g_t.transpose() * (2.0 * w) - h_t * (2.0 * delta * w);
