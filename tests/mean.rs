@@ -143,3 +143,28 @@ fn issue_3_mean_of_the_19_cactus_poses() {
     assert!(m.energy_sum <= 0.2205755, "energy sum {}", m.energy_sum);
     assert!(full_gradient_norm(&energy, &shapes, &m.positions) <= m.report.tolerance);
 }
+
+#[test]
+fn issue_3_mean_of_the_first_10_horse_gallop_frames() {
+    let Some(dir) = common::data_dir("issue_3_mean_of_the_first_10_horse_gallop_frames") else {
+        return;
+    };
+    let files: Vec<_> = (1..=10)
+        .map(|k| dir.join(format!("sumner-horse-gallop/{k:04}.obj")))
+        .collect();
+    let set = load_mesh_set(&files, &LoadOptions::default()).unwrap();
+    let shapes = set.shape_slices();
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(shapes[0]));
+    let m = elastic_mean(&energy, &shapes, &MeanOptions::default(), |_| {}).unwrap();
+    eprintln!(
+        "horse (10): {:?} after {} iterations ({} projected), energy sum {:.6}, |∇F| {:.2e}",
+        m.report.termination,
+        m.report.iterations,
+        m.report.projected_iterations,
+        m.energy_sum,
+        m.report.final_gradient_norm
+    );
+    assert!(m.report.converged());
+    assert!(m.energy_sum < m.report.initial_value);
+    assert!(full_gradient_norm(&energy, &shapes, &m.positions) <= m.report.tolerance);
+}

@@ -53,7 +53,7 @@ struct MeanArgs {
     #[arg(long, default_value_t = 1e-10)]
     absolute_tolerance: f64,
     /// Newton iteration limit.
-    #[arg(long, default_value_t = 300)]
+    #[arg(long, default_value_t = shell_pca::mean::DEFAULT_MEAN_ITERATIONS)]
     max_iterations: usize,
     /// Start of the solve.
     #[arg(long, value_enum, default_value = "medoid")]

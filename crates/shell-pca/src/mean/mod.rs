@@ -36,7 +36,7 @@ pub enum MeanInit {
 }
 
 /// Settings of [`elastic_mean`].
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MeanOptions {
     /// Newton tolerances and constants.
     pub newton: NewtonOptions,
@@ -44,6 +44,23 @@ pub struct MeanOptions {
     pub init: MeanInit,
     /// Weights `w_i` (default all 1).
     pub weights: Option<Vec<f64>>,
+}
+
+/// Iteration limit of the mean's default Newton options: articulated sets
+/// need many projected steps (78 for ten horse-gallop frames).
+pub const DEFAULT_MEAN_ITERATIONS: usize = 300;
+
+impl Default for MeanOptions {
+    fn default() -> Self {
+        Self {
+            newton: NewtonOptions {
+                max_iterations: DEFAULT_MEAN_ITERATIONS,
+                ..NewtonOptions::default()
+            },
+            init: MeanInit::default(),
+            weights: None,
+        }
+    }
 }
 
 /// The start that was actually used.
