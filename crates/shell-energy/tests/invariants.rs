@@ -307,3 +307,45 @@ fn degenerate_inputs_are_typed_errors() {
         Err(EnergyError::PatternMismatch { .. })
     ));
 }
+
+#[test]
+fn projected_hessian_sum_is_psd_and_exact_at_identity() {
+    for case in synthetic_cases() {
+        let x = &case.positions;
+        let n = x.len();
+        let e = case.energy(params(x));
+        let dense = |h: &faer::sparse::SparseColMat<usize, f64>| {
+            DMatrix::from_fn(n, n, |i, j| h.get(i, j).copied().unwrap_or(0.0))
+        };
+        // Far from a minimum: symmetric and positive semi-definite.
+        let refs: Vec<Vec<f64>> = (0..3).map(|k| deform(x, &case.faces, 40 + k)).collect();
+        let refs: Vec<&[f64]> = refs.iter().map(Vec::as_slice).collect();
+        let mut h = e.pattern().zeros();
+        e.hessian_deformed_sum_projected(&refs, None, x, &mut h)
+            .unwrap();
+        let p = dense(&h);
+        assert!(
+            (&p - p.transpose()).norm() < 1e-12 * p.norm(),
+            "{}",
+            case.name
+        );
+        let min = p.clone().symmetric_eigen().eigenvalues.min();
+        assert!(
+            min > -1e-10 * p.norm(),
+            "{}: smallest eigenvalue {min:e}",
+            case.name
+        );
+        let mut exact = e.pattern().zeros();
+        e.hessian_deformed_sum(&refs, None, x, &mut exact).unwrap();
+        assert!(
+            dense(&exact).symmetric_eigen().eigenvalues.min() < min,
+            "exact is more indefinite"
+        );
+        // At the reference itself nothing is dropped: projected = exact.
+        e.hessian_deformed_sum_projected(&[x], None, x, &mut h)
+            .unwrap();
+        e.hessian_deformed_sum(&[x], None, x, &mut exact).unwrap();
+        let (p, q) = (dense(&h), dense(&exact));
+        assert!((&p - &q).norm() < 1e-9 * q.norm(), "{}", case.name);
+    }
+}

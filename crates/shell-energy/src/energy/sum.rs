@@ -154,25 +154,28 @@ impl ShellEnergy {
         });
         self.assemble_hinges(values, self.params.bending_weight, |k| {
             let v = &t.hinges()[k].vertices;
-            let coefficients = |xy: (f64, f64)| {
-                let (mut sum_w, mut sum_dw) = (0.0, 0.0);
-                for (r, wi) in references.iter().zip(&w) {
-                    let (xy_ref, wbar) = bend.reference_xy_and_weight(&gather(r, v));
-                    sum_w += wi * wbar;
-                    sum_dw += wi * angle_difference(xy_ref, xy) * wbar;
-                }
-                (sum_w, sum_dw)
-            };
             match projection {
                 Projection::Exact => {
-                    bend.hessian_deformed_from_coefficients(&gather(deformed, v), coefficients)
+                    bend.hessian_deformed_from_coefficients(&gather(deformed, v), |xy| {
+                        let (mut sum_w, mut sum_dw) = (0.0, 0.0);
+                        for (r, wi) in references.iter().zip(&w) {
+                            let (xy_ref, wbar) = bend.reference_xy_and_weight(&gather(r, v));
+                            sum_w += wi * wbar;
+                            sum_dw += wi * angle_difference(xy_ref, xy) * wbar;
+                        }
+                        (sum_w, sum_dw)
+                    })
                 }
                 // Gauss–Newton: keep 2 Σw̄ ∇θ∇θᵀ (PSD), drop the curvature
                 // term −2 Σ(θ̄ − θ)w̄ ∇²θ, which is what turns indefinite.
-                Projection::PerElementPsd => bend
-                    .hessian_deformed_from_coefficients(&gather(deformed, v), |xy| {
-                        (coefficients(xy).0, 0.0)
-                    }),
+                Projection::PerElementPsd => {
+                    let sum_w: f64 = references
+                        .iter()
+                        .zip(&w)
+                        .map(|(r, wi)| wi * bend.reference_weight(&gather(r, v)))
+                        .sum();
+                    bend.hessian_deformed_gauss_newton(&gather(deformed, v), sum_w)
+                }
             }
         });
         Ok(())

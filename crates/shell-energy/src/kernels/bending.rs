@@ -335,6 +335,13 @@ impl BendingKernel {
         (y.atan2(x), w)
     }
 
+    /// The reference weight `w̄ = |ē|²/D̄` alone.
+    #[inline]
+    pub(crate) fn reference_weight(&self, reference: &[Vector3<f64>; 4]) -> f64 {
+        let (e, a, b) = hinge_vectors(reference);
+        weight(&e, &a, &b)
+    }
+
     /// `θ̄` as its `(X, Y)` pair (no `atan2`), and `w̄`.
     #[inline]
     pub(crate) fn reference_xy_and_weight(&self, reference: &[Vector3<f64>; 4]) -> (Xy, f64) {
@@ -383,6 +390,18 @@ impl BendingKernel {
         let (sum_w, sum_delta_w) = coefficients(xy);
         let h9 = g * g.transpose() * (2.0 * sum_w) - h * (2.0 * sum_delta_w);
         spread_hessian(&h9)
+    }
+
+    /// The Gauss–Newton part `2 sum_w ∇θ∇θᵀ` of the deformed Hessian of
+    /// `Σ_i (θ̄_i − θ)² w̄_i` with `sum_w = Σ w̄_i` (positive semi-definite).
+    pub(crate) fn hessian_deformed_gauss_newton(
+        &self,
+        deformed: &[Vector3<f64>; 4],
+        sum_w: f64,
+    ) -> SMatrix<f64, 12, 12> {
+        let (e, a, b) = hinge_vectors(deformed);
+        let (_, g) = angle_gradient(&e, &a, &b);
+        spread_hessian(&(g * g.transpose() * (2.0 * sum_w)))
     }
 
     /// `∂²W/∂x²` (deformed, symmetric 12x12).
