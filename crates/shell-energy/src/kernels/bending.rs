@@ -144,22 +144,19 @@ pub fn hinge_dihedral_angle(x: &[Vector3<f64>; 4]) -> f64 {
 /// Dihedral angle with its gradient in `(e, a, b)`.
 fn angle_gradient(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (Xy, V9) {
     let l = e.norm();
-    let det = e.dot(&a.cross(b));
+    let axb = a.cross(b);
+    let det = e.dot(&axb);
     let (p, q, s, ee) = (e.dot(a), e.dot(b), a.dot(b), e.dot(e));
     let x = p * q - ee * s;
     let y = -l * det;
-    let g_det = stack(&a.cross(b), &b.cross(e), &e.cross(a));
-    let ehat = e / l;
-    let zero = Vector3::zeros();
-    let g_l = stack(&ehat, &zero, &zero);
-    let g_y = -(g_l * det + g_det * l);
-    let g_p = stack(a, e, &zero);
-    let g_q = stack(b, &zero, e);
-    let g_s = stack(&zero, b, a);
-    let g_ee = stack(&(2.0 * e), &zero, &zero);
-    let g_x = g_p * q + g_q * p - g_ee * s - g_s * ee;
     let r2 = x * x + y * y;
-    ((x, y), g_x * (-y / r2) + g_y * (x / r2))
+    let (t_x, t_y) = (-y / r2, x / r2);
+    // Blockwise: ∇X = (q a + p b − 2 s e, q e − ee b, p e − ee a),
+    // ∇Y = −(det ê + |e| a×b, |e| b×e, |e| e×a).
+    let ge = (a * q + b * p - e * (2.0 * s)) * t_x - (e * (det / l) + axb * l) * t_y;
+    let ga = (e * q - b * ee) * t_x - b.cross(e) * (l * t_y);
+    let gb = (e * p - a * ee) * t_x - e.cross(a) * (l * t_y);
+    ((x, y), stack(&ge, &ga, &gb))
 }
 
 /// Dihedral angle with its gradient and Hessian in `(e, a, b)`.

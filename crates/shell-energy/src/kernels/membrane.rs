@@ -275,8 +275,15 @@ impl MembraneKernel {
         deformed: &[Vector3<f64>; 3],
     ) -> SVector<f64, 9> {
         let (mb, m) = (FaceMetric::new(reference), FaceMetric::new(deformed));
-        let (w, _) = self.deformed_metric_derivatives(&mb.g, &m.g);
-        spread_gradient(&(m.jacobian().transpose() * w))
+        let v = Invariants::new(&mb.g, &m.g);
+        let w = adjugate_vector(&mb.g) * (self.mu / (4.0 * v.s))
+            + adjugate_vector(&m.g) * (self.lambda / (8.0 * v.s) - self.c() * v.s / v.d);
+        // Jᵀ w with the Jacobian rows [2e1ᵀ 0], [e2ᵀ e1ᵀ], [0 2e2ᵀ].
+        let g1 = m.e1 * (2.0 * w[0]) + m.e2 * w[1];
+        let g2 = m.e1 * w[1] + m.e2 * (2.0 * w[2]);
+        spread_gradient(&SVector::<f64, 6>::from_column_slice(&[
+            g1[0], g1[1], g1[2], g2[0], g2[1], g2[2],
+        ]))
     }
 
     /// `∂W/∂q̄` (reference), 9 entries in local DOF order.
