@@ -95,6 +95,12 @@ impl FaceMetric {
         !d.is_finite() || d <= threshold || threshold.is_nan()
     }
 
+    /// `Jᵀ w`: a gradient `w` in `g` taken to the edge vectors `[e1, e2]`.
+    #[inline]
+    fn pull_back(&self, w: &Vector3<f64>) -> SVector<f64, 6> {
+        self.jacobian().transpose() * w
+    }
+
     fn jacobian(&self) -> MetricJacobian {
         let mut j = MetricJacobian::zeros();
         for c in 0..3 {
@@ -128,7 +134,7 @@ fn metric_chain(
     w2: &Matrix3<f64>,
 ) -> (SVector<f64, 6>, SMatrix<f64, 6, 6>) {
     let j = m.jacobian();
-    let grad = j.transpose() * w;
+    let grad = m.pull_back(w);
     let mut hess = j.transpose() * w2 * j;
     for c in 0..3 {
         hess[(c, c)] += 2.0 * w[0];
@@ -173,6 +179,16 @@ struct Invariants {
 }
 
 impl Invariants {
+    /// `(W_t, W_d)`: the first partials that every deformed-side
+    /// derivative needs.
+    #[inline]
+    fn first_partials(&self, k: &MembraneKernel) -> (f64, f64) {
+        (
+            k.mu / (4.0 * self.s),
+            k.lambda / (8.0 * self.s) - k.c() * self.s / self.d,
+        )
+    }
+
     #[inline]
     fn new(gbar: &Vector3<f64>, g: &Vector3<f64>) -> Self {
         let t = gbar[2] * g[0] - 2.0 * gbar[1] * g[1] + gbar[0] * g[2];
@@ -216,6 +232,18 @@ impl MembraneKernel {
         self.energy_from_metrics(&FaceMetric::new(reference).g, &FaceMetric::new(deformed).g)
     }
 
+    /// `∂W/∂g = W_t ᾱ + W_d α`.
+    #[inline]
+    fn deformed_metric_gradient(
+        &self,
+        v: &Invariants,
+        gbar: &Vector3<f64>,
+        g: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let (w_t, w_d) = v.first_partials(self);
+        adjugate_vector(gbar) * w_t + adjugate_vector(g) * w_d
+    }
+
     /// `∂W/∂g` and `∂²W/∂g²` only (what the deformed-side derivatives and
     /// the multi-reference Hessian sum need).
     #[inline]
@@ -225,15 +253,11 @@ impl MembraneKernel {
         g: &Vector3<f64>,
     ) -> (Vector3<f64>, Matrix3<f64>) {
         let v = Invariants::new(gbar, g);
-        let (mu, lambda, c) = (self.mu, self.lambda, self.c());
-        let w_t = mu / (4.0 * v.s);
-        let w_d = lambda / (8.0 * v.s) - c * v.s / v.d;
-        let w_dd = c * v.s / (v.d * v.d);
+        let (_, w_d) = v.first_partials(self);
+        let w_dd = self.c() * v.s / (v.d * v.d);
         let alpha = adjugate_vector(g);
-        let alpha_bar = adjugate_vector(gbar);
-        let grad = alpha_bar * w_t + alpha * w_d;
         let hess = alpha * alpha.transpose() * w_dd + det_hessian() * w_d;
-        (grad, hess)
+        (self.deformed_metric_gradient(&v, gbar, g), hess)
     }
 
     fn metric_derivatives(&self, gbar: &Vector3<f64>, g: &Vector3<f64>) -> MetricDerivatives {
@@ -242,8 +266,7 @@ impl MembraneKernel {
         let (t, d, s, l) = (v.t, v.d, v.s, v.log_ratio);
         let s3 = s * s * s;
         let s5 = s3 * s * s;
-        let w_t = mu / (4.0 * s);
-        let w_d = lambda / (8.0 * s) - c * s / d;
+        let (w_t, w_d) = v.first_partials(self);
         let w_db = -mu * t / (8.0 * s3) - lambda * d / (16.0 * s3) - c * l / (2.0 * s) + c / s
             - k / (2.0 * s);
         let w_tdb = -mu / (8.0 * s3);
@@ -258,7 +281,7 @@ impl MembraneKernel {
         let kk = det_hessian();
         MetricDerivatives {
             value: mu * t / (4.0 * s) + lambda * d / (8.0 * s) - c * s * l - k * s,
-            g: ab * w_t + alpha * w_d,
+            g: self.deformed_metric_gradient(&v, gbar, g),
             gbar: alpha * w_t + ab * w_db,
             gg: alpha * alpha.transpose() * w_dd + kk * w_d,
             gbar_gbar: ab * ab.transpose() * w_dbdb
@@ -276,14 +299,7 @@ impl MembraneKernel {
     ) -> SVector<f64, 9> {
         let (mb, m) = (FaceMetric::new(reference), FaceMetric::new(deformed));
         let v = Invariants::new(&mb.g, &m.g);
-        let w = adjugate_vector(&mb.g) * (self.mu / (4.0 * v.s))
-            + adjugate_vector(&m.g) * (self.lambda / (8.0 * v.s) - self.c() * v.s / v.d);
-        // Jᵀ w with the Jacobian rows [2e1ᵀ 0], [e2ᵀ e1ᵀ], [0 2e2ᵀ].
-        let g1 = m.e1 * (2.0 * w[0]) + m.e2 * w[1];
-        let g2 = m.e1 * w[1] + m.e2 * (2.0 * w[2]);
-        spread_gradient(&SVector::<f64, 6>::from_column_slice(&[
-            g1[0], g1[1], g1[2], g2[0], g2[1], g2[2],
-        ]))
+        spread_gradient(&m.pull_back(&self.deformed_metric_gradient(&v, &mb.g, &m.g)))
     }
 
     /// `∂W/∂q̄` (reference), 9 entries in local DOF order.
@@ -294,7 +310,7 @@ impl MembraneKernel {
     ) -> SVector<f64, 9> {
         let (mb, m) = (FaceMetric::new(reference), FaceMetric::new(deformed));
         let md = self.metric_derivatives(&mb.g, &m.g);
-        spread_gradient(&(mb.jacobian().transpose() * md.gbar))
+        spread_gradient(&mb.pull_back(&md.gbar))
     }
 
     /// `∂²W/∂q²` (deformed, symmetric 9x9).
