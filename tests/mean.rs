@@ -9,8 +9,9 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use shell_energy::{ShellEnergy, ShellParams, Topology};
 use shell_pca::align::RigidMotion;
+use shell_pca::align::aligned_rms_distance;
 use shell_pca::io::{LoadOptions, load_mesh_set};
-use shell_pca::mean::{MeanInit, MeanOptions, aligned_rms_distance, elastic_mean};
+use shell_pca::mean::{MeanInit, MeanOptions, elastic_mean};
 use shell_pca::synthetic::demo_tubes;
 
 fn random_motion(rng: &mut StdRng) -> RigidMotion {

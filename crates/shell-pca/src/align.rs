@@ -90,6 +90,12 @@ pub fn rms_distance(a: &[f64], b: &[f64]) -> f64 {
     (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / n).sqrt()
 }
 
+/// Root-mean-square vertex distance between `a` and `b` after rigidly
+/// aligning `a` to `b`.
+pub fn aligned_rms_distance(a: &[f64], b: &[f64]) -> f64 {
+    rms_distance(&align_to(a, b), b)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -17,7 +17,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use shell_energy::{EnergyError, ShellEnergy};
 use thiserror::Error;
 
-use crate::align::{align_to, rigid_alignment};
+use crate::align::align_to;
 use crate::newton::{Iteration, NewtonError, NewtonOptions, NewtonReport, Objective, minimize};
 use frame::PinnedFrame;
 
@@ -265,10 +265,4 @@ pub fn elastic_mean(
         start,
         frame,
     })
-}
-
-/// Root-mean-square vertex distance between `a` and `b` after rigidly
-/// aligning `a` to `b`.
-pub fn aligned_rms_distance(a: &[f64], b: &[f64]) -> f64 {
-    crate::align::rms_distance(&rigid_alignment(a, b).apply(a), b)
 }
