@@ -21,6 +21,15 @@ impl RigidMotion {
         }
     }
 
+    /// The inverse motion (`x ↦ Rᵀ (x − t)`).
+    pub fn inverse(&self) -> Self {
+        let rotation = self.rotation.inverse();
+        Self {
+            rotation,
+            translation: -(rotation * self.translation),
+        }
+    }
+
     /// Applies the motion to vertex-interleaved positions.
     pub fn apply(&self, positions: &[f64]) -> Vec<f64> {
         positions

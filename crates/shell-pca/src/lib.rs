@@ -20,6 +20,7 @@
 
 pub mod align;
 pub mod data;
+pub mod geodesic;
 pub mod io;
 pub mod mean;
 pub mod newton;

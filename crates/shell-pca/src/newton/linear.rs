@@ -18,6 +18,12 @@ pub enum FactorizationError {
         /// The failing pivot (in the permuted order).
         index: usize,
     },
+    /// The matrix is structurally singular (LU): no pivot at `index`.
+    #[error("matrix is singular (no pivot at {index})")]
+    Singular {
+        /// The failing pivot.
+        index: usize,
+    },
     /// Out of memory or an internal error of the sparse solver.
     #[error("sparse Cholesky failed: {message}")]
     Solver {

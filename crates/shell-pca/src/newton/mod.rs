@@ -14,12 +14,14 @@
 //!   why it stopped. The solver never prints: progress goes to a callback.
 
 mod linear;
+mod lu;
 mod objective;
 mod options;
 mod report;
 mod solve;
 
 pub use linear::{FactorizationError, ShiftedCholesky};
+pub use lu::PinnedLu;
 pub use objective::Objective;
 pub use options::NewtonOptions;
 pub use report::{HessianUsed, Iteration, NewtonReport, Termination};

@@ -73,6 +73,25 @@ pub struct NewtonReport {
 }
 
 impl NewtonReport {
+    /// The report of a problem without unknowns (converged at once, value
+    /// `value`).
+    pub fn nothing_to_solve(value: f64) -> Self {
+        Self {
+            termination: Termination::Converged,
+            iterations: 0,
+            initial_value: value,
+            final_value: value,
+            initial_gradient_norm: 0.0,
+            final_gradient_norm: 0.0,
+            tolerance: 0.0,
+            shifted_iterations: 0,
+            projected_iterations: 0,
+            max_shift: 0.0,
+            factorizations: 0,
+            history: Vec::new(),
+        }
+    }
+
     /// True when the solve reached the tolerance.
     pub fn converged(&self) -> bool {
         self.termination == Termination::Converged

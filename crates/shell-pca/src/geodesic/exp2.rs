@@ -1,0 +1,417 @@
+//! One discrete geodesic shooting step, `Exp2`: given `y_{k−1}, y_k`, the
+//! shape `y_{k+1}` such that `y_k` is the geodesic midpoint of `y_{k−1}` and
+//! `y_{k+1}`,
+//!
+//! ```text
+//! F(z) = ∂₂W[y_{k−1}, y_k] + ∂₁W[y_k, z] = 0      (3n equations in z).
+//! ```
+//!
+//! Newton on `F` with Jacobian `J = ∂_z ∂₁W[y_k, z] = ∂₁∂₂W[y_k, z]` (rows the
+//! DOFs of `y_k`, columns those of `z`; not symmetric, so a sparse LU).
+//!
+//! **Rigid motions.** `F(Q z) = F(z)` for a rigid motion `Q` of `z` alone, so
+//! `J` has the six rigid velocity fields of `z` as right null space; and `F`
+//! is always orthogonal to the rigid velocity fields of `y_k` (`W` is
+//! invariant under a rigid motion of its first argument), so six equations
+//! follow from the others. Both are removed exactly: `y_k` is moved into its
+//! 3-2-1 frame ([`crate::mean::frame`]), the six frame coordinates of `z` are
+//! pinned and the six equations at the same indices dropped (both replaced by
+//! identity rows/columns, [`crate::newton::PinnedLu`]). The rigid fields of
+//! `y_k` restricted to those indices are independent, so once the kept
+//! equations hold, the dropped ones hold too: convergence is tested on the
+//! *full* residual `|F|`.
+//!
+//! **Damping.** Each Newton step `d = −J⁻¹F` is a descent direction of
+//! `½|F|²`; backtracking halves `α` until `|F(z + αd)| ≤ (1 − c α)|F(z)|`,
+//! rejecting trial shapes with a degenerate face. The start is the linear
+//! extrapolation `2 y_k − y_{k−1}` (with `y_{k−1}` rigidly aligned to `y_k`).
+//!
+//! **Large steps.** Far from the solution (a large rotation of a limb, say)
+//! the Newton direction is dominated by soft bending modes and no step along
+//! it reduces `|F|`. Then the solve falls back to a continuation in the
+//! load: `F_s(z) = s ∂₂W[y_{k−1}, y_k] + ∂₁W[y_k, z]` is solved by `z = y_k`
+//! at `s = 0`, and `s` is raised to 1 in adaptive increments, each predicted
+//! along the tangent and corrected by Newton.
+//! A solve that does not reach the tolerance is an error carrying the
+//! report (residual history), never a silently wrong shape.
+
+use faer::sparse::SparseColMat;
+use shell_energy::{EnergyError, ShellEnergy};
+
+use super::GeodesicError;
+use crate::align::{align_to, rigid_alignment};
+use crate::mean::frame::PinnedFrame;
+use crate::newton::PinnedLu;
+
+/// Settings of an `Exp2` solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Exp2Options {
+    /// Stop when `|F| ≤ relative_tolerance · |∂₂W[y_{k−1}, y_k]|` …
+    pub relative_tolerance: f64,
+    /// … or `|F| ≤ absolute_tolerance` (units of a force, energy / length).
+    pub absolute_tolerance: f64,
+    /// Newton iteration limit.
+    pub max_iterations: usize,
+    /// Sufficient decrease constant `c` of the residual line search.
+    pub armijo: f64,
+    /// Backtracking factor.
+    pub backtracking: f64,
+    /// Smallest step size tried.
+    pub min_step: f64,
+    /// Iterations of plain Newton from the linear extrapolation (and of each
+    /// continuation step) before it is given up.
+    pub direct_iterations: usize,
+    /// Relative residual to which intermediate loads of the continuation
+    /// are solved.
+    pub continuation_tolerance: f64,
+    /// Smallest load increment of the continuation before it gives up.
+    pub min_load_step: f64,
+}
+
+impl Default for Exp2Options {
+    fn default() -> Self {
+        Self {
+            relative_tolerance: 1e-8,
+            absolute_tolerance: 1e-10,
+            max_iterations: 200,
+            armijo: 1e-4,
+            backtracking: 0.5,
+            min_step: 1e-3,
+            direct_iterations: 12,
+            continuation_tolerance: 1e-4,
+            min_load_step: 1e-3,
+        }
+    }
+}
+
+/// Why an `Exp2` solve stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exp2Termination {
+    /// `|F|` reached the tolerance.
+    Converged,
+    /// The iteration limit came first.
+    MaxIterations,
+    /// No step along the Newton direction reduced `|F|`.
+    LineSearchFailed,
+}
+
+/// One Newton iteration of `Exp2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Exp2Iteration {
+    /// 1-based.
+    pub iteration: usize,
+    /// `|F|` after the step.
+    pub residual: f64,
+    /// The load `s` of `F_s` (1 unless in the continuation).
+    pub load: f64,
+    /// Accepted step size.
+    pub step_size: f64,
+}
+
+/// What an `Exp2` solve did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exp2Report {
+    /// Why it stopped.
+    pub termination: Exp2Termination,
+    /// Newton iterations.
+    pub iterations: usize,
+    /// `|∂₂W[y_{k−1}, y_k]|`, the scale of the equation.
+    pub force: f64,
+    /// `|F|` at the linear extrapolation.
+    pub initial_residual: f64,
+    /// `|F|` at the returned (or last) shape.
+    pub residual: f64,
+    /// The tolerance `|F|` was compared with.
+    pub tolerance: f64,
+    /// Accepted load steps of the continuation (0 when plain Newton from
+    /// the linear extrapolation converged).
+    pub continuation_steps: usize,
+    /// Per-iteration residuals.
+    pub history: Vec<Exp2Iteration>,
+}
+
+impl Exp2Report {
+    /// True when the residual reached the tolerance.
+    pub fn converged(&self) -> bool {
+        self.termination == Exp2Termination::Converged
+    }
+}
+
+/// `Exp2` for one topology: the symbolic LU of the mixed-Hessian pattern is
+/// computed once and reused for every step and iteration.
+pub struct Exp2Solver<'a> {
+    energy: &'a ShellEnergy,
+    options: Exp2Options,
+    lu: PinnedLu,
+    jacobian: SparseColMat<usize, f64>,
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+impl<'a> Exp2Solver<'a> {
+    /// A solver for shapes of `energy`'s topology.
+    pub fn new(energy: &'a ShellEnergy, options: Exp2Options) -> Result<Self, GeodesicError> {
+        Ok(Self {
+            energy,
+            options,
+            lu: PinnedLu::new(energy.pattern().symbolic())?,
+            jacobian: energy.pattern().zeros(),
+        })
+    }
+
+    /// `F_s(z) = s · force + ∂₁W[current, z]`, or `None` where `z` has a
+    /// degenerate face (outside the domain).
+    fn residual(
+        &self,
+        force: &[f64],
+        s: f64,
+        current: &[f64],
+        z: &[f64],
+        out: &mut [f64],
+    ) -> Result<Option<f64>, GeodesicError> {
+        match self.energy.gradient_reference(current, z, out) {
+            Ok(()) => {}
+            Err(EnergyError::DegenerateDeformedFace { .. }) => return Ok(None),
+            Err(e) => return Err(e.into()),
+        }
+        for (o, f) in out.iter_mut().zip(force) {
+            *o += s * f;
+        }
+        let r = norm(out);
+        Ok(r.is_finite().then_some(r))
+    }
+
+    /// Factorises `J(z)` and solves `J d = −rhs` on the free DOFs.
+    fn direction(
+        &mut self,
+        current: &[f64],
+        z: &[f64],
+        rhs: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), GeodesicError> {
+        self.energy.hessian_mixed(current, z, &mut self.jacobian)?;
+        self.lu.factorize(&self.jacobian)?;
+        for (p, o) in out.iter_mut().enumerate() {
+            *o = if self.lu.is_pinned(p) { 0.0 } else { -rhs[p] };
+        }
+        self.lu.solve_in_place(out);
+        Ok(())
+    }
+
+    /// Damped Newton on `F_s(z) = 0` from `z` (updated in place) for at most
+    /// `max_iterations` iterations; records iterations in `report`.
+    #[allow(clippy::too_many_arguments)]
+    fn newton(
+        &mut self,
+        force: &[f64],
+        s: f64,
+        current: &[f64],
+        z: &mut Vec<f64>,
+        tolerance: f64,
+        max_iterations: usize,
+        report: &mut Exp2Report,
+    ) -> Result<Exp2Termination, GeodesicError> {
+        let d = z.len();
+        let o = self.options;
+        let mut f = vec![0.0; d];
+        let Some(mut r) = self.residual(force, s, current, z, &mut f)? else {
+            return Ok(Exp2Termination::LineSearchFailed);
+        };
+        if s == 1.0 {
+            report.residual = r;
+        }
+        let mut dir = vec![0.0; d];
+        let mut trial = vec![0.0; d];
+        let mut f_trial = vec![0.0; d];
+        for _ in 0..max_iterations {
+            if r <= tolerance {
+                return Ok(Exp2Termination::Converged);
+            }
+            self.direction(current, z, &f, &mut dir)?;
+            let mut alpha = 1.0;
+            let accepted = loop {
+                for p in 0..d {
+                    trial[p] = z[p] + alpha * dir[p];
+                }
+                let rt = self.residual(force, s, current, &trial, &mut f_trial)?;
+                if let Some(rt) = rt.filter(|&rt| rt <= (1.0 - o.armijo * alpha) * r) {
+                    break Some(rt);
+                }
+                alpha *= o.backtracking;
+                if alpha < o.min_step {
+                    break None;
+                }
+            };
+            let Some(rt) = accepted else {
+                return Ok(Exp2Termination::LineSearchFailed);
+            };
+            std::mem::swap(z, &mut trial);
+            std::mem::swap(&mut f, &mut f_trial);
+            r = rt;
+            report.iterations += 1;
+            if s == 1.0 {
+                report.residual = r;
+            }
+            report.history.push(Exp2Iteration {
+                iteration: report.iterations,
+                load: s,
+                residual: r,
+                step_size: alpha,
+            });
+        }
+        Ok(if r <= tolerance {
+            Exp2Termination::Converged
+        } else {
+            Exp2Termination::MaxIterations
+        })
+    }
+
+    /// Continuation in the load `s` of `F_s(z) = s · ∂₂W[y_{k−1}, y_k] +
+    /// ∂₁W[y_k, z]` from `s = 0` (solved by `z = y_k`) to `s = 1`: each step
+    /// predicts along the tangent `J dz/ds = −∂₂W[y_{k−1}, y_k]` and corrects
+    /// by Newton; a failing step is halved, a succeeding one grown by 1.5.
+    fn continuation(
+        &mut self,
+        force: &[f64],
+        current: &[f64],
+        z: &mut [f64],
+        tolerance: f64,
+        report: &mut Exp2Report,
+    ) -> Result<Exp2Termination, GeodesicError> {
+        let o = self.options;
+        let d = z.len();
+        let mut s = 0.0;
+        let mut base = current.to_vec();
+        let mut ds = 0.25;
+        let mut tangent = vec![0.0; d];
+        let mut candidate = vec![0.0; d];
+        let mut total = report.iterations;
+        while s < 1.0 {
+            if total >= o.max_iterations || ds < o.min_load_step {
+                return Ok(if total >= o.max_iterations {
+                    Exp2Termination::MaxIterations
+                } else {
+                    Exp2Termination::LineSearchFailed
+                });
+            }
+            let target = (s + ds).min(1.0);
+            self.direction(current, &base, force, &mut tangent)?;
+            for p in 0..d {
+                candidate[p] = base[p] + (target - s) * tangent[p];
+            }
+            // Intermediate loads need only be followed loosely.
+            let tol = if target == 1.0 {
+                tolerance
+            } else {
+                tolerance.max(o.continuation_tolerance * target * report.force)
+            };
+            let before = report.iterations;
+            let status = self.newton(
+                force,
+                target,
+                current,
+                &mut candidate,
+                tol,
+                o.direct_iterations.min(o.max_iterations - total),
+                report,
+            )?;
+            total += 1 + report.iterations - before;
+            if status == Exp2Termination::Converged {
+                s = target;
+                base.copy_from_slice(&candidate);
+                report.continuation_steps += 1;
+                ds *= 1.5;
+            } else {
+                ds *= 0.5;
+            }
+        }
+        z.copy_from_slice(&base);
+        Ok(Exp2Termination::Converged)
+    }
+
+    /// `y_{k+1}` from `previous = y_{k−1}` and `current = y_k`, rigidly
+    /// aligned to the linear extrapolation `2 y_k − y_{k−1}` (so a shot path
+    /// plays back without jumps), with the report.
+    ///
+    /// Errors: [`GeodesicError::Exp2NotConverged`] (with the report) when
+    /// the residual did not reach the tolerance.
+    pub fn step(
+        &mut self,
+        previous: &[f64],
+        current: &[f64],
+    ) -> Result<(Vec<f64>, Exp2Report), GeodesicError> {
+        let d = self.energy.topology().dof_count();
+        for (which, s) in [("previous", previous), ("current", current)] {
+            if s.len() != d {
+                return Err(GeodesicError::Energy(EnergyError::WrongLength {
+                    which,
+                    len: s.len(),
+                    vertices: d / 3,
+                }));
+            }
+        }
+        let aligned_previous = align_to(previous, current);
+        let predictor: Vec<f64> = current
+            .iter()
+            .zip(&aligned_previous)
+            .map(|(c, p)| 2.0 * c - p)
+            .collect();
+        let frame = PinnedFrame::choose(current).ok_or(GeodesicError::DegenerateShape)?;
+        let into = frame.motion_into(current);
+        let b = into.apply(current);
+        let a = into.apply(&aligned_previous);
+        let pinned = frame.fixed_dofs();
+        self.lu.set_pinned(&pinned);
+
+        let mut force = vec![0.0; d];
+        self.energy.gradient_deformed(&a, &b, &mut force)?;
+        let force_norm = norm(&force);
+        let o = self.options;
+        let tolerance = (o.relative_tolerance * force_norm).max(o.absolute_tolerance);
+
+        let mut z: Vec<f64> = b.iter().zip(&a).map(|(b, a)| 2.0 * b - a).collect();
+        let mut f = vec![0.0; d];
+        let initial_residual = self
+            .residual(&force, 1.0, &b, &z, &mut f)?
+            .ok_or(GeodesicError::DegenerateShape)?;
+        let mut report = Exp2Report {
+            termination: Exp2Termination::MaxIterations,
+            iterations: 0,
+            force: force_norm,
+            initial_residual,
+            residual: initial_residual,
+            tolerance,
+            continuation_steps: 0,
+            history: Vec::new(),
+        };
+        // Plain Newton from the linear extrapolation; on a large step (the
+        // extrapolation far from the solution) it is given up early in
+        // favour of the continuation below.
+        let direct = self.newton(
+            &force,
+            1.0,
+            &b,
+            &mut z,
+            tolerance,
+            o.direct_iterations.min(o.max_iterations),
+            &mut report,
+        )?;
+        if direct != Exp2Termination::Converged {
+            report.termination = self.continuation(&force, &b, &mut z, tolerance, &mut report)?;
+        } else {
+            report.termination = direct;
+        }
+        if !report.converged() {
+            return Err(GeodesicError::Exp2NotConverged {
+                step: 1,
+                report: Box::new(report),
+                frames: vec![previous.to_vec(), current.to_vec()],
+            });
+        }
+        let z = into.inverse().apply(&z);
+        let z = rigid_alignment(&z, &predictor).apply(&z);
+        Ok((z, report))
+    }
+}

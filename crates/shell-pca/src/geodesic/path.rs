@@ -1,0 +1,380 @@
+//! Discrete geodesics: `min E[y_0, …, y_K] = K Σ_k W[y_{k−1}, y_k]` over the
+//! interior shapes with fixed end points (DESIGN §4), and the discrete
+//! logarithm `LOG^K_y(z) = K (y_1 − y)`.
+//!
+//! Unknowns: the interior shapes `y_1 … y_{K−1}` stacked (`x[(k−1)·3n + 3i + j]`
+//! = coordinate `j` of vertex `i` of `y_k`). Gradient of interior shape `k`:
+//! `K (∂₂W[y_{k−1}, y_k] + ∂₁W[y_k, y_{k+1}])`. Hessian: block-tridiagonal
+//! ([`super::blocks`]), diagonal block `K (∂₂²W[y_{k−1}, y_k] + ∂₁²W[y_k, y_{k+1}])`,
+//! block `(k, k+1)` = `K ∂₁∂₂W[y_k, y_{k+1}]` (rows `y_k`, columns `y_{k+1}`)
+//! and block `(k+1, k)` its transpose.
+//!
+//! `W` is invariant under a rigid motion of either argument alone, so `E` is
+//! invariant under an independent rigid motion of every interior shape: each
+//! one is pinned in its own 3-2-1 frame ([`crate::mean::frame`]), six DOFs per
+//! free shape. The solve stops on the *full* gradient norm, so every interior
+//! shape satisfies its Euler–Lagrange equation to the tolerance.
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use shell_energy::{EnergyError, ShellEnergy};
+
+use super::GeodesicError;
+use super::blocks::BlockTridiagonal;
+use crate::align::{align_to, rigid_alignment};
+use crate::mean::frame::PinnedFrame;
+use crate::newton::{Iteration, NewtonOptions, NewtonReport, Objective, minimize};
+
+/// How the interior shapes of a geodesic are initialised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GeodesicInit {
+    /// Coarse to fine: while `K` is even, solve with `K/2` segments first
+    /// and insert the midpoints of consecutive shapes; the coarsest level
+    /// starts from the linear blend. Each level starts much closer to its
+    /// solution than the linear blend does on articulated motions.
+    #[default]
+    CoarseToFine,
+    /// The aligned linear blend `(1 − k/K) y_0 + (k/K) y_K` directly.
+    LinearBlend,
+}
+
+/// Settings of [`discrete_geodesic`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeodesicOptions {
+    /// Number of segments `K ≥ 1` (the path has `K + 1` shapes).
+    pub segments: usize,
+    /// Newton tolerances and constants (stop on the full gradient of `E`).
+    pub newton: NewtonOptions,
+    /// The initialisation.
+    pub init: GeodesicInit,
+}
+
+impl Default for GeodesicOptions {
+    fn default() -> Self {
+        Self {
+            segments: 8,
+            newton: NewtonOptions::default(),
+            init: GeodesicInit::default(),
+        }
+    }
+}
+
+/// A discrete geodesic and the report of its solve.
+#[derive(Debug, Clone)]
+pub struct Geodesic {
+    /// `y_0 … y_K`: the start, the interior shapes (each rigidly aligned to
+    /// its linear-blend start so the path plays back without jumps), and the
+    /// end rigidly aligned to the start.
+    pub path: Vec<Vec<f64>>,
+    /// `E = K Σ_k W[y_{k−1}, y_k]` of the returned path.
+    pub energy: f64,
+    /// `E` of the aligned linear blend the solve started from.
+    pub linear_energy: f64,
+    /// `W[y_{k−1}, y_k]` per segment.
+    pub segment_energies: Vec<f64>,
+    /// The Newton report of the finest level (empty for `K = 1`: nothing
+    /// to solve).
+    pub report: NewtonReport,
+    /// `(K, report)` of every coarser level solved first (coarsest first;
+    /// empty for [`GeodesicInit::LinearBlend`]).
+    pub levels: Vec<(usize, NewtonReport)>,
+}
+
+/// `E = K Σ_k W[y_{k−1}, y_k]` of a path of `K + 1` shapes, with the
+/// per-segment energies.
+pub fn path_energy(energy: &ShellEnergy, path: &[&[f64]]) -> Result<(f64, Vec<f64>), EnergyError> {
+    let k = path.len().saturating_sub(1) as f64;
+    let segments = path
+        .windows(2)
+        .map(|w| energy.energy(w[0], w[1]).map(|e| e.total))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((k * segments.iter().sum::<f64>(), segments))
+}
+
+/// The path energy as a function of the interior shapes.
+pub struct GeodesicObjective<'a> {
+    energy: &'a ShellEnergy,
+    start: &'a [f64],
+    end: &'a [f64],
+    segments: usize,
+    pattern: BlockTridiagonal,
+}
+
+impl<'a> GeodesicObjective<'a> {
+    /// The objective between `start` and `end` with `segments ≥ 2`.
+    pub fn new(energy: &'a ShellEnergy, start: &'a [f64], end: &'a [f64], segments: usize) -> Self {
+        Self {
+            energy,
+            start,
+            end,
+            segments,
+            pattern: BlockTridiagonal::new(energy.pattern().symbolic(), segments - 1),
+        }
+    }
+
+    /// Shape `k` (0 = start, `K` = end) of the path with interior `x`.
+    fn shape<'b>(&'b self, x: &'b [f64], k: usize) -> &'b [f64] {
+        let d = self.start.len();
+        if k == 0 {
+            self.start
+        } else if k == self.segments {
+            self.end
+        } else {
+            &x[(k - 1) * d..k * d]
+        }
+    }
+}
+
+impl Objective for GeodesicObjective<'_> {
+    type Error = EnergyError;
+
+    fn dim(&self) -> usize {
+        (self.segments - 1) * self.start.len()
+    }
+
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        self.pattern.symbolic()
+    }
+
+    /// `E`, or `+∞` where a free shape has a degenerate face (it is the
+    /// deformed argument of the segment before it, where `W = +∞`).
+    fn value(&self, x: &[f64]) -> Result<f64, EnergyError> {
+        let mut sum = 0.0;
+        for k in 1..=self.segments {
+            match self.energy.energy(self.shape(x, k - 1), self.shape(x, k)) {
+                Ok(e) => sum += e.total,
+                Err(EnergyError::DegenerateReferenceFace { .. }) => return Ok(f64::INFINITY),
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(self.segments as f64 * sum)
+    }
+
+    fn gradient(&self, x: &[f64], out: &mut [f64]) -> Result<(), EnergyError> {
+        let d = self.start.len();
+        let scale = self.segments as f64;
+        let mut g = vec![0.0; d];
+        out.fill(0.0);
+        for s in 1..=self.segments {
+            let (a, b) = (self.shape(x, s - 1), self.shape(x, s));
+            if s >= 2 {
+                self.energy.gradient_reference(a, b, &mut g)?;
+                add_scaled(&mut out[(s - 2) * d..(s - 1) * d], &g, scale);
+            }
+            if s < self.segments {
+                self.energy.gradient_deformed(a, b, &mut g)?;
+                add_scaled(&mut out[(s - 1) * d..s * d], &g, scale);
+            }
+        }
+        Ok(())
+    }
+
+    fn hessian(&self, x: &[f64], out: &mut SparseColMat<usize, f64>) -> Result<(), EnergyError> {
+        let scale = self.segments as f64;
+        let mut block = self.energy.pattern().zeros();
+        let values = out.val_mut();
+        values.fill(0.0);
+        let p = &self.pattern;
+        for s in 1..=self.segments {
+            let (a, b) = (self.shape(x, s - 1), self.shape(x, s));
+            if s >= 2 {
+                self.energy.hessian_reference(a, b, &mut block)?;
+                p.add(values, (s - 2, s - 2), &block, scale, false);
+            }
+            if s < self.segments {
+                self.energy.hessian_deformed(a, b, &mut block)?;
+                p.add(values, (s - 1, s - 1), &block, scale, false);
+            }
+            if s >= 2 && s < self.segments {
+                self.energy.hessian_mixed(a, b, &mut block)?;
+                p.add(values, (s - 2, s - 1), &block, scale, false);
+                p.add(values, (s - 1, s - 2), &block, scale, true);
+            }
+        }
+        Ok(())
+    }
+
+    /// The Hessian of the quadratic path model `Σ_k ½ (y_k − y_{k−1})ᵀ H_k
+    /// (y_k − y_{k−1})` with `H_k` the PSD-projected `∂₂²W[y_{k−1}, y_k]`:
+    /// diagonal blocks `K (H_k + H_{k+1})`, off-diagonal `−K H_{k+1}`. It
+    /// is positive semi-definite (a sum of PSD forms in differences), exact
+    /// where consecutive shapes coincide (there `∂₁²W = −∂₁∂₂W = ∂₂²W`), and
+    /// needs one projected Hessian per segment instead of three.
+    fn convex_hessian(
+        &self,
+        x: &[f64],
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<bool, EnergyError> {
+        let scale = self.segments as f64;
+        let mut block = self.energy.pattern().zeros();
+        let values = out.val_mut();
+        values.fill(0.0);
+        let p = &self.pattern;
+        for s in 1..=self.segments {
+            let (a, b) = (self.shape(x, s - 1), self.shape(x, s));
+            self.energy
+                .hessian_deformed_sum_projected(&[a], None, b, &mut block)?;
+            if s >= 2 {
+                p.add(values, (s - 2, s - 2), &block, scale, false);
+            }
+            if s < self.segments {
+                p.add(values, (s - 1, s - 1), &block, scale, false);
+            }
+            if s >= 2 && s < self.segments {
+                p.add(values, (s - 2, s - 1), &block, -scale, false);
+                p.add(values, (s - 1, s - 2), &block, -scale, false);
+            }
+        }
+        Ok(true)
+    }
+}
+
+fn add_scaled(dst: &mut [f64], src: &[f64], scale: f64) {
+    for (d, s) in dst.iter_mut().zip(src) {
+        *d += scale * s;
+    }
+}
+
+/// `(1 − t) a + t b`.
+pub(crate) fn blend(a: &[f64], b: &[f64], t: f64) -> Vec<f64> {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (1.0 - t) * x + t * y)
+        .collect()
+}
+
+/// The discrete geodesic from `start` to `end` with `options.segments`
+/// segments (initialised as `options.init` says, from `end` rigidly aligned
+/// to `start`); `progress` receives every Newton iteration with the number
+/// of segments of its level.
+///
+/// Errors: shapes of different sizes, a degenerate shape, or a Newton solve
+/// that did not converge ([`GeodesicError::NotConverged`], with the report).
+pub fn discrete_geodesic(
+    energy: &ShellEnergy,
+    start: &[f64],
+    end: &[f64],
+    options: &GeodesicOptions,
+    mut progress: impl FnMut(usize, &Iteration),
+) -> Result<Geodesic, GeodesicError> {
+    let k = options.segments;
+    if k == 0 {
+        return Err(GeodesicError::NoSegments);
+    }
+    let d = energy.topology().dof_count();
+    for (which, s) in [("start", start), ("end", end)] {
+        if s.len() != d {
+            return Err(GeodesicError::Energy(EnergyError::WrongLength {
+                which,
+                len: s.len(),
+                vertices: d / 3,
+            }));
+        }
+    }
+    let end = align_to(end, start);
+    let linear: Vec<Vec<f64>> = (0..=k)
+        .map(|i| blend(start, &end, i as f64 / k as f64))
+        .collect();
+    let linear_refs: Vec<&[f64]> = linear.iter().map(Vec::as_slice).collect();
+    let (linear_energy, _) = path_energy(energy, &linear_refs)?;
+
+    // Levels K_0 < K_1 < … < K (halving while even), coarsest first.
+    let mut counts = vec![k];
+    if options.init == GeodesicInit::CoarseToFine {
+        while counts[0] % 2 == 0 && counts[0] > 2 {
+            counts.insert(0, counts[0] / 2);
+        }
+    }
+    let mut path: Vec<Vec<f64>> = (0..=counts[0])
+        .map(|i| blend(start, &end, i as f64 / counts[0] as f64))
+        .collect();
+    let mut levels = Vec::new();
+    let mut report = NewtonReport::nothing_to_solve(linear_energy);
+    for (level, &segments) in counts.iter().enumerate() {
+        if level > 0 {
+            path = refine(&path);
+        }
+        report = solve_level(energy, &mut path, &options.newton, |it| {
+            progress(segments, it)
+        })?;
+        if level + 1 < counts.len() {
+            levels.push((segments, report.clone()));
+        }
+    }
+    let refs: Vec<&[f64]> = path.iter().map(Vec::as_slice).collect();
+    let (e, segment_energies) = path_energy(energy, &refs)?;
+    Ok(Geodesic {
+        path,
+        energy: e,
+        linear_energy,
+        segment_energies,
+        report,
+        levels,
+    })
+}
+
+/// Inserts the midpoint of every pair of consecutive shapes (the second
+/// rigidly aligned to the first before averaging, then the midpoint aligned
+/// to the plain average so the path keeps its gauge).
+fn refine(path: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut out = Vec::with_capacity(2 * path.len() - 1);
+    for w in path.windows(2) {
+        out.push(w[0].clone());
+        let mid = blend(&w[0], &align_to(&w[1], &w[0]), 0.5);
+        out.push(align_to(&mid, &blend(&w[0], &w[1], 0.5)));
+    }
+    out.extend(path.last().cloned());
+    out
+}
+
+/// Solves for the interior shapes of `path` (its ends fixed) in place; each
+/// interior shape is returned rigidly aligned to where it started.
+fn solve_level(
+    energy: &ShellEnergy,
+    path: &mut [Vec<f64>],
+    newton: &NewtonOptions,
+    progress: impl FnMut(&Iteration),
+) -> Result<NewtonReport, GeodesicError> {
+    let k = path.len() - 1;
+    if k == 1 {
+        let refs: Vec<&[f64]> = path.iter().map(Vec::as_slice).collect();
+        return Ok(NewtonReport::nothing_to_solve(
+            path_energy(energy, &refs)?.0,
+        ));
+    }
+    let d = path[0].len();
+    // Every interior shape moved into its own 3-2-1 frame and pinned there.
+    let mut x = Vec::with_capacity((k - 1) * d);
+    let mut fixed = Vec::with_capacity(6 * (k - 1));
+    for (i, y) in path[1..k].iter().enumerate() {
+        let frame = PinnedFrame::choose(y).ok_or(GeodesicError::DegenerateShape)?;
+        x.extend(frame.motion_into(y).apply(y));
+        fixed.extend(frame.fixed_dofs().iter().map(|p| i * d + p));
+    }
+    let objective = GeodesicObjective::new(energy, &path[0], &path[k], k);
+    let report = minimize(&objective, &mut x, &fixed, newton, progress)?;
+    if !report.converged() {
+        return Err(GeodesicError::NotConverged(Box::new(report)));
+    }
+    for (i, y) in x.chunks_exact(d).enumerate() {
+        let aligned = rigid_alignment(y, &path[i + 1]).apply(y);
+        path[i + 1] = aligned;
+    }
+    Ok(report)
+}
+
+/// The discrete logarithm `LOG^K_y(z) = K (y_1 − y)` (with `y_1` of the
+/// discrete geodesic from `y` to `z`, rigidly aligned to `y`), and the
+/// geodesic it came from.
+pub fn discrete_log(
+    energy: &ShellEnergy,
+    y: &[f64],
+    z: &[f64],
+    options: &GeodesicOptions,
+    progress: impl FnMut(usize, &Iteration),
+) -> Result<(Vec<f64>, Geodesic), GeodesicError> {
+    let geodesic = discrete_geodesic(energy, y, z, options, progress)?;
+    let y1 = align_to(&geodesic.path[1], y);
+    let k = options.segments as f64;
+    let v = y1.iter().zip(y).map(|(a, b)| k * (a - b)).collect();
+    Ok((v, geodesic))
+}

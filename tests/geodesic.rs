@@ -1,0 +1,220 @@
+//! Geodesic calculus (issue 4): discrete geodesics, Exp2 / EXP shooting and
+//! LOG on closed bent tubes (the demo family, coarse) and on real data.
+
+mod common;
+
+use shell_energy::{ShellEnergy, ShellParams, Topology};
+use shell_pca::align::{RigidMotion, align_to, aligned_rms_distance, rms_distance};
+use shell_pca::geodesic::{
+    Exp2Options, Exp2Solver, GeodesicError, GeodesicObjective, GeodesicOptions, discrete_exp,
+    discrete_geodesic, discrete_log, shoot,
+};
+use shell_pca::newton::Objective;
+use shell_pca::synthetic::bent_tube;
+
+use common::norm;
+
+/// A coarse closed tube (194 vertices) bent by `angle` towards `azimuth`.
+fn tube(angle: f64, azimuth: f64) -> (Vec<f64>, Vec<[usize; 3]>) {
+    bent_tube(12, 16, 4.0, 0.4, 0.6, angle, azimuth)
+}
+
+fn energy_for(x: &[f64], faces: &[[usize; 3]]) -> ShellEnergy {
+    let t = Topology::new(x.len() / 3, faces).unwrap();
+    ShellEnergy::new(t, ShellParams::for_shape(x))
+}
+
+fn diag(x: &[f64]) -> f64 {
+    shell_energy::geometry::bounding_box_diagonal(x)
+}
+
+fn options(segments: usize) -> GeodesicOptions {
+    GeodesicOptions {
+        segments,
+        ..Default::default()
+    }
+}
+
+/// `|∂₂W[a, b] + ∂₁W[b, z]|`, computed independently of the solver.
+fn exp2_residual(energy: &ShellEnergy, a: &[f64], b: &[f64], z: &[f64]) -> (f64, f64) {
+    let (mut f, mut g) = (vec![0.0; a.len()], vec![0.0; a.len()]);
+    energy.gradient_deformed(a, b, &mut f).unwrap();
+    energy.gradient_reference(b, z, &mut g).unwrap();
+    let r: Vec<f64> = f.iter().zip(&g).map(|(x, y)| x + y).collect();
+    (norm(&r), norm(&f))
+}
+
+#[test]
+fn zero_velocity_shoots_to_the_start() {
+    let (y, faces) = tube(0.5, 0.3);
+    let energy = energy_for(&y, &faces);
+    let path = discrete_exp(
+        &energy,
+        &y,
+        &vec![0.0; y.len()],
+        4,
+        &Exp2Options::default(),
+        |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(path.frames.len(), 5);
+    for f in &path.frames {
+        assert!(rms_distance(f, &y) < 1e-9 * diag(&y));
+    }
+}
+
+#[test]
+fn a_small_velocity_agrees_with_the_linear_step_to_first_order() {
+    let (y, faces) = tube(0.2, 0.0);
+    let (z, _) = tube(0.6, 0.0);
+    let energy = energy_for(&y, &faces);
+    let dir: Vec<f64> = z.iter().zip(&y).map(|(a, b)| a - b).collect();
+    let mut errors = Vec::new();
+    for eps in [1e-2, 5e-3] {
+        let v: Vec<f64> = dir.iter().map(|d| eps * d).collect();
+        let path = discrete_exp(&energy, &y, &v, 4, &Exp2Options::default(), |_, _| {}).unwrap();
+        let linear: Vec<f64> = y.iter().zip(&v).map(|(a, b)| a + b).collect();
+        let err = aligned_rms_distance(path.end(), &linear);
+        errors.push(err / rms_distance(&linear, &y));
+    }
+    // Relative error O(|v|): halving the velocity halves it (first order
+    // agreement, the second-order term is the curvature of the geodesic).
+    assert!(errors[0] < 0.05, "{errors:?}");
+    assert!(errors[1] < 0.6 * errors[0], "{errors:?}");
+}
+
+#[test]
+fn geodesic_beats_the_linear_blend_and_satisfies_euler_lagrange() {
+    let (a, faces) = tube(0.1, 0.0);
+    let (b, _) = tube(1.0, 0.8);
+    let energy = energy_for(&a, &faces);
+    let g = discrete_geodesic(&energy, &a, &b, &options(4), |_, _| {}).unwrap();
+    assert_eq!(g.path.len(), 5);
+    assert!(
+        g.energy < 0.9 * g.linear_energy,
+        "{} vs {}",
+        g.energy,
+        g.linear_energy
+    );
+    assert_eq!(g.levels.len(), 1, "coarse-to-fine solves K = 2 first");
+    // Euler–Lagrange: the full gradient of E at the returned interior shapes.
+    let end = align_to(&b, &a);
+    let objective = GeodesicObjective::new(&energy, &a, &end, 4);
+    let x: Vec<f64> = g.path[1..4].concat();
+    let mut grad = vec![0.0; x.len()];
+    objective.gradient(&x, &mut grad).unwrap();
+    assert!(
+        norm(&grad) <= g.report.tolerance * 1.0001,
+        "{}",
+        norm(&grad)
+    );
+    assert!(g.report.tolerance <= 1e-8 * g.report.initial_gradient_norm.max(1e-2));
+    // The energy is the sum of the segments, K times.
+    let s: f64 = g.segment_energies.iter().sum();
+    assert!((4.0 * s - g.energy).abs() <= 1e-12 * g.energy);
+}
+
+#[test]
+fn exp_of_log_returns_the_target_and_shooting_is_reversible() {
+    let (y, faces) = tube(0.3, 0.2);
+    let (z, _) = tube(0.9, 1.0);
+    let energy = energy_for(&y, &faces);
+    let (v, g) = discrete_log(&energy, &y, &z, &options(4), |_, _| {}).unwrap();
+    let path = discrete_exp(&energy, &y, &v, 4, &Exp2Options::default(), |_, _| {}).unwrap();
+    let d = diag(&y);
+    let err = aligned_rms_distance(path.end(), &z);
+    assert!(err < 1e-5 * d, "EXP(LOG(z)) off by {err:e} (diag {d})");
+    // The shot frames are the geodesic's shapes.
+    for (f, s) in path.frames.iter().zip(&g.path) {
+        assert!(aligned_rms_distance(f, s) < 1e-5 * d);
+    }
+    // Backwards: from (y_3, y_2) one step returns y_1 — up to the asymmetry
+    // of W (W[a, b] − W[b, a] is third order in b − a), so the error is
+    // small against the step |y_2 − y_1|, not zero.
+    let mut solver = Exp2Solver::new(&energy, Exp2Options::default()).unwrap();
+    let (back, report) = solver.step(&path.frames[3], &path.frames[2]).unwrap();
+    assert!(report.converged());
+    let step = aligned_rms_distance(&path.frames[2], &path.frames[1]);
+    let back_err = aligned_rms_distance(&back, &path.frames[1]);
+    eprintln!("reversibility: error {back_err:e}, step {step:e}");
+    assert!(back_err < 0.05 * step, "{back_err:e} vs step {step:e}");
+    // The returned shape satisfies the equation (checked independently).
+    let (r, force) = exp2_residual(&energy, &path.frames[3], &path.frames[2], &back);
+    assert!(r <= 1e-6 * force, "{r:e} vs force {force:e}");
+}
+
+#[test]
+fn geodesics_are_invariant_under_rigid_motions_of_the_ends() {
+    let (a, faces) = tube(0.2, 0.0);
+    let (b, _) = tube(0.8, 0.5);
+    let energy = energy_for(&a, &faces);
+    let g = discrete_geodesic(&energy, &a, &b, &options(4), |_, _| {}).unwrap();
+    let motion = RigidMotion {
+        rotation: nalgebra::Rotation3::from_euler_angles(0.4, -1.1, 2.0),
+        translation: nalgebra::Vector3::new(3.0, -1.0, 0.5),
+    };
+    let moved = discrete_geodesic(&energy, &motion.apply(&a), &b, &options(4), |_, _| {}).unwrap();
+    let d = diag(&a);
+    assert!((g.energy - moved.energy).abs() < 1e-8 * g.energy);
+    for (p, q) in g.path.iter().zip(&moved.path) {
+        assert!(aligned_rms_distance(q, p) < 1e-6 * d);
+    }
+}
+
+#[test]
+fn a_failed_shooting_step_is_an_error_never_a_wrong_shape() {
+    // A violent step: the tube flips its bend by 2.8 rad in one step.
+    let (a, faces) = tube(1.4, 0.0);
+    let (b, _) = tube(-1.4, 0.0);
+    let energy = energy_for(&a, &faces);
+    let strict = Exp2Options {
+        max_iterations: 5,
+        ..Default::default()
+    };
+    match shoot(&energy, &a, &b, 2, &strict, |_, _| {}) {
+        Ok(path) => {
+            for (k, w) in path.frames.windows(3).enumerate() {
+                let (r, force) = exp2_residual(&energy, &w[0], &w[1], &w[2]);
+                assert!(
+                    r <= path.steps[k].tolerance * 1.001
+                        && path.steps[k].tolerance <= 1e-8 * force.max(1e-2)
+                );
+            }
+        }
+        Err(GeodesicError::Exp2NotConverged {
+            step,
+            report,
+            frames,
+        }) => {
+            assert!(report.residual > report.tolerance);
+            assert_eq!(frames.len(), step + 1);
+            let msg = GeodesicError::Exp2NotConverged {
+                step,
+                report,
+                frames,
+            }
+            .to_string();
+            assert!(msg.contains("residual"), "{msg}");
+        }
+        Err(e) => panic!("unexpected error {e}"),
+    }
+}
+
+#[test]
+fn backward_shooting_error_shrinks_faster_than_the_step() {
+    // Shooting back is exact only for a symmetric energy; for W the defect
+    // is of higher order in the step, so halving the step (K = 4 → 8) must
+    // cut it by more than half.
+    let (y, faces) = tube(0.3, 0.2);
+    let (z, _) = tube(0.9, 1.0);
+    let energy = energy_for(&y, &faces);
+    let mut errors = Vec::new();
+    for k in [4, 8] {
+        let g = discrete_geodesic(&energy, &y, &z, &options(k), |_, _| {}).unwrap();
+        let mut solver = Exp2Solver::new(&energy, Exp2Options::default()).unwrap();
+        let (back, _) = solver.step(&g.path[2], &g.path[1]).unwrap();
+        errors.push(aligned_rms_distance(&back, &g.path[0]));
+    }
+    eprintln!("backward errors K=4, K=8: {errors:?}");
+    assert!(errors[1] < 0.35 * errors[0], "{errors:?}");
+}
