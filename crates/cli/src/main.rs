@@ -1,5 +1,7 @@
 //! `shellpca`: the command line of the shellpca workspace.
 
+mod geodesic;
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -22,6 +24,10 @@ enum Command {
     Energy(EnergyArgs),
     /// Elastic (Fréchet) mean of a set of shapes in correspondence.
     Mean(MeanArgs),
+    /// Discrete geodesic between two shapes: writes its K + 1 frames.
+    Geodesic(geodesic::GeodesicArgs),
+    /// Extrapolates the motion from A to B by K geodesic shooting steps.
+    Shoot(geodesic::ShootArgs),
     /// Runs on the embedded demo data set (bent tubes): writes the shapes,
     /// their elastic mean and Euclidean average, and an energy table.
     Demo(DemoArgs),
@@ -417,6 +423,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Energy(a) => energy(a).map(|()| ExitCode::SUCCESS),
         Command::Mean(a) => mean(a),
+        Command::Geodesic(a) => geodesic::geodesic(a),
+        Command::Shoot(a) => geodesic::shoot_command(a),
         Command::Demo(a) => demo(a).map(|()| ExitCode::SUCCESS),
     };
     match result {

@@ -1,0 +1,311 @@
+//! `shellpca geodesic` and `shellpca shoot`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use shell_energy::ShellEnergy;
+use shell_pca::geodesic::{
+    Exp2Options, GeodesicError, GeodesicInit, GeodesicOptions, discrete_geodesic, path_energy,
+    shoot,
+};
+use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
+use shell_pca::newton::{HessianUsed, NewtonOptions};
+
+use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
+
+/// Mesh format of written frames.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum FrameFormat {
+    /// Binary little-endian PLY.
+    Ply,
+    /// Wavefront OBJ.
+    Obj,
+    /// Binary glTF.
+    Glb,
+}
+
+impl FrameFormat {
+    fn extension(self) -> &'static str {
+        match self {
+            Self::Ply => "ply",
+            Self::Obj => "obj",
+            Self::Glb => "glb",
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct GeodesicArgs {
+    /// Start shape.
+    start: PathBuf,
+    /// End shape (same connectivity).
+    end: PathBuf,
+    /// Number of segments K (K + 1 frames are written).
+    #[arg(long, short = 'k', default_value_t = 8)]
+    steps: usize,
+    /// Output folder (created; frame files with the same names are replaced).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Format of the frames.
+    #[arg(long, value_enum, default_value = "ply")]
+    format: FrameFormat,
+    #[command(flatten)]
+    material: MaterialArgs,
+    /// Relative gradient tolerance of the Newton solve.
+    #[arg(long, default_value_t = 1e-8)]
+    tolerance: f64,
+    /// Newton iteration limit per level.
+    #[arg(long, default_value_t = 200)]
+    max_iterations: usize,
+    /// Start from the linear blend directly instead of coarse to fine in K.
+    #[arg(long)]
+    linear_start: bool,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ShootArgs {
+    /// First shape y_0.
+    start: PathBuf,
+    /// Second shape y_1: the motion y_0 → y_1 is extrapolated.
+    next: PathBuf,
+    /// Number of Exp2 steps (K + 2 frames are written).
+    #[arg(long, short = 'k', default_value_t = 4)]
+    steps: usize,
+    /// Output folder (created; frame files with the same names are replaced).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Format of the frames.
+    #[arg(long, value_enum, default_value = "ply")]
+    format: FrameFormat,
+    #[command(flatten)]
+    material: MaterialArgs,
+    /// Relative residual tolerance of each Exp2 solve.
+    #[arg(long, default_value_t = 1e-8)]
+    tolerance: f64,
+    /// Newton iteration limit per Exp2 step (continuation included).
+    #[arg(long, default_value_t = 200)]
+    max_iterations: usize,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+fn load_pair(a: &Path, b: &Path) -> Result<(shell_pca::io::MeshSet, Vec<f64>, Vec<f64>)> {
+    let set = load_mesh_set(&[a.to_path_buf(), b.to_path_buf()], &LoadOptions::default())?;
+    for w in &set.warnings {
+        eprintln!("warning: {w}");
+    }
+    let (x, y) = (set.shapes[0].clone(), set.shapes[1].clone());
+    Ok((set, x, y))
+}
+
+/// Writes `frames` as `frame_000.ext …` into `dir`, each atomically.
+fn write_frames(
+    dir: &Path,
+    frames: &[Vec<f64>],
+    faces: &[[usize; 3]],
+    format: FrameFormat,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    frames
+        .iter()
+        .enumerate()
+        .map(|(k, x)| {
+            let path = dir.join(format!("frame_{k:03}.{}", format.extension()));
+            write_mesh(&path, x, faces)?;
+            Ok(path)
+        })
+        .collect()
+}
+
+pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
+    let t = Instant::now();
+    anyhow::ensure!(args.steps >= 1, "--steps must be at least 1");
+    let (set, a, b) = load_pair(&args.start, &args.end)?;
+    let params = args.material.params(&a);
+    eprintln!(
+        "geodesic with K = {} segments, {} vertices; mu = {}, lambda = {}, gamma = {:.4e}{}",
+        args.steps,
+        set.vertex_count(),
+        params.mu,
+        params.lambda,
+        params.bending_weight,
+        rule_note(&args.material)
+    );
+    let energy = ShellEnergy::new(set.topology.clone(), params);
+    let options = GeodesicOptions {
+        segments: args.steps,
+        newton: NewtonOptions {
+            relative_tolerance: args.tolerance,
+            max_iterations: args.max_iterations,
+            ..NewtonOptions::default()
+        },
+        init: if args.linear_start {
+            GeodesicInit::LinearBlend
+        } else {
+            GeodesicInit::CoarseToFine
+        },
+    };
+    let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {
+        eprintln!(
+            "K = {k:3}  iter {:4}  E = {:.10e}  |grad E| = {:.3e}  step = {:.3e}  shift = {:.1e}{}",
+            it.iteration,
+            it.value,
+            it.gradient_norm,
+            it.step_size,
+            it.shift,
+            if it.hessian == HessianUsed::Projected {
+                "  (projected Hessian)"
+            } else {
+                ""
+            }
+        );
+    });
+    let g = match result {
+        Ok(g) => g,
+        Err(GeodesicError::NotConverged(report)) => {
+            eprintln!(
+                "error: the geodesic did not converge ({:?} after {} iterations, |grad E| = {:.3e} > {:.3e}); nothing written",
+                report.termination, report.iterations, report.final_gradient_norm, report.tolerance
+            );
+            return Ok(ExitCode::from(NOT_CONVERGED));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let files = write_frames(&args.output, &g.path, &set.faces, args.format)?;
+    let seconds = t.elapsed().as_secs_f64();
+    if args.json {
+        let v = serde_json::json!({
+            "output": args.output,
+            "frames": files,
+            "segments": args.steps,
+            "path_energy": g.energy,
+            "linear_blend_energy": g.linear_energy,
+            "segment_energies": g.segment_energies,
+            "iterations": g.report.iterations,
+            "levels": g.levels.iter().map(|(k, r)| serde_json::json!({"segments": k, "iterations": r.iterations})).collect::<Vec<_>>(),
+            "final_gradient_norm": g.report.final_gradient_norm,
+            "tolerance": g.report.tolerance,
+            "seconds": seconds,
+            "mu": params.mu,
+            "lambda": params.lambda,
+            "bending_weight": params.bending_weight,
+        });
+        println!("{v}");
+    } else {
+        for (k, r) in &g.levels {
+            println!("level K = {k}: {} iterations", r.iterations);
+        }
+        println!(
+            "path energy E = K sum W = {:.10e} (aligned linear blend {:.10e}) after {} iterations in {:.2} s",
+            g.energy, g.linear_energy, g.report.iterations, seconds
+        );
+        println!(
+            "|grad E| {:.3e} (tolerance {:.3e})",
+            g.report.final_gradient_norm, g.report.tolerance
+        );
+        println!("wrote {} frames to {}", files.len(), args.output.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
+    let t = Instant::now();
+    let (set, a, b) = load_pair(&args.start, &args.next)?;
+    let params = args.material.params(&a);
+    eprintln!(
+        "shooting {} steps from {} -> {}, {} vertices; mu = {}, lambda = {}, gamma = {:.4e}{}",
+        args.steps,
+        args.start.display(),
+        args.next.display(),
+        set.vertex_count(),
+        params.mu,
+        params.lambda,
+        params.bending_weight,
+        rule_note(&args.material)
+    );
+    let energy = ShellEnergy::new(set.topology.clone(), params);
+    let options = Exp2Options {
+        relative_tolerance: args.tolerance,
+        max_iterations: args.max_iterations,
+        ..Exp2Options::default()
+    };
+    let mut last = Instant::now();
+    let result = shoot(&energy, &a, &b, args.steps, &options, |k, r| {
+        eprintln!(
+            "step {k:3}: {} Newton iterations ({} continuation steps), residual {:.3e} -> {:.3e} (force {:.3e}), {:.0} ms",
+            r.iterations,
+            r.continuation_steps,
+            r.initial_residual,
+            r.residual,
+            r.force,
+            1e3 * last.elapsed().as_secs_f64()
+        );
+        last = Instant::now();
+    });
+    let (frames, failure) = match result {
+        Ok(p) => (p.frames, None),
+        Err(GeodesicError::Exp2NotConverged {
+            step,
+            report,
+            frames,
+        }) => {
+            let msg = format!(
+                "shooting step {step} did not converge ({:?} after {} iterations, residual {:.3e} > tolerance {:.3e}, force {:.3e}); the {} frames before it were written",
+                report.termination,
+                report.iterations,
+                report.residual,
+                report.tolerance,
+                report.force,
+                frames.len()
+            );
+            (frames, Some(msg))
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let files = write_frames(&args.output, &frames, &set.faces, args.format)?;
+    let refs: Vec<&[f64]> = frames.iter().map(Vec::as_slice).collect();
+    let (_, segments) = path_energy(&energy, &refs)?;
+    let seconds = t.elapsed().as_secs_f64();
+    if args.json {
+        let v = serde_json::json!({
+            "output": args.output,
+            "frames": files,
+            "converged": failure.is_none(),
+            "error": failure,
+            "segment_energies": segments,
+            "seconds": seconds,
+            "mu": params.mu,
+            "lambda": params.lambda,
+            "bending_weight": params.bending_weight,
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "segment energies W[y_k, y_k+1]: {}",
+            segments
+                .iter()
+                .map(|w| format!("{w:.4e}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        println!(
+            "wrote {} frames to {} in {seconds:.2} s",
+            files.len(),
+            args.output.display()
+        );
+    }
+    match failure {
+        None => Ok(ExitCode::SUCCESS),
+        Some(msg) => {
+            eprintln!("error: {msg}");
+            Ok(ExitCode::from(NOT_CONVERGED))
+        }
+    }
+}
