@@ -108,8 +108,20 @@ fn main() {
     let root = shell_pca::data::shared_data_dir("../shared/data")
         .expect("the data sets: ../shared/data or SHELLPCA_DATA");
     let (energy, f0, f1) = pair(&root.join("goast-finger"), "finger0.ply", "finger1.ply");
-    geodesic_and_back("finger", &energy, &f0, &f1, 8);
+    if std::env::args().any(|a| a == "--finger-geodesic") {
+        geodesic_and_back("finger", &energy, &f0, &f1, 8);
+    }
     shooting("finger", &energy, &f0, &f1, 4);
+    let (energy_c, c0, c1) = pair(&root.join("goast-cactus"), "cactus0.ply", "cactus1.ply");
+    let c1a = shell_pca::align::align_to(&c1, &c0);
+    for frac in [0.1, 0.5] {
+        let near: Vec<f64> = c0
+            .iter()
+            .zip(&c1a)
+            .map(|(x, y)| x + frac * (y - x))
+            .collect();
+        shooting(&format!("cactus ({frac} step)"), &energy_c, &c0, &near, 3);
+    }
     if std::env::args().any(|a| a == "--finger") {
         return;
     }

@@ -23,6 +23,7 @@ pub mod data;
 pub mod geodesic;
 pub mod io;
 pub mod mean;
+pub mod model;
 pub mod newton;
 pub mod synthetic;
 

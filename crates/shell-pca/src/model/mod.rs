@@ -1,0 +1,383 @@
+//! Statistical shape models: Euclidean PCA and Shell PCA behind one API
+//! (DESIGN §3, paper §4).
+//!
+//! Building a model from shapes `X_1 … X_m` in correspondence:
+//!
+//! 1. the mean `X̂`: the Procrustes mean (Euclidean) or the elastic mean
+//!    `argmin Σ W[X_i, X]` ([`crate::mean`], Shell);
+//! 2. every input rigidly aligned to `X̂` (Kabsch), displacements
+//!    `U_i = X_i − X̂` (no re-centring);
+//! 3. the metric `g(U, V) = UᵀV` (Euclidean) or `½ Uᵀ ∂₂²W[X̂, X̂] V`
+//!    (Shell; [`Metric`]);
+//! 4. Gram matrix `C_ij = g(U_i, U_j)`, `C = O Λ Oᵀ` (symmetric
+//!    eigendecomposition, eigenvalues descending); eigenvalues at or below
+//!    `drop_tolerance · λ_max` are dropped and counted;
+//! 5. modes `W_k = λ_k^{-1/2} Σ_i O_ik U_i` (so `g(W_k, W_l) = δ_kl`),
+//!    variances `σ_k² = λ_k / m`, training coefficients
+//!    `c_ik = g(W_k, U_i) = λ_k^{1/2} O_ik`.
+//!
+//! Shapes are synthesised from coefficients linearly (`X̂ + Σ c_k W_k`) or
+//! by shooting (`EXP^K_X̂(Σ c_k W_k)`, [`crate::geodesic`]); see [`synth`].
+//! Models are saved as `.npz` ([`file`]).
+
+pub mod eval;
+pub mod file;
+pub mod metric;
+pub mod synth;
+
+use faer::sparse::SparseColMat;
+use nalgebra::{DMatrix, SymmetricEigen};
+use shell_energy::{EnergyError, ShellEnergy, ShellParams, Topology};
+use thiserror::Error;
+
+use crate::align::align_to;
+use crate::geodesic::GeodesicError;
+use crate::mean::{MeanError, MeanOptions, elastic_mean};
+use crate::newton::{Iteration, NewtonReport};
+
+pub use metric::Metric;
+
+/// Which statistics a model uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    /// Linear PCA: Procrustes mean, Euclidean metric.
+    Euclidean,
+    /// Shell PCA: elastic mean, Hessian metric `½ ∂₂²W[X̂, X̂]`.
+    Shell,
+}
+
+impl ModelKind {
+    /// `"euclidean"` or `"shell"` (the name in model files and the CLI).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Euclidean => "euclidean",
+            Self::Shell => "shell",
+        }
+    }
+
+    /// The kind named `name` (see [`Self::name`]).
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "euclidean" => Some(Self::Euclidean),
+            "shell" => Some(Self::Shell),
+            _ => None,
+        }
+    }
+}
+
+/// Settings of [`build_model`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildOptions {
+    /// Euclidean or Shell.
+    pub kind: ModelKind,
+    /// Material parameters (Shell metric and mean; also stored with a
+    /// Euclidean model so its shapes can be compared in energy).
+    pub params: ShellParams,
+    /// The elastic mean's settings (Shell only).
+    pub mean: MeanOptions,
+    /// Eigenvalues `≤ drop_tolerance · λ_max` are dropped.
+    pub drop_tolerance: f64,
+    /// Procrustes iterations of the Euclidean mean (stops earlier when the
+    /// mean moves by less than `1e-12 ·` its size).
+    pub procrustes_iterations: usize,
+}
+
+impl BuildOptions {
+    /// Defaults for `kind` with `params`.
+    pub fn new(kind: ModelKind, params: ShellParams) -> Self {
+        Self {
+            kind,
+            params,
+            mean: MeanOptions::default(),
+            drop_tolerance: 1e-10,
+            procrustes_iterations: 50,
+        }
+    }
+}
+
+/// A built shape model.
+#[derive(Debug, Clone)]
+pub struct ShapeModel {
+    /// Euclidean or Shell.
+    pub kind: ModelKind,
+    /// Shared connectivity.
+    pub faces: Vec<[usize; 3]>,
+    /// The mean `X̂` (vertex-interleaved, `3n`).
+    pub mean: Vec<f64>,
+    /// Modes `W_k` (each `3n`), ordered by decreasing eigenvalue.
+    pub modes: Vec<Vec<f64>>,
+    /// Gram eigenvalues `λ_k` of the kept modes.
+    pub eigenvalues: Vec<f64>,
+    /// Number of training shapes `m`.
+    pub training_count: usize,
+    /// Training coefficients `c_ik = g(W_k, U_i)` (`m` rows of `k`).
+    pub coefficients: Vec<Vec<f64>>,
+    /// Eigenvalues dropped as numerically zero.
+    pub dropped: usize,
+    /// Material parameters.
+    pub params: ShellParams,
+    /// The report of the elastic mean's solve (Shell only).
+    pub mean_report: Option<NewtonReport>,
+    /// The stored mode paths (see [`synth::ModePaths`]); empty until
+    /// computed.
+    pub mode_paths: Option<synth::ModePaths>,
+    /// Free-form provenance (inputs, tool version), stored in model files.
+    pub provenance: String,
+}
+
+/// Why a model could not be built or used.
+#[derive(Debug, Error)]
+pub enum ModelError {
+    /// Fewer than two shapes.
+    #[error("a model needs at least 2 shapes, got {0}")]
+    TooFewShapes(usize),
+    /// The shapes do not fit the faces.
+    #[error(transparent)]
+    Energy(#[from] EnergyError),
+    /// A topology error in the faces.
+    #[error(transparent)]
+    Topology(#[from] shell_energy::TopologyError),
+    /// The elastic mean failed.
+    #[error("elastic mean: {0}")]
+    Mean(#[from] MeanError),
+    /// The elastic mean stopped before its tolerance.
+    #[error("the elastic mean did not converge: {:?} after {} iterations (|grad F| {:.3e} > {:.3e})",
+        .0.termination, .0.iterations, .0.final_gradient_norm, .0.tolerance)]
+    MeanNotConverged(Box<NewtonReport>),
+    /// Every eigenvalue was numerically zero (all shapes equal up to rigid
+    /// motions).
+    #[error("all {0} eigenvalues are numerically zero: the shapes do not vary")]
+    NoVariation(usize),
+    /// Shooting failed.
+    #[error(transparent)]
+    Geodesic(#[from] GeodesicError),
+    /// Wrong number of coefficients or wrong shape size.
+    #[error("{0}")]
+    Dimension(String),
+}
+
+impl ShapeModel {
+    /// Number of kept modes.
+    pub fn mode_count(&self) -> usize {
+        self.modes.len()
+    }
+
+    /// Standard deviations `σ_k = sqrt(λ_k / m)`.
+    pub fn sigmas(&self) -> Vec<f64> {
+        self.eigenvalues
+            .iter()
+            .map(|l| (l / self.training_count as f64).sqrt())
+            .collect()
+    }
+
+    /// Variances `λ_k / m`.
+    pub fn variances(&self) -> Vec<f64> {
+        self.eigenvalues
+            .iter()
+            .map(|l| l / self.training_count as f64)
+            .collect()
+    }
+
+    /// Compactness `Σ_{i≤K} λ_i / Σ λ_i` for `K = 1 … k`.
+    pub fn compactness(&self) -> Vec<f64> {
+        let total: f64 = self.eigenvalues.iter().sum();
+        let mut acc = 0.0;
+        self.eigenvalues
+            .iter()
+            .map(|l| {
+                acc += l;
+                acc / total
+            })
+            .collect()
+    }
+
+    /// The topology of the faces.
+    pub fn topology(&self) -> Result<Topology, ModelError> {
+        Ok(Topology::new(self.mean.len() / 3, &self.faces)?)
+    }
+
+    /// The shell energy of this model's material on its topology.
+    pub fn energy(&self) -> Result<ShellEnergy, ModelError> {
+        Ok(ShellEnergy::new(self.topology()?, self.params))
+    }
+
+    /// The model's metric at its mean.
+    pub fn metric(&self, energy: &ShellEnergy) -> Result<Metric, ModelError> {
+        Metric::new(self.kind, energy, &self.mean)
+    }
+}
+
+/// The Procrustes mean of `shapes`: repeatedly align every shape to the
+/// current mean and average, from the first shape, until the mean moves by
+/// less than `1e-12 ·` its bounding-box diagonal (at most `iterations`).
+/// Returns the mean and the shapes aligned to it (whose average it is).
+pub fn procrustes_mean(shapes: &[&[f64]], iterations: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let mut mean = shapes[0].to_vec();
+    let size = shell_energy::geometry::bounding_box_diagonal(&mean).max(f64::MIN_POSITIVE);
+    for _ in 0..iterations.max(1) {
+        let aligned: Vec<Vec<f64>> = shapes.iter().map(|s| align_to(s, &mean)).collect();
+        let next = average(&aligned);
+        let moved = crate::align::rms_distance(&next, &mean);
+        mean = next;
+        if moved < 1e-12 * size {
+            break;
+        }
+    }
+    // Final alignment to the final mean; the mean is their exact average.
+    let aligned: Vec<Vec<f64>> = shapes.iter().map(|s| align_to(s, &mean)).collect();
+    let mean = average(&aligned);
+    (mean, aligned)
+}
+
+fn average(shapes: &[Vec<f64>]) -> Vec<f64> {
+    let mut acc = vec![0.0; shapes[0].len()];
+    for s in shapes {
+        for (a, v) in acc.iter_mut().zip(s) {
+            *a += v;
+        }
+    }
+    let m = shapes.len() as f64;
+    acc.iter_mut().for_each(|a| *a /= m);
+    acc
+}
+
+/// Builds a model of `shapes` (see the module docs); `progress` receives
+/// the elastic mean's Newton iterations (Shell).
+pub fn build_model(
+    shapes: &[&[f64]],
+    faces: &[[usize; 3]],
+    options: &BuildOptions,
+    progress: impl FnMut(&Iteration),
+) -> Result<ShapeModel, ModelError> {
+    let m = shapes.len();
+    if m < 2 {
+        return Err(ModelError::TooFewShapes(m));
+    }
+    let topology = Topology::new(shapes[0].len() / 3, faces)?;
+    let energy = ShellEnergy::new(topology, options.params);
+    let (mean, aligned, mean_report) = match options.kind {
+        ModelKind::Euclidean => {
+            let (mean, aligned) = procrustes_mean(shapes, options.procrustes_iterations);
+            (mean, aligned, None)
+        }
+        ModelKind::Shell => {
+            let result = elastic_mean(&energy, shapes, &options.mean, progress)?;
+            if !result.report.converged() {
+                return Err(ModelError::MeanNotConverged(Box::new(result.report)));
+            }
+            let mean = result.positions;
+            let aligned = shapes.iter().map(|s| align_to(s, &mean)).collect();
+            (mean, aligned, Some(result.report))
+        }
+    };
+    let metric = Metric::new(options.kind, &energy, &mean)?;
+    let displacements: Vec<Vec<f64>> = aligned
+        .iter()
+        .map(|s| s.iter().zip(&mean).map(|(a, b)| a - b).collect())
+        .collect();
+    let PrincipalModes {
+        modes,
+        eigenvalues,
+        coefficients,
+        dropped,
+    } = principal_modes(&metric, &displacements, options.drop_tolerance)?;
+    Ok(ShapeModel {
+        kind: options.kind,
+        faces: faces.to_vec(),
+        mean,
+        modes,
+        eigenvalues,
+        training_count: m,
+        coefficients,
+        dropped,
+        params: options.params,
+        mean_report,
+        mode_paths: None,
+        provenance: String::new(),
+    })
+}
+
+/// The principal modes of a set of displacements.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrincipalModes {
+    /// `W_k`, by decreasing eigenvalue.
+    pub modes: Vec<Vec<f64>>,
+    /// `λ_k`.
+    pub eigenvalues: Vec<f64>,
+    /// `c_ik = g(W_k, U_i)`.
+    pub coefficients: Vec<Vec<f64>>,
+    /// Eigenvalues dropped as numerically zero.
+    pub dropped: usize,
+}
+
+/// Modes, eigenvalues, training coefficients and the number of dropped
+/// eigenvalues of displacements `U_i` in `metric` (DESIGN §3).
+pub fn principal_modes(
+    metric: &Metric,
+    displacements: &[Vec<f64>],
+    drop_tolerance: f64,
+) -> Result<PrincipalModes, ModelError> {
+    let m = displacements.len();
+    let applied: Vec<Vec<f64>> = displacements.iter().map(|u| metric.apply(u)).collect();
+    let gram = DMatrix::from_fn(m, m, |i, j| dot(&displacements[i], &applied[j]));
+    // Symmetrise against round-off in the sparse products.
+    let gram = (&gram + gram.transpose()) * 0.5;
+    let eig = SymmetricEigen::new(gram);
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let lmax = eig.eigenvalues[order[0]].max(0.0);
+    let kept: Vec<usize> = order
+        .iter()
+        .copied()
+        .filter(|&k| eig.eigenvalues[k] > drop_tolerance * lmax && lmax > 0.0)
+        .collect();
+    if kept.is_empty() {
+        return Err(ModelError::NoVariation(m));
+    }
+    let dim = displacements[0].len();
+    let mut modes = Vec::with_capacity(kept.len());
+    let mut eigenvalues = Vec::with_capacity(kept.len());
+    for &k in &kept {
+        let l = eig.eigenvalues[k];
+        let scale = l.sqrt().recip();
+        let mut w = vec![0.0; dim];
+        for (i, u) in displacements.iter().enumerate() {
+            let c = scale * eig.eigenvectors[(i, k)];
+            for (a, b) in w.iter_mut().zip(u) {
+                *a += c * b;
+            }
+        }
+        modes.push(w);
+        eigenvalues.push(l);
+    }
+    let coefficients = (0..m)
+        .map(|i| {
+            kept.iter()
+                .map(|&k| eig.eigenvalues[k].sqrt() * eig.eigenvectors[(i, k)])
+                .collect()
+        })
+        .collect();
+    Ok(PrincipalModes {
+        modes,
+        eigenvalues,
+        coefficients,
+        dropped: m - kept.len(),
+    })
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `y = A x` for a CSC matrix.
+pub(crate) fn sparse_apply(a: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+    let (s, v) = a.parts();
+    let mut y = vec![0.0; a.nrows()];
+    for c in 0..a.ncols() {
+        let xc = x[c];
+        for k in s.col_ptr()[c]..s.col_ptr()[c + 1] {
+            y[s.row_idx()[k]] += v[k] * xc;
+        }
+    }
+    y
+}

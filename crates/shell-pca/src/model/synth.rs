@@ -1,0 +1,264 @@
+//! Using a model: synthesis from coefficients, projection and
+//! reconstruction, sampling, and the stored mode paths.
+
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rand_distr::{Distribution, StandardNormal};
+use shell_energy::ShellEnergy;
+
+use super::{Metric, ModelError, ShapeModel};
+use crate::align::align_to;
+use crate::geodesic::{Exp2Options, GeodesicError, discrete_exp};
+
+/// Units of coefficients.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Units {
+    /// Multiples of the mode's standard deviation `σ_k = sqrt(λ_k/m)`.
+    Sigma,
+    /// Raw coefficients `c_k` of `V = Σ c_k W_k` (metric units).
+    Raw,
+}
+
+/// How a tangent vector becomes a shape.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Synthesis {
+    /// `X̂ + V`.
+    Linear,
+    /// `EXP^K_X̂(V)` with `steps = K` (geodesic shooting).
+    Shot {
+        /// Number of shooting steps `K ≥ 1`.
+        steps: usize,
+        /// Settings of each `Exp2` solve.
+        exp2: Exp2Options,
+    },
+}
+
+impl ShapeModel {
+    /// `V = Σ_k c_k W_k` for coefficients of the first `coefficients.len()`
+    /// modes.
+    pub fn tangent(&self, coefficients: &[f64], units: Units) -> Result<Vec<f64>, ModelError> {
+        if coefficients.len() > self.mode_count() {
+            return Err(ModelError::Dimension(format!(
+                "{} coefficients for a model with {} modes",
+                coefficients.len(),
+                self.mode_count()
+            )));
+        }
+        let sigmas = self.sigmas();
+        let mut v = vec![0.0; self.mean.len()];
+        for (k, &c) in coefficients.iter().enumerate() {
+            let c = match units {
+                Units::Sigma => c * sigmas[k],
+                Units::Raw => c,
+            };
+            for (a, w) in v.iter_mut().zip(&self.modes[k]) {
+                *a += c * w;
+            }
+        }
+        Ok(v)
+    }
+
+    /// The shape of a tangent vector `v` at the mean.
+    pub fn shape_of(
+        &self,
+        energy: &ShellEnergy,
+        v: &[f64],
+        synthesis: &Synthesis,
+    ) -> Result<Vec<f64>, ModelError> {
+        match synthesis {
+            Synthesis::Linear => Ok(self.mean.iter().zip(v).map(|(a, b)| a + b).collect()),
+            Synthesis::Shot { steps, exp2 } => {
+                let path = discrete_exp(energy, &self.mean, v, *steps, exp2, |_, _| {})?;
+                Ok(path.end().to_vec())
+            }
+        }
+    }
+
+    /// The shape with `coefficients` (first modes) in `units`.
+    pub fn synthesize(
+        &self,
+        energy: &ShellEnergy,
+        coefficients: &[f64],
+        units: Units,
+        synthesis: &Synthesis,
+    ) -> Result<Vec<f64>, ModelError> {
+        let v = self.tangent(coefficients, units)?;
+        self.shape_of(energy, &v, synthesis)
+    }
+
+    /// Projects `shape` onto the first `modes` modes: aligned to the mean,
+    /// `U = X − X̂`, `c_k = g(W_k, U)`, `P U = Σ c_k W_k`.
+    pub fn project(
+        &self,
+        metric: &Metric,
+        shape: &[f64],
+        modes: usize,
+    ) -> Result<Projection, ModelError> {
+        if shape.len() != self.mean.len() {
+            return Err(ModelError::Dimension(format!(
+                "the shape has {} coordinates, the model {}",
+                shape.len(),
+                self.mean.len()
+            )));
+        }
+        let k = modes.min(self.mode_count());
+        let aligned = align_to(shape, &self.mean);
+        let u: Vec<f64> = aligned.iter().zip(&self.mean).map(|(a, b)| a - b).collect();
+        let gu = metric.apply(&u);
+        let coefficients: Vec<f64> = self.modes[..k].iter().map(|w| super::dot(w, &gu)).collect();
+        let tangent = self.tangent(&coefficients, Units::Raw)?;
+        Ok(Projection {
+            aligned,
+            coefficients,
+            tangent,
+        })
+    }
+
+    /// `n` coefficient vectors (all kept modes, raw units) drawn from
+    /// `N(0, λ_k/m)` with a seeded generator.
+    pub fn sample_coefficients(&self, n: usize, seed: u64) -> Vec<Vec<f64>> {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let sigmas = self.sigmas();
+        (0..n)
+            .map(|_| {
+                sigmas
+                    .iter()
+                    .map(|s| {
+                        let z: f64 = StandardNormal.sample(&mut rng);
+                        s * z
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Mode paths for the first `options.modes` modes (see [`ModePaths`]).
+    pub fn compute_mode_paths(
+        &self,
+        energy: &ShellEnergy,
+        options: &ModePathOptions,
+        mut progress: impl FnMut(usize, &str),
+    ) -> Result<ModePaths, ModelError> {
+        let modes = options.modes.min(self.mode_count());
+        let f = options.frames_per_side.max(1);
+        let sigma_values: Vec<f64> = (0..=2 * f)
+            .map(|j| options.max_sigma * (j as f64 - f as f64) / f as f64)
+            .collect();
+        let sigmas = self.sigmas();
+        let mut linear = Vec::with_capacity(modes);
+        let mut shot = Vec::with_capacity(modes);
+        let mut shot_converged = Vec::with_capacity(modes);
+        for k in 0..modes {
+            let frames: Vec<Vec<f64>> = sigma_values
+                .iter()
+                .map(|t| {
+                    self.mean
+                        .iter()
+                        .zip(&self.modes[k])
+                        .map(|(x, w)| x + t * sigmas[k] * w)
+                        .collect()
+                })
+                .collect();
+            progress(k, "linear");
+            if options.shot {
+                // Frame j of EXP^F_X̂(±max σ W_k) is EXP^j_X̂(±j (max σ / F) W_k):
+                // one shot per side gives every frame of that side.
+                let mut frames_shot = vec![Vec::new(); 2 * f + 1];
+                let mut ok = vec![false; 2 * f + 1];
+                frames_shot[f] = self.mean.clone();
+                ok[f] = true;
+                for sign in [-1.0, 1.0] {
+                    let v: Vec<f64> = self.modes[k]
+                        .iter()
+                        .map(|w| sign * options.max_sigma * sigmas[k] * w)
+                        .collect();
+                    let path =
+                        match discrete_exp(energy, &self.mean, &v, f, &options.exp2, |_, _| {}) {
+                            Ok(p) => p.frames,
+                            Err(GeodesicError::Exp2NotConverged { frames, .. }) => frames,
+                            Err(e) => return Err(e.into()),
+                        };
+                    for j in 1..=f {
+                        let idx = if sign > 0.0 { f + j } else { f - j };
+                        if let Some(x) = path.get(j) {
+                            frames_shot[idx] = x.clone();
+                            ok[idx] = true;
+                        } else {
+                            // Not reached: keep the last frame that was.
+                            frames_shot[idx] =
+                                path.last().cloned().unwrap_or_else(|| self.mean.clone());
+                        }
+                    }
+                }
+                progress(k, "shot");
+                shot.push(frames_shot);
+                shot_converged.push(ok);
+            }
+            linear.push(frames);
+        }
+        Ok(ModePaths {
+            sigma_values,
+            linear,
+            shot: options.shot.then_some(shot),
+            shot_converged: options.shot.then_some(shot_converged),
+        })
+    }
+}
+
+/// A shape projected onto a model.
+#[derive(Debug, Clone)]
+pub struct Projection {
+    /// The shape rigidly aligned to the mean.
+    pub aligned: Vec<f64>,
+    /// `c_k = g(W_k, U)` for the modes used.
+    pub coefficients: Vec<f64>,
+    /// `P U = Σ c_k W_k`.
+    pub tangent: Vec<f64>,
+}
+
+/// Settings of [`ShapeModel::compute_mode_paths`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModePathOptions {
+    /// How many leading modes.
+    pub modes: usize,
+    /// Frames run from `−max_sigma σ_k` to `+max_sigma σ_k`.
+    pub max_sigma: f64,
+    /// Frames on each side of the mean (the path has `2F + 1`).
+    pub frames_per_side: usize,
+    /// Also shoot the nonlinear paths (`EXP`).
+    pub shot: bool,
+    /// Settings of each `Exp2` solve.
+    pub exp2: Exp2Options,
+}
+
+impl Default for ModePathOptions {
+    fn default() -> Self {
+        Self {
+            modes: 3,
+            max_sigma: 3.0,
+            frames_per_side: 6,
+            shot: true,
+            exp2: Exp2Options::default(),
+        }
+    }
+}
+
+/// Precomputed frames along the leading modes, for scrubbing without
+/// solving anything.
+///
+/// Frame `j` of mode `k` is at `t_j = sigma_values[j]` (in σ units). The
+/// linear frame is `X̂ + t_j σ_k W_k`; the shot frame is
+/// `EXP^{|j−F|}_X̂(t_j σ_k W_k)` (every frame of one side comes from one
+/// shooting of `F` steps, see [`ShapeModel::compute_mode_paths`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModePaths {
+    /// `2F + 1` frame positions in σ units, ascending, `0` in the middle.
+    pub sigma_values: Vec<f64>,
+    /// `[mode][frame]` linear shapes.
+    pub linear: Vec<Vec<Vec<f64>>>,
+    /// `[mode][frame]` shot shapes (a frame the shooting did not reach
+    /// repeats the last one it did).
+    pub shot: Option<Vec<Vec<Vec<f64>>>>,
+    /// `[mode][frame]`: whether the shot frame was reached.
+    pub shot_converged: Option<Vec<Vec<bool>>>,
+}

@@ -1,0 +1,295 @@
+//! Shape models (issue 5): Euclidean and Shell PCA on the demo tubes.
+
+mod common;
+
+use nalgebra::DMatrix;
+use shell_energy::ShellParams;
+use shell_pca::model::file::{ModelFileError, load_model, save_model};
+use shell_pca::model::synth::{ModePathOptions, Synthesis, Units};
+use shell_pca::model::{BuildOptions, ModelKind, ShapeModel, build_model, procrustes_mean};
+
+use common::norm;
+
+fn tubes(count: usize) -> (Vec<Vec<f64>>, Vec<[usize; 3]>) {
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(count);
+    (shapes, faces)
+}
+
+fn build(kind: ModelKind, shapes: &[Vec<f64>], faces: &[[usize; 3]]) -> ShapeModel {
+    let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+    let options = BuildOptions::new(kind, ShellParams::for_shape(&shapes[0]));
+    build_model(&refs, faces, &options, |_| {}).unwrap()
+}
+
+#[test]
+fn euclidean_pca_equals_the_svd_of_the_centred_aligned_data() {
+    let (shapes, faces) = tubes(6);
+    let model = build(ModelKind::Euclidean, &shapes, &faces);
+    let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+    let (mean, aligned) = procrustes_mean(&refs, 50);
+    assert!(shell_pca::align::rms_distance(&mean, &model.mean) < 1e-12);
+    let d = mean.len();
+    let data = DMatrix::from_fn(d, 6, |r, c| aligned[c][r] - mean[r]);
+    let svd = data.svd(true, false);
+    let u = svd.u.unwrap();
+    let mut sv: Vec<(f64, usize)> = svd
+        .singular_values
+        .iter()
+        .copied()
+        .enumerate()
+        .map(|(i, s)| (s, i))
+        .collect();
+    sv.sort_by(|a, b| b.0.total_cmp(&a.0));
+    // Centred data of 6 shapes has rank 5: one eigenvalue dropped.
+    assert_eq!(model.mode_count(), 5);
+    assert_eq!(model.dropped, 1);
+    for (k, &(s, i)) in sv.iter().take(5).enumerate() {
+        let l = model.eigenvalues[k];
+        assert!(
+            (l - s * s).abs() <= 1e-9 * sv[0].0 * sv[0].0,
+            "mode {k}: {l} vs {}",
+            s * s
+        );
+        // Same direction (up to sign): |<W_k/|W_k|, u_i>| = 1.
+        let w = &model.modes[k];
+        let c: f64 = w
+            .iter()
+            .zip(u.column(i).iter())
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            / norm(w);
+        assert!((c.abs() - 1.0).abs() < 1e-8, "mode {k}: cosine {c}");
+    }
+}
+
+fn check_model_identities(model: &ShapeModel, shapes: &[Vec<f64>]) {
+    let energy = model.energy().unwrap();
+    let metric = model.metric(&energy).unwrap();
+    let k = model.mode_count();
+    // Orthonormal in the model's metric.
+    for a in 0..k {
+        for b in 0..k {
+            let g = metric.inner(&model.modes[a], &model.modes[b]);
+            let expect = if a == b { 1.0 } else { 0.0 };
+            assert!((g - expect).abs() < 1e-8, "g(W{a}, W{b}) = {g}");
+        }
+    }
+    // Cov W_k = (1/m) Σ_i U_i g(U_i, W_k) = λ_k/m W_k.
+    let m = shapes.len() as f64;
+    let displacements: Vec<Vec<f64>> = shapes
+        .iter()
+        .map(|s| {
+            shell_pca::align::align_to(s, &model.mean)
+                .iter()
+                .zip(&model.mean)
+                .map(|(a, b)| a - b)
+                .collect()
+        })
+        .collect();
+    for (kk, w) in model.modes.iter().enumerate() {
+        let mut cov = vec![0.0; w.len()];
+        for u in &displacements {
+            let g = metric.inner(u, w);
+            for (c, x) in cov.iter_mut().zip(u) {
+                *c += g * x / m;
+            }
+        }
+        let expect: Vec<f64> = w.iter().map(|x| model.variances()[kk] * x).collect();
+        let err: Vec<f64> = cov.iter().zip(&expect).map(|(a, b)| a - b).collect();
+        // Round-off relative to the operator's size (λ_max/m), not to this
+        // mode's (possibly much smaller) variance.
+        let scale = model.variances()[0] * norm(w);
+        assert!(
+            norm(&err) <= 1e-9 * scale,
+            "mode {kk}: Cov W != λ/m W: {:e}",
+            norm(&err) / norm(&expect)
+        );
+    }
+    // Compactness: monotone, ends at 1.
+    let c = model.compactness();
+    assert!(c.windows(2).all(|w| w[1] >= w[0]));
+    assert!((c[k - 1] - 1.0).abs() < 1e-12);
+    // A training shape projected with all modes comes back (linear).
+    for (i, s) in shapes.iter().enumerate() {
+        let p = model.project(&metric, s, k).unwrap();
+        let rec = model
+            .shape_of(&energy, &p.tangent, &Synthesis::Linear)
+            .unwrap();
+        let d = shell_pca::align::rms_distance(&rec, &p.aligned);
+        assert!(d < 1e-8, "shape {i} reconstructed with rms error {d:e}");
+        for (a, b) in p.coefficients.iter().zip(&model.coefficients[i]) {
+            assert!((a - b).abs() < 1e-8 * (1.0 + b.abs()));
+        }
+    }
+    // Zero coefficients give the mean, linear and shot.
+    let zero = vec![0.0; k];
+    for syn in [
+        Synthesis::Linear,
+        Synthesis::Shot {
+            steps: 3,
+            exp2: Default::default(),
+        },
+    ] {
+        let x = model
+            .synthesize(&energy, &zero, Units::Sigma, &syn)
+            .unwrap();
+        assert!(shell_pca::align::rms_distance(&x, &model.mean) < 1e-12);
+    }
+}
+
+#[test]
+fn euclidean_model_identities() {
+    let (shapes, faces) = tubes(6);
+    let model = build(ModelKind::Euclidean, &shapes, &faces);
+    check_model_identities(&model, &shapes);
+}
+
+#[test]
+fn shell_model_identities_and_a_mean_with_less_energy() {
+    let (shapes, faces) = tubes(6);
+    let model = build(ModelKind::Shell, &shapes, &faces);
+    assert!(model.mean_report.as_ref().unwrap().converged());
+    check_model_identities(&model, &shapes);
+    let euclid = build(ModelKind::Euclidean, &shapes, &faces);
+    let energy = model.energy().unwrap();
+    let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+    let shell_sum = energy.energy_sum(&refs, None, &model.mean).unwrap().total;
+    let euclid_sum = energy.energy_sum(&refs, None, &euclid.mean).unwrap().total;
+    assert!(shell_sum < euclid_sum);
+}
+
+#[test]
+fn shot_mode_paths_agree_with_linear_ones_to_first_order_and_bend_on_articulated_data() {
+    let (shapes, faces) = tubes(6);
+    let mut model = build(ModelKind::Shell, &shapes, &faces);
+    let energy = model.energy().unwrap();
+    let sigma = model.sigmas()[0];
+    let size = shell_energy::geometry::bounding_box_diagonal(&model.mean);
+    // Small σ: the shot and linear frames differ by O(t²).
+    let mut gaps = Vec::new();
+    for t in [0.05, 0.025] {
+        let options = ModePathOptions {
+            modes: 1,
+            max_sigma: t,
+            frames_per_side: 2,
+            ..Default::default()
+        };
+        let p = model
+            .compute_mode_paths(&energy, &options, |_, _| {})
+            .unwrap();
+        let shot = &p.shot.as_ref().unwrap()[0][4];
+        let linear = &p.linear[0][4];
+        let step = shell_pca::align::rms_distance(linear, &model.mean);
+        assert!(
+            (step - t * sigma * norm(&model.modes[0]) / (model.mean.len() as f64 / 3.0).sqrt())
+                .abs()
+                < 1e-9 * size
+        );
+        gaps.push(shell_pca::align::aligned_rms_distance(shot, linear) / step);
+    }
+    assert!(gaps[0] < 0.05, "{gaps:?}");
+    assert!(
+        gaps[1] < 0.6 * gaps[0],
+        "relative gap must shrink with t: {gaps:?}"
+    );
+    // At 2σ on the bent tubes the paths differ measurably.
+    let options = ModePathOptions {
+        modes: 2,
+        max_sigma: 2.0,
+        frames_per_side: 4,
+        ..Default::default()
+    };
+    let p = model
+        .compute_mode_paths(&energy, &options, |_, _| {})
+        .unwrap();
+    let ok = p.shot_converged.as_ref().unwrap();
+    assert!(ok.iter().flatten().all(|&b| b), "{ok:?}");
+    let shot = &p.shot.as_ref().unwrap()[0][8];
+    let gap = shell_pca::align::aligned_rms_distance(shot, &p.linear[0][8]);
+    assert!(gap > 1e-3 * size, "gap {gap:e} vs size {size}");
+    // The shot path keeps the tube's area better than the linear one.
+    let area = |x: &[f64]| -> f64 {
+        shell_energy::geometry::face_areas(energy.topology(), x)
+            .iter()
+            .sum()
+    };
+    let a0 = area(&model.mean);
+    let da_shot = (area(shot) / a0 - 1.0).abs();
+    let da_linear = (area(&p.linear[0][8]) / a0 - 1.0).abs();
+    assert!(da_shot <= da_linear + 1e-3, "{da_shot} vs {da_linear}");
+    model.mode_paths = Some(p);
+
+    // Round trip through the model file, bit-exact.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("model.npz");
+    save_model(&model, &path).unwrap();
+    let back = load_model(&path).unwrap();
+    assert_eq!(back.kind, model.kind);
+    assert_eq!(back.mean, model.mean);
+    assert_eq!(back.faces, model.faces);
+    assert_eq!(back.modes, model.modes);
+    assert_eq!(back.eigenvalues, model.eigenvalues);
+    assert_eq!(back.coefficients, model.coefficients);
+    assert_eq!(back.params, model.params);
+    assert_eq!(back.mode_paths, model.mode_paths);
+}
+
+#[test]
+fn damaged_model_files_are_refused_with_a_clear_error() {
+    let (shapes, faces) = tubes(4);
+    let model = build(ModelKind::Euclidean, &shapes, &faces);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.npz");
+    save_model(&model, &path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    // Truncated.
+    let cut = dir.path().join("cut.npz");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    assert!(matches!(
+        load_model(&cut),
+        Err(ModelFileError::NotNpz { .. })
+    ));
+    // Rewrite with one array removed / replaced, via the zip crate's reader
+    // and our writer's own format: easiest is to patch the model.
+    let mut other = model.clone();
+    other.modes.pop();
+    other.eigenvalues.pop();
+    // Coefficients still have k columns: a shape mismatch on load.
+    let bad = dir.path().join("bad.npz");
+    save_model(&other, &bad).unwrap();
+    match load_model(&bad) {
+        Err(ModelFileError::BadArray { name, reason, .. }) => {
+            assert!(
+                name == "coefficients" || name == "variances",
+                "{name}: {reason}"
+            );
+        }
+        other => panic!("expected a shape error, got {other:?}"),
+    }
+    // Unknown version: patch the version bytes (the array's data is the 8
+    // bytes after its header, a little-endian 1).
+    let mut patched = bytes.clone();
+    let needle = b"format_version.npy";
+    let at = patched
+        .windows(needle.len())
+        .position(|w| w == needle)
+        .unwrap();
+    let magic = patched[at..]
+        .windows(6)
+        .position(|w| w == b"\x93NUMPY")
+        .unwrap()
+        + at;
+    let hlen = u16::from_le_bytes([patched[magic + 8], patched[magic + 9]]) as usize;
+    let data = magic + 10 + hlen;
+    patched[data..data + 8].copy_from_slice(&7i64.to_le_bytes());
+    let v7 = dir.path().join("v7.npz");
+    std::fs::write(&v7, &patched).unwrap();
+    match load_model(&v7) {
+        // The zip CRC catches the edit first, or the version check does.
+        Err(ModelFileError::UnsupportedVersion { found: 7, .. })
+        | Err(ModelFileError::NotNpz { .. }) => {}
+        other => panic!("expected a version error, got {other:?}"),
+    }
+    let msg = load_model(&cut).unwrap_err().to_string();
+    assert!(msg.contains("cut.npz"), "{msg}");
+}
