@@ -1,6 +1,7 @@
 //! `shellpca`: the command line of the shellpca workspace.
 
 mod geodesic;
+mod model;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,6 +29,18 @@ enum Command {
     Geodesic(geodesic::GeodesicArgs),
     /// Extrapolates the motion from A to B by K geodesic shooting steps.
     Shoot(geodesic::ShootArgs),
+    /// Builds a Shell or Euclidean PCA model (.npz) with its mode paths.
+    Build(model::BuildArgs),
+    /// Writes a model's stored mode paths as mesh sequences.
+    Modes(model::ModesArgs),
+    /// Synthesises a shape from mode coefficients.
+    Synth(model::SynthArgs),
+    /// Projects a shape onto the leading modes and reconstructs it.
+    Project(model::ProjectArgs),
+    /// Draws random shapes from a model.
+    Sample(model::SampleArgs),
+    /// Compactness, generalisation and specificity of both models of a set.
+    Eval(model::EvalArgs),
     /// Runs on the embedded demo data set (bent tubes): writes the shapes,
     /// their elastic mean and Euclidean average, and an energy table.
     Demo(DemoArgs),
@@ -425,6 +438,12 @@ fn main() -> ExitCode {
         Command::Mean(a) => mean(a),
         Command::Geodesic(a) => geodesic::geodesic(a),
         Command::Shoot(a) => geodesic::shoot_command(a),
+        Command::Build(a) => model::build(a).map(|()| ExitCode::SUCCESS),
+        Command::Modes(a) => model::modes(a).map(|()| ExitCode::SUCCESS),
+        Command::Synth(a) => model::synth(a).map(|()| ExitCode::SUCCESS),
+        Command::Project(a) => model::project(a).map(|()| ExitCode::SUCCESS),
+        Command::Sample(a) => model::sample(a).map(|()| ExitCode::SUCCESS),
+        Command::Eval(a) => model::eval(a).map(|()| ExitCode::SUCCESS),
         Command::Demo(a) => demo(a).map(|()| ExitCode::SUCCESS),
     };
     match result {

@@ -45,7 +45,7 @@ pub const FORMAT_VERSION: i64 = 1;
 #[derive(Debug, Error)]
 pub enum ModelFileError {
     /// The file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("cannot read {path}")]
     Io {
         /// The file.
         path: PathBuf,

@@ -1,0 +1,602 @@
+//! `shellpca build | modes | synth | project | sample | eval`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use shell_pca::geodesic::Exp2Options;
+use shell_pca::io::{LoadOptions, load_mesh_set, write_atomically, write_mesh};
+use shell_pca::model::eval::{ErrorCurve, generalisation, mean_vertex_distance, specificity};
+use shell_pca::model::file::{load_model, save_model};
+use shell_pca::model::synth::{ModePathOptions, Synthesis, Units};
+use shell_pca::model::{BuildOptions, ModelKind, ShapeModel, build_model};
+use shell_pca::newton::HessianUsed;
+
+use crate::MaterialArgs;
+use crate::geodesic::FrameFormat;
+
+/// Which model.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum KindArg {
+    /// Shell PCA (elastic mean, Hessian metric).
+    Shell,
+    /// Euclidean PCA (Procrustes mean, Euclidean metric).
+    Euclidean,
+}
+
+impl From<KindArg> for ModelKind {
+    fn from(k: KindArg) -> Self {
+        match k {
+            KindArg::Shell => ModelKind::Shell,
+            KindArg::Euclidean => ModelKind::Euclidean,
+        }
+    }
+}
+
+/// Which mode paths to store.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PathsArg {
+    /// Shot for Shell models, linear only for Euclidean ones.
+    Auto,
+    /// Linear only.
+    Linear,
+    /// Linear and shot.
+    Both,
+    /// None.
+    None,
+}
+
+#[derive(Debug, Args)]
+pub struct BuildArgs {
+    /// A folder of meshes (natural order) or a list of mesh files.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Model kind.
+    #[arg(long, value_enum, default_value = "shell")]
+    kind: KindArg,
+    /// Output model file (.npz), written atomically.
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    material: MaterialArgs,
+    /// Mode paths to store.
+    #[arg(long, value_enum, default_value = "auto")]
+    paths: PathsArg,
+    /// Number of leading modes with stored paths.
+    #[arg(long, default_value_t = 3)]
+    path_modes: usize,
+    /// Paths run from -S to +S standard deviations.
+    #[arg(long, default_value_t = 3.0)]
+    max_sigma: f64,
+    /// Frames on each side of the mean (shooting steps per side).
+    #[arg(long, default_value_t = 6)]
+    frames_per_side: usize,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+fn load_set(inputs: &[PathBuf]) -> Result<shell_pca::io::MeshSet> {
+    let set = load_mesh_set(inputs, &LoadOptions::default())?;
+    for w in &set.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(set)
+}
+
+fn mean_progress(it: &shell_pca::newton::Iteration) {
+    eprintln!(
+        "mean iter {:4}  F = {:.10e}  |grad F| = {:.3e}  step = {:.3e}{}",
+        it.iteration,
+        it.value,
+        it.gradient_norm,
+        it.step_size,
+        if it.hessian == HessianUsed::Projected {
+            "  (projected Hessian)"
+        } else {
+            ""
+        }
+    );
+}
+
+pub fn build(args: &BuildArgs) -> Result<()> {
+    let t = Instant::now();
+    let set = load_set(&args.inputs)?;
+    let shapes = set.shape_slices();
+    let params = args.material.params(shapes[0]);
+    let kind: ModelKind = args.kind.into();
+    eprintln!(
+        "{} model of {} shapes, {} vertices; mu = {}, lambda = {}, gamma = {:.4e}{}",
+        kind.name(),
+        shapes.len(),
+        set.vertex_count(),
+        params.mu,
+        params.lambda,
+        params.bending_weight,
+        crate::rule_note(&args.material)
+    );
+    let options = BuildOptions::new(kind, params);
+    let mut model = build_model(&shapes, &set.faces, &options, mean_progress)?;
+    model.provenance = format!(
+        "shellpca {} build --kind {}; inputs: {}",
+        env!("CARGO_PKG_VERSION"),
+        kind.name(),
+        set.paths
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    eprintln!(
+        "{} modes kept ({} dropped), eigenvalues {}",
+        model.mode_count(),
+        model.dropped,
+        model
+            .eigenvalues
+            .iter()
+            .take(6)
+            .map(|l| format!("{l:.4e}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    let shot = match args.paths {
+        PathsArg::Auto => kind == ModelKind::Shell,
+        PathsArg::Both => true,
+        PathsArg::Linear | PathsArg::None => false,
+    };
+    if args.paths != PathsArg::None {
+        let energy = model.energy()?;
+        let options = ModePathOptions {
+            modes: args.path_modes,
+            max_sigma: args.max_sigma,
+            frames_per_side: args.frames_per_side,
+            shot,
+            exp2: Exp2Options::default(),
+        };
+        let paths = model.compute_mode_paths(&energy, &options, |k, what| {
+            eprintln!("mode {} path ({what}) done", k + 1);
+        })?;
+        if let Some(ok) = &paths.shot_converged {
+            for (k, frames) in ok.iter().enumerate() {
+                let missing = frames.iter().filter(|b| !**b).count();
+                if missing > 0 {
+                    eprintln!(
+                        "warning: mode {}: {missing} shot frames not reached (shooting did not converge); they repeat the last frame reached",
+                        k + 1
+                    );
+                }
+            }
+        }
+        model.mode_paths = Some(paths);
+    }
+    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    save_model(&model, &args.output)?;
+    let seconds = t.elapsed().as_secs_f64();
+    if args.json {
+        let v = serde_json::json!({
+            "output": args.output,
+            "kind": kind.name(),
+            "shapes": model.training_count,
+            "modes": model.mode_count(),
+            "dropped": model.dropped,
+            "eigenvalues": model.eigenvalues,
+            "compactness": model.compactness(),
+            "mean_iterations": model.mean_report.as_ref().map(|r| r.iterations),
+            "seconds": seconds,
+        });
+        println!("{v}");
+    } else {
+        let c = model.compactness();
+        println!(
+            "{} model: {} modes ({} dropped); compactness {}",
+            kind.name(),
+            model.mode_count(),
+            model.dropped,
+            c.iter()
+                .take(5)
+                .map(|x| format!("{x:.3}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        println!("wrote {} in {seconds:.2} s", args.output.display());
+    }
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct ModesArgs {
+    /// Model file.
+    model: PathBuf,
+    /// Output folder: mode_K_linear/ and mode_K_shot/ frame sequences.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Frame format.
+    #[arg(long, value_enum, default_value = "ply")]
+    format: FrameFormat,
+}
+
+fn write_sequence(dir: &Path, frames: &[Vec<f64>], faces: &[[usize; 3]], ext: &str) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    for (j, x) in frames.iter().enumerate() {
+        write_mesh(&dir.join(format!("frame_{j:03}.{ext}")), x, faces)?;
+    }
+    Ok(())
+}
+
+pub fn modes(args: &ModesArgs) -> Result<()> {
+    let model = load_model(&args.model)?;
+    let paths = model.mode_paths.as_ref().with_context(|| {
+        format!(
+            "{} has no stored mode paths (build it with --paths auto|linear|both)",
+            args.model.display()
+        )
+    })?;
+    let ext = match args.format {
+        FrameFormat::Ply => "ply",
+        FrameFormat::Obj => "obj",
+        FrameFormat::Glb => "glb",
+    };
+    for (k, frames) in paths.linear.iter().enumerate() {
+        write_sequence(
+            &args.output.join(format!("mode_{}_linear", k + 1)),
+            frames,
+            &model.faces,
+            ext,
+        )?;
+    }
+    if let Some(shot) = &paths.shot {
+        for (k, frames) in shot.iter().enumerate() {
+            write_sequence(
+                &args.output.join(format!("mode_{}_shot", k + 1)),
+                frames,
+                &model.faces,
+                ext,
+            )?;
+        }
+    }
+    println!(
+        "wrote {} modes x {} frames (sigma {} .. {}) to {}",
+        paths.linear.len(),
+        paths.sigma_values.len(),
+        paths.sigma_values.first().unwrap_or(&0.0),
+        paths.sigma_values.last().unwrap_or(&0.0),
+        args.output.display()
+    );
+    Ok(())
+}
+
+/// Shared synthesis flags.
+#[derive(Debug, Args)]
+pub struct SynthesisArgs {
+    /// Shoot (EXP) instead of the linear X + V.
+    #[arg(long)]
+    shot: bool,
+    /// Shooting steps K of EXP^K.
+    #[arg(long, default_value_t = 8)]
+    steps: usize,
+}
+
+impl SynthesisArgs {
+    fn synthesis(&self) -> Synthesis {
+        if self.shot {
+            Synthesis::Shot {
+                steps: self.steps.max(1),
+                exp2: Exp2Options::default(),
+            }
+        } else {
+            Synthesis::Linear
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// Model file.
+    model: PathBuf,
+    /// Coefficients of the leading modes, comma separated (σ units unless --raw).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        required = true
+    )]
+    coeffs: Vec<f64>,
+    /// Coefficients are raw (metric units), not multiples of σ.
+    #[arg(long)]
+    raw: bool,
+    #[command(flatten)]
+    synthesis: SynthesisArgs,
+    /// Output mesh.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+pub fn synth(args: &SynthArgs) -> Result<()> {
+    let model = load_model(&args.model)?;
+    let energy = model.energy()?;
+    let units = if args.raw { Units::Raw } else { Units::Sigma };
+    let x = model.synthesize(&energy, &args.coeffs, units, &args.synthesis.synthesis())?;
+    write_mesh(&args.output, &x, &model.faces)?;
+    let w = energy.energy(&model.mean, &x)?;
+    println!(
+        "wrote {} (W[mean, shape] = {:.6e})",
+        args.output.display(),
+        w.total
+    );
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct ProjectArgs {
+    /// Model file.
+    model: PathBuf,
+    /// Shape to project (same connectivity).
+    shape: PathBuf,
+    /// Number of modes K.
+    #[arg(short, long)]
+    k: Option<usize>,
+    #[command(flatten)]
+    synthesis: SynthesisArgs,
+    /// Output reconstruction.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+fn check_faces(model: &ShapeModel, mesh: &shell_pca::io::Mesh, path: &Path) -> Result<()> {
+    anyhow::ensure!(
+        mesh.positions.len() == model.mean.len() && mesh.faces == model.faces,
+        "{}: {} vertices and {} faces do not match the model's {} vertices and {} faces (or the faces differ)",
+        path.display(),
+        mesh.positions.len() / 3,
+        mesh.faces.len(),
+        model.mean.len() / 3,
+        model.faces.len()
+    );
+    Ok(())
+}
+
+pub fn project(args: &ProjectArgs) -> Result<()> {
+    let model = load_model(&args.model)?;
+    let mesh = shell_pca::io::read_mesh(&args.shape, &LoadOptions::default())?;
+    check_faces(&model, &mesh, &args.shape)?;
+    let energy = model.energy()?;
+    let metric = model.metric(&energy)?;
+    let k = args.k.unwrap_or(model.mode_count());
+    let p = model.project(&metric, &mesh.positions, k)?;
+    let rec = model.shape_of(&energy, &p.tangent, &args.synthesis.synthesis())?;
+    write_mesh(&args.output, &rec, &model.faces)?;
+    let dist = mean_vertex_distance(&rec, &p.aligned);
+    let w = energy.energy(&p.aligned, &rec)?.total;
+    let sigmas = model.sigmas();
+    if args.json {
+        let v = serde_json::json!({
+            "output": args.output,
+            "modes": p.coefficients.len(),
+            "coefficients": p.coefficients,
+            "coefficients_sigma": p.coefficients.iter().zip(&sigmas).map(|(c, s)| c / s).collect::<Vec<_>>(),
+            "mean_vertex_distance": dist,
+            "energy": w,
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "coefficients (sigma units): {}",
+            p.coefficients
+                .iter()
+                .zip(&sigmas)
+                .map(|(c, s)| format!("{:.3}", c / s))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        println!(
+            "reconstruction with {} modes: mean vertex distance {dist:.6e}, W[shape, reconstruction] {w:.6e}",
+            p.coefficients.len()
+        );
+        println!("wrote {}", args.output.display());
+    }
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct SampleArgs {
+    /// Model file.
+    model: PathBuf,
+    /// Number of samples.
+    #[arg(short, long, default_value_t = 10)]
+    n: usize,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Use only the first K modes.
+    #[arg(short, long)]
+    k: Option<usize>,
+    #[command(flatten)]
+    synthesis: SynthesisArgs,
+    /// Output folder.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Frame format.
+    #[arg(long, value_enum, default_value = "ply")]
+    format: FrameFormat,
+}
+
+pub fn sample(args: &SampleArgs) -> Result<()> {
+    let model = load_model(&args.model)?;
+    let energy = model.energy()?;
+    let k = args.k.unwrap_or(model.mode_count()).min(model.mode_count());
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("cannot create {}", args.output.display()))?;
+    let ext = match args.format {
+        FrameFormat::Ply => "ply",
+        FrameFormat::Obj => "obj",
+        FrameFormat::Glb => "glb",
+    };
+    let mut csv = String::from("sample");
+    for j in 0..k {
+        csv.push_str(&format!(",c{}", j + 1));
+    }
+    csv.push('\n');
+    for (i, c) in model
+        .sample_coefficients(args.n, args.seed)
+        .iter()
+        .enumerate()
+    {
+        let x = model.synthesize(&energy, &c[..k], Units::Raw, &args.synthesis.synthesis())?;
+        write_mesh(
+            &args.output.join(format!("sample_{i:04}.{ext}")),
+            &x,
+            &model.faces,
+        )?;
+        csv.push_str(&format!("sample_{i:04}"));
+        for v in &c[..k] {
+            csv.push_str(&format!(",{v}"));
+        }
+        csv.push('\n');
+    }
+    write_atomically(&args.output.join("coefficients.csv"), |w| {
+        use std::io::Write;
+        w.write_all(csv.as_bytes())
+    })?;
+    println!(
+        "wrote {} samples ({k} modes, seed {}) and coefficients.csv to {}",
+        args.n,
+        args.seed,
+        args.output.display()
+    );
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// A folder of meshes (natural order) or a list of mesh files.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output folder: CSV tables and summary.md.
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    material: MaterialArgs,
+    /// Specificity samples per number of modes.
+    #[arg(long, default_value_t = 1000)]
+    samples: usize,
+    /// Largest number of modes evaluated (default m - 1).
+    #[arg(long)]
+    max_modes: Option<usize>,
+    /// Reconstruct and sample the Shell model by shooting (slow) instead of linearly.
+    #[arg(long)]
+    shot: bool,
+    /// Random seed of the specificity samples.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+fn curve_csv(kind: &str, what: &str, c: &ErrorCurve, out: &mut String) {
+    for (i, k) in c.modes.iter().enumerate() {
+        out.push_str(&format!(
+            "{kind},{what},{k},{},{}\n",
+            c.vertex_distance[i], c.energy[i]
+        ));
+    }
+}
+
+pub fn eval(args: &EvalArgs) -> Result<()> {
+    let t = Instant::now();
+    let set = load_set(&args.inputs)?;
+    let shapes = set.shape_slices();
+    let m = shapes.len();
+    anyhow::ensure!(m >= 3, "eval needs at least 3 shapes, got {m}");
+    let params = args.material.params(shapes[0]);
+    let max_modes = args.max_modes.unwrap_or(m - 1);
+    std::fs::create_dir_all(&args.output)
+        .with_context(|| format!("cannot create {}", args.output.display()))?;
+    let mut compactness = String::from("kind,modes,compactness\n");
+    let mut errors = String::from("kind,measure,modes,mean_vertex_distance,energy\n");
+    let mut summary = format!(
+        "# shellpca eval\n\n{m} shapes, {} vertices; mu = {}, lambda = {}, gamma = {:.4e}; specificity samples {}; seed {}; reconstruction {}.\n\n",
+        set.vertex_count(),
+        params.mu,
+        params.lambda,
+        params.bending_weight,
+        args.samples,
+        args.seed,
+        if args.shot {
+            "shot (Shell), linear (Euclidean)"
+        } else {
+            "linear"
+        }
+    );
+    summary.push_str("| kind | modes | compactness K=1 | generalisation K=1 (vertex) | generalisation K=max (vertex) | specificity K=1 (vertex) | time (s) |\n|---|---|---|---|---|---|---|\n");
+    for kind in [ModelKind::Euclidean, ModelKind::Shell] {
+        let tk = Instant::now();
+        let options = BuildOptions::new(kind, params);
+        eprintln!("{}: building the model of all {m} shapes", kind.name());
+        let model = build_model(&shapes, &set.faces, &options, |_| {})?;
+        for (k, c) in model.compactness().iter().enumerate() {
+            compactness.push_str(&format!("{},{},{c}\n", kind.name(), k + 1));
+        }
+        let synthesis = if args.shot && kind == ModelKind::Shell {
+            Synthesis::Shot {
+                steps: 4,
+                exp2: Exp2Options::default(),
+            }
+        } else {
+            Synthesis::Linear
+        };
+        let warm = (kind == ModelKind::Shell).then_some(model.mean.as_slice());
+        let g = generalisation(
+            &shapes,
+            &set.faces,
+            &options,
+            warm,
+            &synthesis,
+            max_modes,
+            |i| eprintln!("{}: generalisation fold {}/{m}", kind.name(), i + 1),
+        )?;
+        curve_csv(kind.name(), "generalisation", &g, &mut errors);
+        let energy = model.energy()?;
+        let s = specificity(
+            &model,
+            &energy,
+            &shapes,
+            args.samples,
+            args.seed,
+            &synthesis,
+            max_modes,
+            |k| eprintln!("{}: specificity K = {k}", kind.name()),
+        )?;
+        curve_csv(kind.name(), "specificity", &s, &mut errors);
+        summary.push_str(&format!(
+            "| {} | {} | {:.3} | {:.4e} | {:.4e} | {:.4e} | {:.1} |\n",
+            kind.name(),
+            model.mode_count(),
+            model.compactness()[0],
+            g.vertex_distance[0],
+            g.vertex_distance.last().unwrap_or(&0.0),
+            s.vertex_distance[0],
+            tk.elapsed().as_secs_f64()
+        ));
+    }
+    let write = |name: &str, text: &str| -> Result<()> {
+        write_atomically(&args.output.join(name), |w| {
+            use std::io::Write;
+            w.write_all(text.as_bytes())
+        })?;
+        Ok(())
+    };
+    summary.push_str(&format!(
+        "\nTables: `compactness.csv`, `errors.csv` (generalisation and specificity per K, in mean vertex distance after rigid alignment and in W[truth, result]). Total time {:.1} s.\n",
+        t.elapsed().as_secs_f64()
+    ));
+    write("compactness.csv", &compactness)?;
+    write("errors.csv", &errors)?;
+    write("summary.md", &summary)?;
+    println!("{summary}");
+    println!("wrote {}", args.output.display());
+    Ok(())
+}

@@ -1,0 +1,126 @@
+//! `shellpca build | modes | synth | project | sample | eval` on demo tubes.
+
+use std::path::Path;
+use std::process::Command;
+
+fn run(args: &[&str]) -> (std::process::Output, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
+        .args(args)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    (out, stderr)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn build_then_use_a_shell_model_end_to_end() {
+    let d = tempfile::tempdir().unwrap();
+    let shapes_dir = d.path().join("shapes");
+    std::fs::create_dir_all(&shapes_dir).unwrap();
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(5);
+    for (k, x) in shapes.iter().enumerate() {
+        shell_pca::io::write_mesh(&shapes_dir.join(format!("t{k}.ply")), x, &faces).unwrap();
+    }
+    let model = d.path().join("out/shell.npz");
+    let (out, stderr) = run(&[
+        "build",
+        s(&shapes_dir),
+        "--kind",
+        "shell",
+        "-o",
+        s(&model),
+        "--path-modes",
+        "2",
+        "--frames-per-side",
+        "2",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("mean iter") && stderr.contains("mode 2 path (shot) done"),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["kind"], "shell");
+    let c = v["compactness"].as_array().unwrap();
+    assert!((c.last().unwrap().as_f64().unwrap() - 1.0).abs() < 1e-12);
+
+    let modes_dir = d.path().join("modes");
+    let (out, stderr) = run(&["modes", s(&model), "-o", s(&modes_dir)]);
+    assert!(out.status.success(), "{stderr}");
+    assert!(modes_dir.join("mode_2_shot/frame_004.ply").exists());
+    assert!(modes_dir.join("mode_1_linear/frame_000.ply").exists());
+
+    let rec = d.path().join("rec.ply");
+    let (out, stderr) = run(&[
+        "project",
+        s(&model),
+        s(&shapes_dir.join("t2.ply")),
+        "-o",
+        s(&rec),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // All modes: a training shape comes back (linear reconstruction).
+    assert!(v["mean_vertex_distance"].as_f64().unwrap() < 1e-8, "{v}");
+
+    let samples = d.path().join("samples");
+    let (out, stderr) = run(&[
+        "sample",
+        s(&model),
+        "-n",
+        "2",
+        "-o",
+        s(&samples),
+        "--shot",
+        "--steps",
+        "2",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    assert!(samples.join("sample_0001.ply").exists() && samples.join("coefficients.csv").exists());
+
+    let synth = d.path().join("synth.obj");
+    let (out, stderr) = run(&["synth", s(&model), "--coeffs", "1,-0.5", "-o", s(&synth)]);
+    assert!(out.status.success(), "{stderr}");
+    assert!(synth.exists());
+
+    // A damaged model file is a clear error naming it.
+    let broken = d.path().join("broken.npz");
+    std::fs::write(&broken, b"not a zip").unwrap();
+    let (out, stderr) = run(&["modes", s(&broken), "-o", s(&d.path().join("x"))]);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("broken.npz") && stderr.contains("npz"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn eval_writes_tables_for_both_models() {
+    let d = tempfile::tempdir().unwrap();
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(4);
+    for (k, x) in shapes.iter().enumerate() {
+        shell_pca::io::write_mesh(&d.path().join(format!("t{k}.ply")), x, &faces).unwrap();
+    }
+    let report = d.path().join("report");
+    let (out, stderr) = run(&["eval", s(d.path()), "-o", s(&report), "--samples", "20"]);
+    assert!(out.status.success(), "{stderr}");
+    let errors = std::fs::read_to_string(report.join("errors.csv")).unwrap();
+    for needle in [
+        "euclidean,generalisation,1,",
+        "shell,generalisation,3,",
+        "euclidean,specificity,1,",
+        "shell,specificity,3,",
+    ] {
+        assert!(errors.contains(needle), "{needle} missing in\n{errors}");
+    }
+    let summary = std::fs::read_to_string(report.join("summary.md")).unwrap();
+    assert!(summary.contains("| shell |") && summary.contains("| euclidean |"));
+    let compactness = std::fs::read_to_string(report.join("compactness.csv")).unwrap();
+    assert!(compactness.lines().count() >= 7);
+}
