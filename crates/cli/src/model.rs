@@ -216,6 +216,10 @@ pub struct ModesArgs {
     /// Frame format.
     #[arg(long, value_enum, default_value = "ply")]
     format: FrameFormat,
+    /// Also write modes.glb: the mean with every frame as a morph target
+    /// and one animation per path (plays in Blender, three.js, …).
+    #[arg(long)]
+    glb: bool,
 }
 
 fn write_sequence(dir: &Path, frames: &[Vec<f64>], faces: &[[usize; 3]], ext: &str) -> Result<()> {
@@ -256,6 +260,14 @@ pub fn modes(args: &ModesArgs) -> Result<()> {
                 ext,
             )?;
         }
+    }
+    if args.glb {
+        let glb = args.output.join("modes.glb");
+        shell_pca::model::export::write_mode_paths_glb(&model, &glb)?;
+        println!(
+            "wrote {} (morph targets and one animation per mode path)",
+            glb.display()
+        );
     }
     println!(
         "wrote {} modes x {} frames (sigma {} .. {}) to {}",

@@ -50,8 +50,35 @@ fn build_then_use_a_shell_model_end_to_end() {
     assert!((c.last().unwrap().as_f64().unwrap() - 1.0).abs() < 1e-12);
 
     let modes_dir = d.path().join("modes");
-    let (out, stderr) = run(&["modes", s(&model), "-o", s(&modes_dir)]);
+    let (out, stderr) = run(&["modes", s(&model), "-o", s(&modes_dir), "--glb"]);
     assert!(out.status.success(), "{stderr}");
+    // The GLB: a mesh with one morph target per non-mean frame (2 modes x
+    // 2 kinds x 4 frames) and one animation per path, readable by gltf.
+    let (doc, buffers, _) = gltf::import(modes_dir.join("modes.glb")).unwrap();
+    let mesh = doc.meshes().next().unwrap();
+    let prim = mesh.primitives().next().unwrap();
+    assert_eq!(prim.morph_targets().count(), 16);
+    assert_eq!(doc.animations().count(), 4);
+    let names: Vec<String> = doc
+        .animations()
+        .map(|a| a.name().unwrap().to_string())
+        .collect();
+    assert!(names.contains(&"mode2_shot".to_string()), "{names:?}");
+    // Base + the +1σ-side last target of mode 1 linear = that frame.
+    let reader = prim.reader(|b| Some(&buffers[b.index()]));
+    let base: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+    let (disp, _, _) = reader.read_morph_targets().nth(3).unwrap();
+    let last: Vec<[f32; 3]> = disp.unwrap().collect();
+    let frame = shell_pca::io::read_mesh(
+        &modes_dir.join("mode_1_linear/frame_004.ply"),
+        &Default::default(),
+    )
+    .unwrap();
+    for (i, (b, t)) in base.iter().zip(&last).enumerate() {
+        for j in 0..3 {
+            assert!((b[j] + t[j] - frame.positions[3 * i + j] as f32).abs() < 1e-4);
+        }
+    }
     assert!(modes_dir.join("mode_2_shot/frame_004.ply").exists());
     assert!(modes_dir.join("mode_1_linear/frame_000.ply").exists());
 

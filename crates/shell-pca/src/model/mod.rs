@@ -21,6 +21,7 @@
 //! Models are saved as `.npz` ([`file`]).
 
 pub mod eval;
+pub mod export;
 pub mod file;
 pub mod metric;
 pub mod synth;
