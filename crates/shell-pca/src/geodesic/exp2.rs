@@ -126,6 +126,8 @@ pub struct Exp2Report {
     /// Accepted load steps of the continuation (0 when plain Newton from
     /// the linear extrapolation converged).
     pub continuation_steps: usize,
+    /// Iterations that reused the previous factorisation (chord steps).
+    pub chord_steps: usize,
     /// Per-iteration residuals.
     pub history: Vec<Exp2Iteration>,
 }
@@ -183,6 +185,21 @@ impl<'a> Exp2Solver<'a> {
         Ok(r.is_finite().then_some(r))
     }
 
+    /// Factorises `J(z)`.
+    fn factor_at(&mut self, current: &[f64], z: &[f64]) -> Result<(), GeodesicError> {
+        self.energy.hessian_mixed(current, z, &mut self.jacobian)?;
+        self.lu.factorize(&self.jacobian)?;
+        Ok(())
+    }
+
+    /// Solves `J d = −rhs` on the free DOFs with the last factorisation.
+    fn solve(&self, rhs: &[f64], out: &mut [f64]) {
+        for (p, o) in out.iter_mut().enumerate() {
+            *o = if self.lu.is_pinned(p) { 0.0 } else { -rhs[p] };
+        }
+        self.lu.solve_in_place(out);
+    }
+
     /// Factorises `J(z)` and solves `J d = −rhs` on the free DOFs.
     fn direction(
         &mut self,
@@ -191,17 +208,18 @@ impl<'a> Exp2Solver<'a> {
         rhs: &[f64],
         out: &mut [f64],
     ) -> Result<(), GeodesicError> {
-        self.energy.hessian_mixed(current, z, &mut self.jacobian)?;
-        self.lu.factorize(&self.jacobian)?;
-        for (p, o) in out.iter_mut().enumerate() {
-            *o = if self.lu.is_pinned(p) { 0.0 } else { -rhs[p] };
-        }
-        self.lu.solve_in_place(out);
+        self.factor_at(current, z)?;
+        self.solve(rhs, out);
         Ok(())
     }
 
     /// Damped Newton on `F_s(z) = 0` from `z` (updated in place) for at most
     /// `max_iterations` iterations; records iterations in `report`.
+    ///
+    /// After a full step that cut the residual at least in half, the next
+    /// step reuses the factorisation (a chord step, one solve instead of a
+    /// Jacobian and an LU); a chord step that does not cut the residual in
+    /// half is retried with a fresh factorisation.
     #[allow(clippy::too_many_arguments)]
     fn newton(
         &mut self,
@@ -225,9 +243,34 @@ impl<'a> Exp2Solver<'a> {
         let mut dir = vec![0.0; d];
         let mut trial = vec![0.0; d];
         let mut f_trial = vec![0.0; d];
+        let mut reuse = false;
         for _ in 0..max_iterations {
             if r <= tolerance {
                 return Ok(Exp2Termination::Converged);
+            }
+            if reuse {
+                self.solve(&f, &mut dir);
+                for p in 0..d {
+                    trial[p] = z[p] + dir[p];
+                }
+                let rt = self.residual(force, s, current, &trial, &mut f_trial)?;
+                if let Some(rt) = rt.filter(|&rt| rt <= 0.5 * r) {
+                    std::mem::swap(z, &mut trial);
+                    std::mem::swap(&mut f, &mut f_trial);
+                    r = rt;
+                    report.iterations += 1;
+                    report.chord_steps += 1;
+                    if s == 1.0 {
+                        report.residual = r;
+                    }
+                    report.history.push(Exp2Iteration {
+                        iteration: report.iterations,
+                        load: s,
+                        residual: r,
+                        step_size: 1.0,
+                    });
+                    continue;
+                }
             }
             self.direction(current, z, &f, &mut dir)?;
             let mut alpha = 1.0;
@@ -247,6 +290,7 @@ impl<'a> Exp2Solver<'a> {
             let Some(rt) = accepted else {
                 return Ok(Exp2Termination::LineSearchFailed);
             };
+            reuse = alpha == 1.0 && rt <= 0.5 * r;
             std::mem::swap(z, &mut trial);
             std::mem::swap(&mut f, &mut f_trial);
             r = rt;
@@ -384,6 +428,7 @@ impl<'a> Exp2Solver<'a> {
             residual: initial_residual,
             tolerance,
             continuation_steps: 0,
+            chord_steps: 0,
             history: Vec::new(),
         };
         // Plain Newton from the linear extrapolation; on a large step (the
