@@ -218,3 +218,24 @@ fn backward_shooting_error_shrinks_faster_than_the_step() {
     eprintln!("backward errors K=4, K=8: {errors:?}");
     assert!(errors[1] < 0.35 * errors[0], "{errors:?}");
 }
+
+#[test]
+fn issue4_geodesic_stops_at_the_gradient_round_off_floor() {
+    // Demo tubes 0 → 1 with K = 4: the gradient's round-off floor
+    // (1.27e-8) lies just above the relative tolerance (8.8e-9); the solve
+    // used to take 95 round-off steps and report MaxIterations.
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(4);
+    let energy = energy_for(&shapes[0], &faces);
+    let g = discrete_geodesic(&energy, &shapes[0], &shapes[1], &options(4), |_, _| {}).unwrap();
+    assert!(
+        g.report.converged_to_round_off(),
+        "{:?}",
+        g.report.termination
+    );
+    assert!(
+        g.report.iterations < 20,
+        "{} iterations",
+        g.report.iterations
+    );
+    assert!(g.report.final_gradient_norm <= 1e3 * g.report.tolerance);
+}

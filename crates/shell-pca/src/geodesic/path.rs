@@ -352,7 +352,7 @@ fn solve_level(
     }
     let objective = GeodesicObjective::new(energy, &path[0], &path[k], k);
     let report = minimize(&objective, &mut x, &fixed, newton, progress)?;
-    if !report.converged() {
+    if !report.converged_to_round_off() {
         return Err(GeodesicError::NotConverged(Box::new(report)));
     }
     for (i, y) in x.chunks_exact(d).enumerate() {

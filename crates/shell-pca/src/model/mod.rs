@@ -263,7 +263,7 @@ pub fn build_model(
         }
         ModelKind::Shell => {
             let result = elastic_mean(&energy, shapes, &options.mean, progress)?;
-            if !result.report.converged() {
+            if !result.report.converged_to_round_off() {
                 return Err(ModelError::MeanNotConverged(Box::new(result.report)));
             }
             let mean = result.positions;

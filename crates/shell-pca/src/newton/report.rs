@@ -10,8 +10,9 @@ pub enum Termination {
     /// No step along the Newton direction decreased `f` (the gradient was
     /// still above the tolerance).
     LineSearchFailed,
-    /// No decrease was possible because `f` is flat to round-off at the
-    /// current point, whose gradient is within 1000× the tolerance.
+    /// `f` is flat to round-off at the current point (no decrease, or three
+    /// accepted steps that changed it by round-off only), whose gradient is
+    /// within 1000× the tolerance: the gradient's round-off floor.
     Stagnated,
 }
 
@@ -95,5 +96,14 @@ impl NewtonReport {
     /// True when the solve reached the tolerance.
     pub fn converged(&self) -> bool {
         self.termination == Termination::Converged
+    }
+
+    /// True when it reached the tolerance or stopped at the round-off floor
+    /// of the gradient within 1000× the tolerance ([`Termination::Stagnated`]).
+    pub fn converged_to_round_off(&self) -> bool {
+        matches!(
+            self.termination,
+            Termination::Converged | Termination::Stagnated
+        )
     }
 }

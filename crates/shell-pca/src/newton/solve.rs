@@ -100,6 +100,7 @@ pub fn minimize<O: Objective>(
     }
 
     let mut last_shift = 0.0f64;
+    let mut flat_steps = 0;
     let mut gnorm = g0;
     for it in 1..=options.max_iterations {
         objective
@@ -187,6 +188,10 @@ pub fn minimize<O: Objective>(
             break;
         };
         x.copy_from_slice(&trial);
+        // Decreases at round-off level while the gradient is within 1000×
+        // the tolerance: the gradient has hit its round-off floor.
+        let flat =
+            (value - new_value).abs() <= 16.0 * f64::EPSILON * value.abs().max(f64::MIN_POSITIVE);
         value = new_value;
         objective
             .gradient(x, &mut grad)
@@ -206,6 +211,15 @@ pub fn minimize<O: Objective>(
         progress(&info);
         if gnorm <= tolerance {
             report.termination = Termination::Converged;
+            break;
+        }
+        flat_steps = if flat && gnorm <= 1e3 * tolerance {
+            flat_steps + 1
+        } else {
+            0
+        };
+        if flat_steps >= 3 {
+            report.termination = Termination::Stagnated;
             break;
         }
     }
