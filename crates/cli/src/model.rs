@@ -155,7 +155,11 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             exp2: Exp2Options::default(),
         };
         let paths = model.compute_mode_paths(&energy, &options, |k, what| {
-            eprintln!("mode {} path ({what}) done", k + 1);
+            if what == "linear" || what == "shot" {
+                eprintln!("mode {} path ({what}) done", k + 1);
+            } else {
+                eprintln!("mode {}: {what}", k + 1);
+            }
         })?;
         if let Some(ok) = &paths.shot_converged {
             for (k, frames) in ok.iter().enumerate() {

@@ -73,13 +73,13 @@ impl Default for Exp2Options {
         Self {
             relative_tolerance: 1e-8,
             absolute_tolerance: 1e-10,
-            max_iterations: 200,
+            max_iterations: 60,
             armijo: 1e-4,
             backtracking: 0.5,
             min_step: 1e-3,
             direct_iterations: 12,
             continuation_tolerance: 1e-4,
-            min_load_step: 1e-3,
+            min_load_step: 1.0 / 64.0,
         }
     }
 }

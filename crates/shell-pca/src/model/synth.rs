@@ -139,6 +139,8 @@ impl ShapeModel {
         options: &ModePathOptions,
         mut progress: impl FnMut(usize, &str),
     ) -> Result<ModePaths, ModelError> {
+        // `progress(mode, message)`: after each mode's linear path, each
+        // shooting step and each side.
         let modes = options.modes.min(self.mode_count());
         let f = options.frames_per_side.max(1);
         let sigma_values: Vec<f64> = (0..=2 * f)
