@@ -2,6 +2,7 @@
 
 mod geodesic;
 mod model;
+mod plot;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

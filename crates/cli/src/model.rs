@@ -512,6 +512,9 @@ pub struct EvalArgs {
     seed: u64,
 }
 
+/// A model kind with its compactness, generalisation and specificity.
+type KindCurves = (ModelKind, Vec<f64>, ErrorCurve, ErrorCurve);
+
 fn curve_csv(kind: &str, what: &str, c: &ErrorCurve, out: &mut String) {
     for (i, k) in c.modes.iter().enumerate() {
         out.push_str(&format!(
@@ -547,6 +550,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
             "linear"
         }
     );
+    let mut curves = Vec::new();
     summary.push_str("| kind | modes | compactness K=1 | generalisation K=1 (vertex) | generalisation K=max (vertex) | specificity K=1 (vertex) | time (s) |\n|---|---|---|---|---|---|---|\n");
     for kind in [ModelKind::Euclidean, ModelKind::Shell] {
         let tk = Instant::now();
@@ -587,6 +591,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
             |k| eprintln!("{}: specificity K = {k}", kind.name()),
         )?;
         curve_csv(kind.name(), "specificity", &s, &mut errors);
+        curves.push((kind, model.compactness(), g.clone(), s.clone()));
         summary.push_str(&format!(
             "| {} | {} | {:.3} | {:.4e} | {:.4e} | {:.4e} | {:.1} |\n",
             kind.name(),
@@ -606,9 +611,85 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         Ok(())
     };
     summary.push_str(&format!(
-        "\nTables: `compactness.csv`, `errors.csv` (generalisation and specificity per K, in mean vertex distance after rigid alignment and in W[truth, result]). Total time {:.1} s.\n",
+        "\nTables: `compactness.csv`, `errors.csv` (generalisation and specificity per K, in mean vertex distance after rigid alignment and in W[truth, result]); figures: `compactness.svg`, `generalisation_vertex.svg`, `generalisation_energy.svg`, `specificity_vertex.svg`, `specificity_energy.svg`. Total time {:.1} s.\n",
         t.elapsed().as_secs_f64()
     ));
+    // The figures: both models on one axis per measure.
+    let colour = |k: ModelKind| match k {
+        ModelKind::Euclidean => "#1f77b4",
+        ModelKind::Shell => "#d62728",
+    };
+    let label = |k: ModelKind| match k {
+        ModelKind::Euclidean => "Euclidean PCA",
+        ModelKind::Shell => "Shell PCA",
+    };
+    let figure = |title: &str, y: &str, pick: &dyn Fn(&KindCurves) -> Vec<(f64, f64)>| {
+        let series: Vec<crate::plot::Series> = curves
+            .iter()
+            .map(|c| crate::plot::Series {
+                name: label(c.0),
+                colour: colour(c.0),
+                points: pick(c),
+            })
+            .collect();
+        crate::plot::line_chart(title, "number of modes K", y, &series)
+    };
+    let points = |c: &ErrorCurve, energy: bool| -> Vec<(f64, f64)> {
+        c.modes
+            .iter()
+            .enumerate()
+            .map(|(i, k)| {
+                (
+                    *k as f64,
+                    if energy {
+                        c.energy[i]
+                    } else {
+                        c.vertex_distance[i]
+                    },
+                )
+            })
+            .collect()
+    };
+    let figures = [
+        (
+            "compactness.svg",
+            figure("Compactness", "explained variance", &|c| {
+                c.1.iter()
+                    .enumerate()
+                    .map(|(i, v)| ((i + 1) as f64, *v))
+                    .collect()
+            }),
+        ),
+        (
+            "generalisation_vertex.svg",
+            figure(
+                "Generalisation (leave one out)",
+                "mean vertex distance",
+                &|c| points(&c.2, false),
+            ),
+        ),
+        (
+            "generalisation_energy.svg",
+            figure(
+                "Generalisation (leave one out)",
+                "W[truth, reconstruction]",
+                &|c| points(&c.2, true),
+            ),
+        ),
+        (
+            "specificity_vertex.svg",
+            figure("Specificity", "mean vertex distance to nearest", &|c| {
+                points(&c.3, false)
+            }),
+        ),
+        (
+            "specificity_energy.svg",
+            figure("Specificity", "W[nearest, sample]", &|c| points(&c.3, true)),
+        ),
+    ];
+    for (name, svg) in &figures {
+        write(name, svg)?;
+    }
     write("compactness.csv", &compactness)?;
     write("errors.csv", &errors)?;
     write("summary.md", &summary)?;

@@ -148,6 +148,17 @@ fn eval_writes_tables_for_both_models() {
     }
     let summary = std::fs::read_to_string(report.join("summary.md")).unwrap();
     assert!(summary.contains("| shell |") && summary.contains("| euclidean |"));
+    for fig in [
+        "compactness.svg",
+        "generalisation_vertex.svg",
+        "specificity_energy.svg",
+    ] {
+        let svg = std::fs::read_to_string(report.join(fig)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("Shell PCA") && svg.contains("<polyline"),
+            "{fig}"
+        );
+    }
     let compactness = std::fs::read_to_string(report.join("compactness.csv")).unwrap();
     assert!(compactness.lines().count() >= 7);
 }
