@@ -239,3 +239,46 @@ fn issue4_geodesic_stops_at_the_gradient_round_off_floor() {
     );
     assert!(g.report.final_gradient_norm <= 1e3 * g.report.tolerance);
 }
+
+/// `EXP^K_y(LOG^K_y(z)) ≈ z` on a real pair, tolerance relative to the
+/// shape's bounding-box diagonal; prints the solve's statistics.
+fn exp_log_on_real_pair(dir: &str, a: &str, b: &str, segments: usize) {
+    let Some(root) = common::data_dir(&format!("exp_log_on_real_pair({dir})")) else {
+        return;
+    };
+    let set = shell_pca::io::load_mesh_set(
+        &[root.join(dir).join(a), root.join(dir).join(b)],
+        &Default::default(),
+    )
+    .unwrap();
+    let (y, z) = (&set.shapes[0], &set.shapes[1]);
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(y));
+    let t = std::time::Instant::now();
+    let (v, g) = discrete_log(&energy, y, z, &options(segments), |_, _| {}).unwrap();
+    let path = discrete_exp(&energy, y, &v, segments, &Exp2Options::default(), |_, _| {}).unwrap();
+    let err = aligned_rms_distance(path.end(), z) / diag(z);
+    eprintln!(
+        "{dir} {a} -> {b}, K = {segments}: geodesic {} iterations (levels {:?}), E = {:.6} (linear {:.6}), EXP(LOG) rms error / diag = {err:.2e}, Exp2 iterations {:?}, {:.1} s",
+        g.report.iterations,
+        g.levels
+            .iter()
+            .map(|(k, r)| (*k, r.iterations))
+            .collect::<Vec<_>>(),
+        g.energy,
+        g.linear_energy,
+        path.steps.iter().map(|r| r.iterations).collect::<Vec<_>>(),
+        t.elapsed().as_secs_f64()
+    );
+    assert!(g.energy < g.linear_energy);
+    assert!(err < 1e-5, "EXP(LOG(z)) off by {err:e} of the diagonal");
+}
+
+#[test]
+fn exp_of_log_on_the_finger_pair() {
+    exp_log_on_real_pair("goast-finger", "finger0.ply", "finger1.ply", 4);
+}
+
+#[test]
+fn exp_of_log_on_a_cactus_pair() {
+    exp_log_on_real_pair("goast-cactus", "cactus0.ply", "cactus1.ply", 4);
+}
