@@ -7,7 +7,9 @@ use anyhow::{Context, Result};
 use clap::Args;
 use shell_pca::geodesic::Exp2Options;
 use shell_pca::io::{LoadOptions, load_mesh_set, write_atomically, write_mesh};
-use shell_pca::model::eval::{ErrorCurve, generalisation, mean_vertex_distance, specificity};
+use shell_pca::model::eval::{
+    ErrorCurve, FoldErrors, generalisation, mean_vertex_distance, specificity,
+};
 use shell_pca::model::file::{load_model, save_model};
 use shell_pca::model::synth::{ModePathOptions, Synthesis, Units};
 use shell_pca::model::{BuildOptions, ModelKind, ShapeModel, build_model};
@@ -512,6 +514,35 @@ pub struct EvalArgs {
     seed: u64,
 }
 
+/// One fold's errors as two CSV lines (vertex distances, energies).
+fn write_fold(path: &Path, fold: &FoldErrors) -> Result<()> {
+    let line = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:e}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let text = format!("{}\n{}\n", line(&fold.vertex_distance), line(&fold.energy));
+    write_atomically(path, |w| {
+        use std::io::Write;
+        w.write_all(text.as_bytes())
+    })?;
+    Ok(())
+}
+
+/// A fold written by [`write_fold`], if the file exists and parses.
+fn read_fold(path: &Path) -> Option<FoldErrors> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut lines = text.lines();
+    let parse = |l: Option<&str>| -> Option<Vec<f64>> {
+        l?.split(',').map(|x| x.trim().parse().ok()).collect()
+    };
+    Some(FoldErrors {
+        vertex_distance: parse(lines.next())?,
+        energy: parse(lines.next())?,
+    })
+}
+
 /// A model kind with its compactness, generalisation and specificity.
 type KindCurves = (ModelKind, Vec<f64>, ErrorCurve, ErrorCurve);
 
@@ -569,6 +600,22 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
             Synthesis::Linear
         };
         let warm = (kind == ModelKind::Shell).then_some(model.mean.as_slice());
+        // Finished folds are kept in report/folds/ so an interrupted run
+        // resumes where it stopped.
+        let folds = args.output.join("folds");
+        std::fs::create_dir_all(&folds)
+            .with_context(|| format!("cannot create {}", folds.display()))?;
+        let fold_file = |i: usize| folds.join(format!("{}_{i:03}.csv", kind.name()));
+        let reused = (0..m)
+            .filter(|&i| read_fold(&fold_file(i)).is_some())
+            .count();
+        if reused > 0 {
+            eprintln!(
+                "{}: resuming, {reused} of {m} folds already done",
+                kind.name()
+            );
+        }
+        let mut write_error = None;
         let g = generalisation(
             &shapes,
             &set.faces,
@@ -576,8 +623,17 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
             warm,
             &synthesis,
             max_modes,
-            |i| eprintln!("{}: generalisation fold {}/{m}", kind.name(), i + 1),
+            |i| read_fold(&fold_file(i)),
+            |i, fold| {
+                eprintln!("{}: generalisation fold {}/{m}", kind.name(), i + 1);
+                if let Err(e) = write_fold(&fold_file(i), fold) {
+                    write_error.get_or_insert(e);
+                }
+            },
         )?;
+        if let Some(e) = write_error {
+            return Err(e);
+        }
         curve_csv(kind.name(), "generalisation", &g, &mut errors);
         let energy = model.energy()?;
         let s = specificity(

@@ -159,6 +159,19 @@ fn eval_writes_tables_for_both_models() {
             "{fig}"
         );
     }
+    // Resuming: with the folds kept, a second run reuses all of them and
+    // writes the same tables.
+    let (out, stderr) = run(&["eval", s(d.path()), "-o", s(&report), "--samples", "20"]);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("resuming, 4 of 4 folds already done"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("generalisation fold"), "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(report.join("errors.csv")).unwrap(),
+        errors
+    );
     let compactness = std::fs::read_to_string(report.join("compactness.csv")).unwrap();
     assert!(compactness.lines().count() >= 7);
 }
