@@ -424,6 +424,23 @@ fn demo(args: &DemoArgs) -> Result<()> {
         csv_path.display(),
         start.elapsed().as_secs_f64()
     );
+    // The two shape models, their mode paths (GLB + meshes) and the
+    // evaluation with its figures.
+    model::demo_models(&meshes, &args.output)?;
+    println!(
+        "demo finished in {:.1} s. Where things are in {}:",
+        start.elapsed().as_secs_f64(),
+        args.output.display()
+    );
+    println!("  shapes/               the {} tubes (PLY)", shapes.len());
+    println!("  elastic_mean.ply, euclidean_average.ply, energies.csv");
+    println!("  models/shell.npz, models/euclidean.npz   the models (numpy.load reads them)");
+    println!(
+        "  modes_shell/modes.glb, modes_euclidean/modes.glb   modes from -2 to +2 sigma as glTF morph-target animations (open in Blender or any glTF viewer); mode_K_linear/ and mode_K_shot/ as PLY sequences"
+    );
+    println!(
+        "  report/summary.md and report/*.svg   compactness, generalisation, specificity of both models"
+    );
     println!(
         "try: shellpca energy {} {}",
         meshes.join("tube_00.ply").display(),

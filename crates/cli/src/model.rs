@@ -753,3 +753,44 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
     println!("wrote {}", args.output.display());
     Ok(())
 }
+
+/// The model part of `shellpca demo`: both models of the shapes in
+/// `shapes_dir` with their mode paths (`models/`), the paths as GLB and mesh
+/// sequences (`modes_shell/`, `modes_euclidean/`) and the evaluation with
+/// its figures (`report/`).
+pub fn demo_models(shapes_dir: &Path, out: &Path) -> Result<()> {
+    let material = MaterialArgs {
+        mu: 1.0,
+        lambda: 1.0,
+        bending_weight: None,
+    };
+    for (kind, name) in [(KindArg::Shell, "shell"), (KindArg::Euclidean, "euclidean")] {
+        let model_path = out.join("models").join(format!("{name}.npz"));
+        build(&BuildArgs {
+            inputs: vec![shapes_dir.to_path_buf()],
+            kind,
+            output: model_path.clone(),
+            material: MaterialArgs { ..material },
+            paths: PathsArg::Both,
+            path_modes: 3,
+            max_sigma: 2.0,
+            frames_per_side: 4,
+            json: false,
+        })?;
+        modes(&ModesArgs {
+            model: model_path,
+            output: out.join(format!("modes_{name}")),
+            format: FrameFormat::Ply,
+            glb: true,
+        })?;
+    }
+    eval(&EvalArgs {
+        inputs: vec![shapes_dir.to_path_buf()],
+        output: out.join("report"),
+        material,
+        samples: 200,
+        max_modes: None,
+        shot: false,
+        seed: 1,
+    })
+}

@@ -35,4 +35,28 @@ fn demo_writes_shapes_mean_average_and_table() {
         after.split_whitespace().next().unwrap().parse().unwrap()
     };
     assert!(grab("elastic mean:") < grab("Euclidean average"));
+    // The models, their mode paths and the evaluation.
+    for f in [
+        "models/shell.npz",
+        "models/euclidean.npz",
+        "modes_shell/modes.glb",
+        "modes_shell/mode_1_shot/frame_008.ply",
+        "modes_euclidean/mode_2_linear/frame_000.ply",
+        "report/summary.md",
+        "report/generalisation_vertex.svg",
+    ] {
+        assert!(d.path().join(f).is_file(), "{f} missing");
+    }
+    let shell = shell_pca::model::file::load_model(&d.path().join("models/shell.npz")).unwrap();
+    let ok = shell
+        .mode_paths
+        .as_ref()
+        .unwrap()
+        .shot_converged
+        .as_ref()
+        .unwrap();
+    assert!(
+        ok.iter().flatten().all(|&b| b),
+        "every shot frame of the demo is reached"
+    );
 }
