@@ -12,7 +12,7 @@ use shell_pca::geodesic::{
     shoot,
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
-use shell_pca::newton::{HessianUsed, NewtonOptions};
+use shell_pca::newton::NewtonOptions;
 
 use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
 
@@ -160,11 +160,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             it.gradient_norm,
             it.step_size,
             it.shift,
-            if it.hessian == HessianUsed::Projected {
-                "  (projected Hessian)"
-            } else {
-                ""
-            }
+            crate::hessian_note(it.hessian)
         );
     });
     let g = match result {

@@ -102,6 +102,14 @@ fn rule_note(material: &MaterialArgs) -> String {
     }
 }
 
+/// The suffix of a progress line for the matrix of a Newton step.
+fn hessian_note(h: shell_pca::newton::HessianUsed) -> &'static str {
+    match h {
+        shell_pca::newton::HessianUsed::Projected => "  (projected Hessian)",
+        shell_pca::newton::HessianUsed::Exact => "",
+    }
+}
+
 /// Material parameters shared by the commands.
 #[derive(Debug, Args)]
 struct MaterialArgs {
@@ -213,7 +221,7 @@ const NOT_CONVERGED: u8 = 2;
 
 fn mean(args: &MeanArgs) -> Result<ExitCode> {
     use shell_pca::mean::{MeanInit, MeanOptions, StartUsed, elastic_mean};
-    use shell_pca::newton::{HessianUsed, NewtonOptions};
+    use shell_pca::newton::NewtonOptions;
     use std::time::Instant;
     let start = Instant::now();
     let set = load_mesh_set(&args.inputs, &LoadOptions::default())?;
@@ -254,11 +262,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             it.gradient_norm,
             it.step_size,
             it.shift,
-            if it.hessian == HessianUsed::Projected {
-                "  (projected Hessian)"
-            } else {
-                ""
-            }
+            crate::hessian_note(it.hessian)
         );
     })?;
     shell_pca::io::write_mesh(&args.output, &m.positions, &set.faces)?;

@@ -13,7 +13,6 @@ use shell_pca::model::eval::{
 use shell_pca::model::file::{load_model, save_model};
 use shell_pca::model::synth::{ModePathOptions, Synthesis, Units};
 use shell_pca::model::{BuildOptions, ModelKind, ShapeModel, build_model};
-use shell_pca::newton::HessianUsed;
 
 use crate::MaterialArgs;
 use crate::geodesic::FrameFormat;
@@ -94,11 +93,7 @@ fn mean_progress(it: &shell_pca::newton::Iteration) {
         it.value,
         it.gradient_norm,
         it.step_size,
-        if it.hessian == HessianUsed::Projected {
-            "  (projected Hessian)"
-        } else {
-            ""
-        }
+        crate::hessian_note(it.hessian)
     );
 }
 

@@ -114,11 +114,17 @@ pub(crate) fn glb_bytes(positions: &[f64], faces: &[[usize; 3]]) -> Result<Vec<u
             { "bufferView": 1, "componentType": 5125, "count": faces.len() * 3, "type": "SCALAR" }
         ]
     });
-    let mut json = serde_json::to_vec(&json).map_err(|e| e.to_string())?;
-    while json.len() % 4 != 0 {
+    glb_container(&json, bin)
+}
+
+/// A GLB file of the glTF `json` and its binary buffer `bin` (both padded
+/// to 4 bytes as the container requires).
+pub(crate) fn glb_container(json: &serde_json::Value, mut bin: Vec<u8>) -> Result<Vec<u8>, String> {
+    let mut json = serde_json::to_vec(json).map_err(|e| e.to_string())?;
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let glb = gltf::binary::Glb {

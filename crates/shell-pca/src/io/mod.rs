@@ -18,7 +18,7 @@
 //! ```
 
 mod error;
-mod gltf;
+pub(crate) mod gltf;
 mod mesh;
 mod obj;
 mod off;

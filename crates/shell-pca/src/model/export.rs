@@ -4,7 +4,6 @@
 //! its frames from `−S σ` to `+S σ` and back, so any glTF viewer (Blender,
 //! three.js) can play the modes.
 
-use std::borrow::Cow;
 use std::path::Path;
 
 use super::ShapeModel;
@@ -145,24 +144,7 @@ pub fn mode_paths_glb(model: &ShapeModel) -> Result<Vec<u8>, ModelFileError> {
         "bufferViews": views,
         "accessors": accessors,
     });
-    let mut json = serde_json::to_vec(&json).map_err(|e| ModelFileError::Write(e.to_string()))?;
-    while json.len() % 4 != 0 {
-        json.push(b' ');
-    }
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
-    let glb = gltf::binary::Glb {
-        header: gltf::binary::Header {
-            magic: *b"glTF",
-            version: 2,
-            length: (12 + 8 + json.len() + 8 + bin.len()) as u32,
-        },
-        json: Cow::Owned(json),
-        bin: Some(Cow::Owned(bin)),
-    };
-    glb.to_vec()
-        .map_err(|e| ModelFileError::Write(e.to_string()))
+    crate::io::gltf::glb_container(&json, bin).map_err(ModelFileError::Write)
 }
 
 /// Writes [`mode_paths_glb`] to `path` atomically.

@@ -59,16 +59,7 @@ impl ShiftedCholesky {
                 message: format!("{e:?}"),
             }
         })?;
-        let mut diagonal = Vec::with_capacity(n);
-        for c in 0..n {
-            let rows = &pattern.row_idx()[pattern.col_ptr()[c]..pattern.col_ptr()[c + 1]];
-            let k = rows
-                .binary_search(&c)
-                .map_err(|_| FactorizationError::Solver {
-                    message: format!("pattern has no diagonal entry in column {c}"),
-                })?;
-            diagonal.push(pattern.col_ptr()[c] + k);
-        }
+        let diagonal = diagonal_positions(pattern)?;
         let mut mask = vec![false; n];
         for &p in fixed {
             mask[p] = true;
@@ -113,27 +104,11 @@ impl ShiftedCholesky {
     ) -> Result<(), FactorizationError> {
         self.factor = None;
         let floor = 1e-8 * self.diagonal_scale(h);
-        let (sym, src) = h.parts();
-        let col_ptr = sym.col_ptr();
-        let row_idx = sym.row_idx();
+        let src = h.val();
+        pin_to_identity(h, self.work.val_mut(), &self.fixed, &self.diagonal);
         let dst = self.work.val_mut();
-        dst.copy_from_slice(src);
-        for c in 0..col_ptr.len() - 1 {
-            let range = col_ptr[c]..col_ptr[c + 1];
-            if self.fixed[c] {
-                dst[range].fill(0.0);
-            } else {
-                for k in range {
-                    if self.fixed[row_idx[k]] {
-                        dst[k] = 0.0;
-                    }
-                }
-            }
-        }
         for (c, &k) in self.diagonal.iter().enumerate() {
-            if self.fixed[c] {
-                dst[k] = 1.0;
-            } else {
+            if !self.fixed[c] {
                 dst[k] += shift * (src[k].abs() + floor);
             }
         }
@@ -167,5 +142,53 @@ impl ShiftedCholesky {
     /// Whether DOF `p` is fixed.
     pub fn is_fixed(&self, p: usize) -> bool {
         self.fixed[p]
+    }
+}
+
+/// The value index of every diagonal entry of `pattern` (rows sorted).
+pub(crate) fn diagonal_positions(
+    pattern: &SymbolicSparseColMat<usize>,
+) -> Result<Vec<usize>, FactorizationError> {
+    (0..pattern.ncols())
+        .map(|c| {
+            let start = pattern.col_ptr()[c];
+            let rows = &pattern.row_idx()[start..pattern.col_ptr()[c + 1]];
+            rows.binary_search(&c)
+                .map(|k| start + k)
+                .map_err(|_| FactorizationError::Solver {
+                    message: format!("pattern has no diagonal entry in column {c}"),
+                })
+        })
+        .collect()
+}
+
+/// Copies the values of `m` into `dst` (same pattern) with the rows and
+/// columns flagged in `pinned` replaced by those of the identity.
+pub(crate) fn pin_to_identity(
+    m: &SparseColMat<usize, f64>,
+    dst: &mut [f64],
+    pinned: &[bool],
+    diagonal: &[usize],
+) {
+    let (sym, src) = m.parts();
+    let col_ptr = sym.col_ptr();
+    let row_idx = sym.row_idx();
+    dst.copy_from_slice(src);
+    for c in 0..col_ptr.len() - 1 {
+        let range = col_ptr[c]..col_ptr[c + 1];
+        if pinned[c] {
+            dst[range].fill(0.0);
+        } else {
+            for k in range {
+                if pinned[row_idx[k]] {
+                    dst[k] = 0.0;
+                }
+            }
+        }
+    }
+    for (c, &k) in diagonal.iter().enumerate() {
+        if pinned[c] {
+            dst[k] = 1.0;
+        }
     }
 }

@@ -7,7 +7,7 @@ use faer::sparse::linalg::LuError;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
-use super::linear::FactorizationError;
+use super::linear::{FactorizationError, diagonal_positions, pin_to_identity};
 
 /// `J d = r` for matrices `J` of one pattern, with some rows and columns
 /// replaced by those of the identity.
@@ -37,16 +37,7 @@ impl PinnedLu {
             SymbolicLu::try_new(pattern.as_ref()).map_err(|e| FactorizationError::Solver {
                 message: format!("{e:?}"),
             })?;
-        let mut diagonal = Vec::with_capacity(n);
-        for c in 0..n {
-            let rows = &pattern.row_idx()[pattern.col_ptr()[c]..pattern.col_ptr()[c + 1]];
-            let k = rows
-                .binary_search(&c)
-                .map_err(|_| FactorizationError::Solver {
-                    message: format!("pattern has no diagonal entry in column {c}"),
-                })?;
-            diagonal.push(pattern.col_ptr()[c] + k);
-        }
+        let diagonal = diagonal_positions(pattern)?;
         Ok(Self {
             symbolic,
             work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),
@@ -74,28 +65,7 @@ impl PinnedLu {
     /// pivoting goes on with tiny pivots); callers check the residual.
     pub fn factorize(&mut self, j: &SparseColMat<usize, f64>) -> Result<(), FactorizationError> {
         self.factor = None;
-        let (sym, src) = j.parts();
-        let col_ptr = sym.col_ptr();
-        let row_idx = sym.row_idx();
-        let dst = self.work.val_mut();
-        dst.copy_from_slice(src);
-        for c in 0..col_ptr.len() - 1 {
-            let range = col_ptr[c]..col_ptr[c + 1];
-            if self.pinned[c] {
-                dst[range].fill(0.0);
-            } else {
-                for k in range {
-                    if self.pinned[row_idx[k]] {
-                        dst[k] = 0.0;
-                    }
-                }
-            }
-        }
-        for (c, &k) in self.diagonal.iter().enumerate() {
-            if self.pinned[c] {
-                dst[k] = 1.0;
-            }
-        }
+        pin_to_identity(j, self.work.val_mut(), &self.pinned, &self.diagonal);
         match Lu::try_new_with_symbolic(self.symbolic.clone(), self.work.as_ref()) {
             Ok(f) => {
                 self.factor = Some(f);
