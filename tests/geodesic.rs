@@ -282,3 +282,21 @@ fn exp_of_log_on_the_finger_pair() {
 fn exp_of_log_on_a_cactus_pair() {
     exp_log_on_real_pair("goast-cactus", "cactus0.ply", "cactus1.ply", 4);
 }
+
+#[test]
+fn gmres_and_sparse_lu_give_the_same_exp2_step() {
+    let (a, faces) = tube(0.3, 0.2);
+    let (b, _) = tube(0.45, 0.3);
+    let energy = energy_for(&a, &faces);
+    let lu_only = Exp2Options {
+        gmres_iterations: 0,
+        ..Default::default()
+    };
+    let mut with_gmres = Exp2Solver::new(&energy, Exp2Options::default()).unwrap();
+    let mut with_lu = Exp2Solver::new(&energy, lu_only).unwrap();
+    let (z1, r1) = with_gmres.step(&a, &b).unwrap();
+    let (z2, r2) = with_lu.step(&a, &b).unwrap();
+    assert!(r1.converged() && r2.converged());
+    assert!(aligned_rms_distance(&z1, &z2) < 1e-8 * diag(&a));
+    assert!(r2.chord_steps > 0 || r2.iterations <= 3, "{r2:?}");
+}

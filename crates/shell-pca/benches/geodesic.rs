@@ -33,11 +33,22 @@ fn bench(c: &mut Criterion) {
             let (y0, y1) = (&set.shapes[0], align_to(&set.shapes[1], &set.shapes[0]));
             let near: Vec<f64> = y0.iter().zip(&y1).map(|(p, q)| p + 0.1 * (q - p)).collect();
             let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(y0));
-            let mut solver = Exp2Solver::new(&energy, Exp2Options::default()).expect("solver");
-            group.bench_function(
-                format!("exp2 step, {name} (a tenth of {a} -> {b})"),
-                |bch| bch.iter(|| solver.step(y0, &near).map(|(z, _)| z)),
-            );
+            for (solver_name, options) in [
+                ("GMRES", Exp2Options::default()),
+                (
+                    "LU",
+                    Exp2Options {
+                        gmres_iterations: 0,
+                        ..Default::default()
+                    },
+                ),
+            ] {
+                let mut solver = Exp2Solver::new(&energy, options).expect("solver");
+                group.bench_function(
+                    format!("exp2 step ({solver_name}), {name} (a tenth of {a} -> {b})"),
+                    |bch| bch.iter(|| solver.step(y0, &near).map(|(z, _)| z)),
+                );
+            }
         }
     } else {
         eprintln!("SKIPPED: the real-data Exp2 benchmarks need ../shared/data (or SHELLPCA_DATA)");

@@ -26,6 +26,15 @@
 //! rejecting trial shapes with a degenerate face. The start is the linear
 //! extrapolation `2 y_k − y_{k−1}` (with `y_{k−1}` rigidly aligned to `y_k`).
 //!
+//! **Linear solves.** By default each Newton step solves `J d = −F` by
+//! GMRES preconditioned with the Cholesky factor of `∂₂²W[y_k, y_k]`
+//! (pinned the same way; exact at `z = y_k`, where `J = −∂₂²W[y_k, y_k]`),
+//! falling back to the sparse LU when GMRES does not converge; a Cholesky
+//! costs a fifth of the LU here. Measured per step (a tenth of a real
+//! pair): cactus (5261 vertices) 171 ms with GMRES, 374 ms with the LU;
+//! finger (2046 vertices) 109 ms vs 83 ms. `gmres_iterations = 0` selects
+//! the LU alone.
+//!
 //! **Large steps.** Far from the solution (a large rotation of a limb, say)
 //! the Newton direction is dominated by soft bending modes and no step along
 //! it reduces `|F|`. Then the solve falls back to a continuation in the
@@ -41,7 +50,7 @@ use shell_energy::{EnergyError, ShellEnergy};
 use super::GeodesicError;
 use crate::align::{align_to, rigid_alignment};
 use crate::mean::frame::PinnedFrame;
-use crate::newton::PinnedLu;
+use crate::newton::{PinnedLu, ShiftedCholesky};
 
 /// Settings of an `Exp2` solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,6 +75,14 @@ pub struct Exp2Options {
     pub continuation_tolerance: f64,
     /// Smallest load increment of the continuation before it gives up.
     pub min_load_step: f64,
+    /// GMRES products per Newton step before falling back to the sparse
+    /// LU (0: always the LU). GMRES is preconditioned by the Cholesky
+    /// factor of `∂₂²W[y_k, y_k]`, since `J(y_k, y_k) = −∂₂²W[y_k, y_k]`.
+    pub gmres_iterations: usize,
+    /// GMRES restart length.
+    pub gmres_restart: usize,
+    /// Relative residual of each GMRES solve (an inexact Newton step).
+    pub gmres_tolerance: f64,
 }
 
 impl Default for Exp2Options {
@@ -80,6 +97,9 @@ impl Default for Exp2Options {
             direct_iterations: 12,
             continuation_tolerance: 1e-4,
             min_load_step: 1.0 / 64.0,
+            gmres_iterations: 60,
+            gmres_restart: 60,
+            gmres_tolerance: 1e-8,
         }
     }
 }
@@ -146,6 +166,17 @@ pub struct Exp2Solver<'a> {
     options: Exp2Options,
     lu: PinnedLu,
     jacobian: SparseColMat<usize, f64>,
+    /// Cholesky of `∂₂²W[y_k, y_k]` (pinned), the GMRES preconditioner:
+    /// `J(y_k, y_k) = −∂₂²W[y_k, y_k]` exactly.
+    preconditioner: ShiftedCholesky,
+    preconditioner_ready: bool,
+    /// `J` with the pinned rows and columns replaced by the identity.
+    pinned_jacobian: SparseColMat<usize, f64>,
+    pinned: Vec<bool>,
+    diagonal: Vec<usize>,
+    /// Whether the LU holds the Jacobian of the current iterate (chord
+    /// steps reuse it).
+    lu_current: bool,
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -155,11 +186,18 @@ fn norm(v: &[f64]) -> f64 {
 impl<'a> Exp2Solver<'a> {
     /// A solver for shapes of `energy`'s topology.
     pub fn new(energy: &'a ShellEnergy, options: Exp2Options) -> Result<Self, GeodesicError> {
+        let pattern = energy.pattern().symbolic();
         Ok(Self {
             energy,
             options,
-            lu: PinnedLu::new(energy.pattern().symbolic())?,
+            lu: PinnedLu::new(pattern)?,
             jacobian: energy.pattern().zeros(),
+            preconditioner: ShiftedCholesky::new(pattern, &[])?,
+            preconditioner_ready: false,
+            pinned_jacobian: energy.pattern().zeros(),
+            pinned: vec![false; pattern.ncols()],
+            diagonal: crate::newton::diagonal_positions(pattern)?,
+            lu_current: false,
         })
     }
 
@@ -189,7 +227,60 @@ impl<'a> Exp2Solver<'a> {
     fn factor_at(&mut self, current: &[f64], z: &[f64]) -> Result<(), GeodesicError> {
         self.energy.hessian_mixed(current, z, &mut self.jacobian)?;
         self.lu.factorize(&self.jacobian)?;
+        self.lu_current = true;
         Ok(())
+    }
+
+    /// `J d = −rhs` by GMRES preconditioned with `−∂₂²W[y_k, y_k]⁻¹`;
+    /// `false` if it did not reach its tolerance (the caller then uses the
+    /// LU).
+    fn gmres_direction(
+        &mut self,
+        current: &[f64],
+        z: &[f64],
+        rhs: &[f64],
+        out: &mut [f64],
+    ) -> Result<bool, GeodesicError> {
+        if !self.preconditioner_ready {
+            return Ok(false);
+        }
+        self.energy.hessian_mixed(current, z, &mut self.jacobian)?;
+        crate::newton::pin_to_identity(
+            &self.jacobian,
+            self.pinned_jacobian.val_mut(),
+            &self.pinned,
+            &self.diagonal,
+        );
+        let b: Vec<f64> = rhs
+            .iter()
+            .zip(&self.pinned)
+            .map(|(r, &p)| if p { 0.0 } else { -r })
+            .collect();
+        let j = &self.pinned_jacobian;
+        let chol = &self.preconditioner;
+        let report = crate::newton::gmres(
+            |v, y| {
+                let (sym, val) = j.parts();
+                y.fill(0.0);
+                for c in 0..v.len() {
+                    let vc = v[c];
+                    for k in sym.col_ptr()[c]..sym.col_ptr()[c + 1] {
+                        y[sym.row_idx()[k]] += val[k] * vc;
+                    }
+                }
+            },
+            |v| {
+                chol.solve_in_place(v);
+                v.iter_mut().for_each(|x| *x = -*x);
+            },
+            &b,
+            out,
+            self.options.gmres_restart,
+            self.options.gmres_iterations,
+            self.options.gmres_tolerance,
+        );
+        self.lu_current = false;
+        Ok(report.converged)
     }
 
     /// Solves `J d = −rhs` on the free DOFs with the last factorisation.
@@ -208,6 +299,9 @@ impl<'a> Exp2Solver<'a> {
         rhs: &[f64],
         out: &mut [f64],
     ) -> Result<(), GeodesicError> {
+        if self.options.gmres_iterations > 0 && self.gmres_direction(current, z, rhs, out)? {
+            return Ok(());
+        }
         self.factor_at(current, z)?;
         self.solve(rhs, out);
         Ok(())
@@ -290,7 +384,7 @@ impl<'a> Exp2Solver<'a> {
             let Some(rt) = accepted else {
                 return Ok(Exp2Termination::LineSearchFailed);
             };
-            reuse = alpha == 1.0 && rt <= 0.5 * r;
+            reuse = self.lu_current && alpha == 1.0 && rt <= 0.5 * r;
             std::mem::swap(z, &mut trial);
             std::mem::swap(&mut f, &mut f_trial);
             r = rt;
@@ -408,6 +502,17 @@ impl<'a> Exp2Solver<'a> {
         let a = into.apply(&aligned_previous);
         let pinned = frame.fixed_dofs();
         self.lu.set_pinned(&pinned);
+        self.pinned.fill(false);
+        for &p in &pinned {
+            self.pinned[p] = true;
+        }
+        self.lu_current = false;
+        self.preconditioner.set_fixed(&pinned);
+        self.preconditioner_ready = self.options.gmres_iterations > 0 && {
+            let mut h = self.energy.pattern().zeros();
+            self.energy.hessian_deformed(&b, &b, &mut h)?;
+            self.preconditioner.factorize(&h, 0.0).is_ok()
+        };
 
         let mut force = vec![0.0; d];
         self.energy.gradient_deformed(&a, &b, &mut force)?;

@@ -73,6 +73,15 @@ impl ShiftedCholesky {
         })
     }
 
+    /// Replaces the fixed DOFs (the pattern and its analysis are kept).
+    pub fn set_fixed(&mut self, fixed: &[usize]) {
+        self.fixed.fill(false);
+        for &p in fixed {
+            self.fixed[p] = true;
+        }
+        self.factor = None;
+    }
+
     /// Mean absolute diagonal entry of the free DOFs of `h`.
     pub fn diagonal_scale(&self, h: &SparseColMat<usize, f64>) -> f64 {
         let (mut s, mut n) = (0.0, 0usize);

@@ -13,6 +13,7 @@
 //! - [`NewtonReport`]: iterations, final value and gradient norm, shifts, and
 //!   why it stopped. The solver never prints: progress goes to a callback.
 
+mod gmres;
 mod linear;
 mod lu;
 mod objective;
@@ -20,7 +21,9 @@ mod options;
 mod report;
 mod solve;
 
+pub use gmres::{GmresReport, gmres};
 pub use linear::{FactorizationError, ShiftedCholesky};
+pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
 pub use objective::Objective;
 pub use options::NewtonOptions;
