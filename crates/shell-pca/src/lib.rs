@@ -4,8 +4,12 @@
 //! ICCV 2015) on top of [`shell_energy`].
 //!
 //! - [`io`]: reading and writing meshes and mesh sets in correspondence.
-//! - [`align`]: Kabsch alignment; [`newton`]: the sparse Newton solver;
-//!   [`mean`]: the elastic mean; [`data`]: where the real data sets are.
+//! - [`align`]: Kabsch alignment; [`newton`]: the sparse Newton solver
+//!   (Cholesky, pinned LU, GMRES); [`mean`]: the elastic mean;
+//!   [`data`]: where the real data sets are.
+//! - [`geodesic`]: discrete geodesics, Exp2 shooting, EXP and LOG.
+//! - [`model`]: Euclidean and Shell PCA models, synthesis, projection,
+//!   sampling, mode paths, evaluation, the `.npz` model file, GLB export.
 //! - [`synthetic`]: meshes made by code (spheres, grids, cylinders).
 //!
 //! ```

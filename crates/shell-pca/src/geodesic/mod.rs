@@ -5,7 +5,8 @@
 //!   block-tridiagonal Hessian, [`blocks`]), and [`discrete_log`]
 //!   `LOG^K_y(z) = K (y_1 − y)`.
 //! - [`Exp2Solver`]: one shooting step `y_{k+1}` from `y_{k−1}, y_k` (Newton
-//!   with a sparse LU on the mixed Jacobian); [`shoot`] repeats it and
+//!   on the mixed Jacobian: Cholesky-preconditioned GMRES, sparse LU as
+//!   fallback); [`shoot()`] repeats it and
 //!   [`discrete_exp`] is `EXP^K_y(v)`.
 //!
 //! Every free shape has its rigid motions removed exactly by 3-2-1 pinning;

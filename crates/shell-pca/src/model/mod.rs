@@ -18,7 +18,7 @@
 //!
 //! Shapes are synthesised from coefficients linearly (`X̂ + Σ c_k W_k`) or
 //! by shooting (`EXP^K_X̂(Σ c_k W_k)`, [`crate::geodesic`]); see [`synth`].
-//! Models are saved as `.npz` ([`file`]).
+//! Models are saved as `.npz` ([`mod@file`]).
 
 pub mod eval;
 pub mod export;

@@ -12,6 +12,10 @@
 //!   NaN or `+∞` trial value; DOFs listed as fixed stay where they are.
 //! - [`NewtonReport`]: iterations, final value and gradient norm, shifts, and
 //!   why it stopped. The solver never prints: progress goes to a callback.
+//! - Linear algebra shared with the shooting solver: [`ShiftedCholesky`]
+//!   (fixed DOFs as identity rows, Jacobi-scaled shift), [`PinnedLu`]
+//!   (non-symmetric, pinned rows and columns) and [`gmres`] (restarted,
+//!   right-preconditioned).
 
 mod gmres;
 mod linear;
