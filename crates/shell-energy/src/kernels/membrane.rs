@@ -46,7 +46,7 @@
 //!
 //! Finally `g(e1, e2) = (e1·e1, e1·e2, e2·e2)` has Jacobian rows
 //! `[2e1ᵀ 0], [e2ᵀ e1ᵀ], [0 2e2ᵀ]` and `Σ_k w_k ∇²g_k = [[2w1 I, w2 I], [w2 I, 2w3 I]]`;
-//! edge vectors are spread to vertices by [`super::local`].
+//! edge vectors are spread to vertices by the (private) `kernels::local` helpers.
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
