@@ -153,6 +153,21 @@ pub struct Exp2Report {
 }
 
 impl Exp2Report {
+    /// Records an accepted iteration at load `s` with residual `r` and step
+    /// size `alpha` (the final residual tracks the full load only).
+    fn record(&mut self, s: f64, r: f64, alpha: f64) {
+        self.iterations += 1;
+        if s == 1.0 {
+            self.residual = r;
+        }
+        self.history.push(Exp2Iteration {
+            iteration: self.iterations,
+            load: s,
+            residual: r,
+            step_size: alpha,
+        });
+    }
+
     /// True when the residual reached the tolerance.
     pub fn converged(&self) -> bool {
         self.termination == Exp2Termination::Converged
@@ -223,28 +238,17 @@ impl<'a> Exp2Solver<'a> {
         Ok(r.is_finite().then_some(r))
     }
 
-    /// Factorises `J(z)`.
-    fn factor_at(&mut self, current: &[f64], z: &[f64]) -> Result<(), GeodesicError> {
-        self.energy.hessian_mixed(current, z, &mut self.jacobian)?;
+    /// Factorises the Jacobian already in `self.jacobian`.
+    fn factor_jacobian(&mut self) -> Result<(), GeodesicError> {
         self.lu.factorize(&self.jacobian)?;
         self.lu_current = true;
         Ok(())
     }
 
-    /// `J d = −rhs` by GMRES preconditioned with `−∂₂²W[y_k, y_k]⁻¹`;
-    /// `false` if it did not reach its tolerance (the caller then uses the
-    /// LU).
-    fn gmres_direction(
-        &mut self,
-        current: &[f64],
-        z: &[f64],
-        rhs: &[f64],
-        out: &mut [f64],
-    ) -> Result<bool, GeodesicError> {
-        if !self.preconditioner_ready {
-            return Ok(false);
-        }
-        self.energy.hessian_mixed(current, z, &mut self.jacobian)?;
+    /// `J d = −rhs` by GMRES preconditioned with `−∂₂²W[y_k, y_k]⁻¹`, for
+    /// the Jacobian already in `self.jacobian`; `false` if it did not reach
+    /// its tolerance (the caller then uses the LU).
+    fn gmres_direction(&mut self, rhs: &[f64], out: &mut [f64]) -> bool {
         crate::newton::pin_to_identity(
             &self.jacobian,
             self.pinned_jacobian.val_mut(),
@@ -259,16 +263,7 @@ impl<'a> Exp2Solver<'a> {
         let j = &self.pinned_jacobian;
         let chol = &self.preconditioner;
         let report = crate::newton::gmres(
-            |v, y| {
-                let (sym, val) = j.parts();
-                y.fill(0.0);
-                for c in 0..v.len() {
-                    let vc = v[c];
-                    for k in sym.col_ptr()[c]..sym.col_ptr()[c + 1] {
-                        y[sym.row_idx()[k]] += val[k] * vc;
-                    }
-                }
-            },
+            |v, y| crate::newton::sparse_mul_into(j, v, y),
             |v| {
                 chol.solve_in_place(v);
                 v.iter_mut().for_each(|x| *x = -*x);
@@ -280,7 +275,7 @@ impl<'a> Exp2Solver<'a> {
             self.options.gmres_tolerance,
         );
         self.lu_current = false;
-        Ok(report.converged)
+        report.converged
     }
 
     /// Solves `J d = −rhs` on the free DOFs with the last factorisation.
@@ -299,10 +294,14 @@ impl<'a> Exp2Solver<'a> {
         rhs: &[f64],
         out: &mut [f64],
     ) -> Result<(), GeodesicError> {
-        if self.options.gmres_iterations > 0 && self.gmres_direction(current, z, rhs, out)? {
+        self.energy.hessian_mixed(current, z, &mut self.jacobian)?;
+        if self.options.gmres_iterations > 0
+            && self.preconditioner_ready
+            && self.gmres_direction(rhs, out)
+        {
             return Ok(());
         }
-        self.factor_at(current, z)?;
+        self.factor_jacobian()?;
         self.solve(rhs, out);
         Ok(())
     }
@@ -352,17 +351,8 @@ impl<'a> Exp2Solver<'a> {
                     std::mem::swap(z, &mut trial);
                     std::mem::swap(&mut f, &mut f_trial);
                     r = rt;
-                    report.iterations += 1;
                     report.chord_steps += 1;
-                    if s == 1.0 {
-                        report.residual = r;
-                    }
-                    report.history.push(Exp2Iteration {
-                        iteration: report.iterations,
-                        load: s,
-                        residual: r,
-                        step_size: 1.0,
-                    });
+                    report.record(s, r, 1.0);
                     continue;
                 }
             }
@@ -388,16 +378,7 @@ impl<'a> Exp2Solver<'a> {
             std::mem::swap(z, &mut trial);
             std::mem::swap(&mut f, &mut f_trial);
             r = rt;
-            report.iterations += 1;
-            if s == 1.0 {
-                report.residual = r;
-            }
-            report.history.push(Exp2Iteration {
-                iteration: report.iterations,
-                load: s,
-                residual: r,
-                step_size: alpha,
-            });
+            report.record(s, r, alpha);
         }
         Ok(if r <= tolerance {
             Exp2Termination::Converged

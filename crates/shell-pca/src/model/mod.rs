@@ -372,13 +372,7 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `y = A x` for a CSC matrix.
 pub(crate) fn sparse_apply(a: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
-    let (s, v) = a.parts();
     let mut y = vec![0.0; a.nrows()];
-    for c in 0..a.ncols() {
-        let xc = x[c];
-        for k in s.col_ptr()[c]..s.col_ptr()[c + 1] {
-            y[s.row_idx()[k]] += v[k] * xc;
-        }
-    }
+    crate::newton::sparse_mul_into(a, x, &mut y);
     y
 }

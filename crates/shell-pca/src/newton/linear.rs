@@ -201,3 +201,14 @@ pub(crate) fn pin_to_identity(
         }
     }
 }
+
+/// `y = A x` for a CSC matrix `A` (`y` overwritten).
+pub fn sparse_mul_into(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
+    let (sym, val) = a.parts();
+    y.fill(0.0);
+    for (c, &xc) in x.iter().enumerate().take(a.ncols()) {
+        for k in sym.col_ptr()[c]..sym.col_ptr()[c + 1] {
+            y[sym.row_idx()[k]] += val[k] * xc;
+        }
+    }
+}

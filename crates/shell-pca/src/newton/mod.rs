@@ -26,7 +26,7 @@ mod report;
 mod solve;
 
 pub use gmres::{GmresReport, gmres};
-pub use linear::{FactorizationError, ShiftedCholesky};
+pub use linear::{FactorizationError, ShiftedCholesky, sparse_mul_into};
 pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
 pub use objective::Objective;
