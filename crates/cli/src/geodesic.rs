@@ -28,7 +28,7 @@ pub enum FrameFormat {
 }
 
 impl FrameFormat {
-    fn extension(self) -> &'static str {
+    pub(crate) fn extension(self) -> &'static str {
         match self {
             Self::Ply => "ply",
             Self::Obj => "obj",
@@ -105,8 +105,9 @@ fn load_pair(a: &Path, b: &Path) -> Result<(shell_pca::io::MeshSet, Vec<f64>, Ve
     Ok((set, x, y))
 }
 
-/// Writes `frames` as `frame_000.ext …` into `dir`, each atomically.
-fn write_frames(
+/// Writes `frames` as `frame_000.ext …` into `dir` (created), each
+/// atomically.
+pub(crate) fn write_frames(
     dir: &Path,
     frames: &[Vec<f64>],
     faces: &[[usize; 3]],

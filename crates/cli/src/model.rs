@@ -15,7 +15,7 @@ use shell_pca::model::synth::{ModePathOptions, Synthesis, Units};
 use shell_pca::model::{BuildOptions, ModelKind, ShapeModel, build_model};
 
 use crate::MaterialArgs;
-use crate::geodesic::FrameFormat;
+use crate::geodesic::{FrameFormat, write_frames};
 
 /// Which model.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -223,14 +223,6 @@ pub struct ModesArgs {
     glb: bool,
 }
 
-fn write_sequence(dir: &Path, frames: &[Vec<f64>], faces: &[[usize; 3]], ext: &str) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    for (j, x) in frames.iter().enumerate() {
-        write_mesh(&dir.join(format!("frame_{j:03}.{ext}")), x, faces)?;
-    }
-    Ok(())
-}
-
 pub fn modes(args: &ModesArgs) -> Result<()> {
     let model = load_model(&args.model)?;
     let paths = model.mode_paths.as_ref().with_context(|| {
@@ -239,26 +231,21 @@ pub fn modes(args: &ModesArgs) -> Result<()> {
             args.model.display()
         )
     })?;
-    let ext = match args.format {
-        FrameFormat::Ply => "ply",
-        FrameFormat::Obj => "obj",
-        FrameFormat::Glb => "glb",
-    };
     for (k, frames) in paths.linear.iter().enumerate() {
-        write_sequence(
+        write_frames(
             &args.output.join(format!("mode_{}_linear", k + 1)),
             frames,
             &model.faces,
-            ext,
+            args.format,
         )?;
     }
     if let Some(shot) = &paths.shot {
         for (k, frames) in shot.iter().enumerate() {
-            write_sequence(
+            write_frames(
                 &args.output.join(format!("mode_{}_shot", k + 1)),
                 frames,
                 &model.faces,
-                ext,
+                args.format,
             )?;
         }
     }
@@ -445,11 +432,7 @@ pub fn sample(args: &SampleArgs) -> Result<()> {
     let k = args.k.unwrap_or(model.mode_count()).min(model.mode_count());
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("cannot create {}", args.output.display()))?;
-    let ext = match args.format {
-        FrameFormat::Ply => "ply",
-        FrameFormat::Obj => "obj",
-        FrameFormat::Glb => "glb",
-    };
+    let ext = args.format.extension();
     let mut csv = String::from("sample");
     for j in 0..k {
         csv.push_str(&format!(",c{}", j + 1));
