@@ -34,6 +34,26 @@ fn map_grained<T: Send>(n: usize, min_len: usize, f: impl Fn(usize) -> T + Sync 
     }
 }
 
+/// `out[i] = f(i)` for every `i`, in parallel, into an existing buffer (no
+/// allocation; each entry is written by exactly one task, so the result does
+/// not depend on the number of threads).
+pub(crate) fn fill<T: Send>(out: &mut [T], f: impl Fn(usize) -> T + Sync + Send) {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use rayon::prelude::*;
+        out.par_iter_mut()
+            .with_min_len(MIN_TASK)
+            .enumerate()
+            .for_each(|(i, o)| *o = f(i));
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = f(i);
+        }
+    }
+}
+
 /// `Σ f(i)`, summed in fixed chunks of [`SUM_CHUNK`] and then over chunks in
 /// order: deterministic regardless of scheduling.
 pub(crate) fn sum(n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {

@@ -349,3 +349,50 @@ fn projected_hessian_sum_is_psd_and_exact_at_identity() {
         assert!((&p - &q).norm() < 1e-9 * q.norm(), "{}", case.name);
     }
 }
+
+/// The per-element energies the viewer colours by add up to the parts of
+/// `W`, and the `_into` variants write the same values into a reused buffer.
+#[test]
+fn per_element_energies_sum_to_the_energy_parts() {
+    for case in all_cases() {
+        let e = case.energy(params(&case.positions));
+        let d = deform(&case.positions, &case.faces, 11);
+        let parts = e.energy(&case.positions, &d).unwrap();
+        let faces = e.face_membrane_energies(&case.positions, &d).unwrap();
+        let edges = e.edge_bending_energies(&case.positions, &d).unwrap();
+        let scale = parts.membrane.abs() + parts.bending.abs() + 1e-300;
+        let mem: f64 = faces.iter().sum();
+        let bend: f64 = edges.iter().sum();
+        assert!(
+            (mem - parts.membrane).abs() <= 1e-12 * scale,
+            "{}: membrane {mem} vs {}",
+            case.name,
+            parts.membrane
+        );
+        assert!(
+            (bend - parts.bending).abs() <= 1e-12 * scale,
+            "{}: bending {bend} vs {}",
+            case.name,
+            parts.bending
+        );
+        // Reused buffers: start with stale, wrongly sized contents.
+        let mut face_buf = vec![f64::NAN; 3];
+        let mut hinge_buf = vec![f64::NAN; faces.len() + 7];
+        e.face_membrane_energies_into(&case.positions, &d, &mut face_buf)
+            .unwrap();
+        e.hinge_bending_energies_into(&case.positions, &d, &mut hinge_buf)
+            .unwrap();
+        assert_eq!(face_buf, faces, "{}", case.name);
+        assert_eq!(hinge_buf.len(), e.topology().hinges().len());
+        for (h, w) in e.topology().hinges().iter().zip(&hinge_buf) {
+            assert_eq!(*w, edges[h.edge as usize], "{}", case.name);
+        }
+        // Densities are the energies over the reference areas.
+        let dens = e.face_membrane_densities(&case.positions, &d).unwrap();
+        assert!(
+            dens.iter()
+                .zip(&faces)
+                .all(|(a, b)| a.is_finite() && (*a > 0.0) == (*b > 0.0))
+        );
+    }
+}

@@ -13,13 +13,29 @@ impl ShellEnergy {
         reference: &[f64],
         deformed: &[f64],
     ) -> Result<Vec<f64>, EnergyError> {
+        let mut out = Vec::new();
+        self.face_membrane_energies_into(reference, deformed, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`Self::face_membrane_energies`], into `out` (resized to the face
+    /// count; no allocation once it has that capacity — for viewers that
+    /// recolour every frame).
+    pub fn face_membrane_energies_into(
+        &self,
+        reference: &[f64],
+        deformed: &[f64],
+        out: &mut Vec<f64>,
+    ) -> Result<(), EnergyError> {
         self.check_reference(reference)?;
         self.check_positions("deformed", deformed)?;
         let mem = self.membrane();
         let faces = self.topology.faces();
-        Ok(par::map(faces.len(), |k| {
+        out.resize(faces.len(), 0.0);
+        par::fill(out, |k| {
             mem.energy(&gather(reference, &faces[k]), &gather(deformed, &faces[k]))
-        }))
+        });
+        Ok(())
     }
 
     /// Membrane energy density of each face: `W_T / |T̄|` (dimensionless).
@@ -44,19 +60,34 @@ impl ShellEnergy {
         reference: &[f64],
         deformed: &[f64],
     ) -> Result<Vec<f64>, EnergyError> {
+        let mut per_hinge = Vec::new();
+        self.hinge_bending_energies_into(reference, deformed, &mut per_hinge)?;
+        let mut out = vec![0.0; self.topology.edges().len()];
+        for (h, w) in self.topology.hinges().iter().zip(per_hinge) {
+            out[h.edge as usize] = w;
+        }
+        Ok(out)
+    }
+
+    /// Unweighted bending energy of each *hinge* (interior edge), in
+    /// [`crate::Topology::hinges`] order, into `out` (resized to the hinge
+    /// count; no allocation once it has that capacity).
+    pub fn hinge_bending_energies_into(
+        &self,
+        reference: &[f64],
+        deformed: &[f64],
+        out: &mut Vec<f64>,
+    ) -> Result<(), EnergyError> {
         self.check_reference(reference)?;
         self.check_positions("deformed", deformed)?;
         let bend = self.bending();
         let hinges = self.topology.hinges();
-        let per_hinge = par::map(hinges.len(), |k| {
+        out.resize(hinges.len(), 0.0);
+        par::fill(out, |k| {
             let v = &hinges[k].vertices;
             bend.energy(&gather(reference, v), &gather(deformed, v))
         });
-        let mut out = vec![0.0; self.topology.edges().len()];
-        for (h, w) in hinges.iter().zip(per_hinge) {
-            out[h.edge as usize] = w;
-        }
-        Ok(out)
+        Ok(())
     }
 
     /// Bending energy density of each edge, `W_e / D̄_e` (per unit area,
