@@ -96,31 +96,57 @@ pub struct LoadOptions {
 /// emptiness, finite coordinates and index range.
 pub fn read_polygon_mesh(path: &Path, options: &LoadOptions) -> Result<PolygonMesh, MeshError> {
     let format = MeshFormat::from_path(path)?;
-    let read_text = || -> Result<String, MeshError> {
-        let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, e))?;
-        String::from_utf8(bytes).map_err(|e| MeshError::Binary {
-            path: path.to_path_buf(),
-            offset: e.utf8_error().valid_up_to() as u64,
-            message: "not UTF-8 text".into(),
-        })
-    };
     let mesh = match format {
-        MeshFormat::Obj => parse_obj(&read_text()?, path)?,
-        MeshFormat::Off => parse_off(&read_text()?, path)?,
-        MeshFormat::Ply => {
-            let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, e))?;
-            parse_ply(&bytes, path)?
-        }
         MeshFormat::Gltf | MeshFormat::Glb => gltf::read_gltf(path, options.gltf_mesh.as_deref())?,
+        _ => {
+            let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, e))?;
+            return polygon_mesh_from_bytes(&bytes, path);
+        }
     };
     mesh.validate(path)?;
     Ok(mesh)
 }
 
+/// Parses the bytes of an OBJ, PLY or OFF file (chosen by the extension
+/// of `path`, which also names the source in errors) as polygons,
+/// validated as [`read_polygon_mesh`] does. glTF needs its files on disk
+/// (buffers may live beside it): it is refused here with
+/// [`MeshError::UnsupportedFormat`].
+pub fn polygon_mesh_from_bytes(bytes: &[u8], path: &Path) -> Result<PolygonMesh, MeshError> {
+    let text = || -> Result<&str, MeshError> {
+        std::str::from_utf8(bytes).map_err(|e| MeshError::Binary {
+            path: path.to_path_buf(),
+            offset: e.valid_up_to() as u64,
+            message: "not UTF-8 text".into(),
+        })
+    };
+    let mesh = match MeshFormat::from_path(path)? {
+        MeshFormat::Obj => parse_obj(text()?, path)?,
+        MeshFormat::Off => parse_off(text()?, path)?,
+        MeshFormat::Ply => parse_ply(bytes, path)?,
+        MeshFormat::Gltf | MeshFormat::Glb => {
+            return Err(MeshError::UnsupportedFormat {
+                path: path.to_path_buf(),
+            });
+        }
+    };
+    mesh.validate(path)?;
+    Ok(mesh)
+}
+
+/// Parses a mesh file's bytes as [`polygon_mesh_from_bytes`] does, then
+/// triangulates and checks the topology as [`read_mesh`] does.
+pub fn mesh_from_bytes(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
+    checked_topology(polygon_mesh_from_bytes(bytes, path)?.triangulate(), path)
+}
+
 /// Reads one file as a triangle mesh (fan-triangulated) with a validated
 /// topology.
 pub fn read_mesh(path: &Path, options: &LoadOptions) -> Result<Mesh, MeshError> {
-    let mesh = read_polygon_mesh(path, options)?.triangulate();
+    checked_topology(read_polygon_mesh(path, options)?.triangulate(), path)
+}
+
+fn checked_topology(mesh: Mesh, path: &Path) -> Result<Mesh, MeshError> {
     shell_energy::Topology::new(mesh.vertex_count(), &mesh.faces).map_err(|source| {
         MeshError::Topology {
             path: path.to_path_buf(),

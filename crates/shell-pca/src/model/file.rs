@@ -445,6 +445,12 @@ pub fn load_model(path: &Path) -> Result<ShapeModel, ModelFileError> {
             path: path.into(),
             source,
         })?;
+    load_model_from_bytes(bytes, path)
+}
+
+/// Reads a model from the bytes of a model file (a browser's file picker,
+/// an embedded asset); `path` only names the source in errors.
+pub fn load_model_from_bytes(bytes: Vec<u8>, path: &Path) -> Result<ShapeModel, ModelFileError> {
     let not_npz = |e: zip::result::ZipError| ModelFileError::NotNpz {
         path: path.into(),
         message: e.to_string(),
