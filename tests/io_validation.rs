@@ -535,3 +535,20 @@ fn folders_load_in_natural_order_and_polygons_are_fan_triangulated() {
         Err(MeshError::EmptySet { .. })
     ));
 }
+
+/// Written outputs are ordinary files (0644), not the temp file's 0600.
+#[cfg(unix)]
+#[test]
+fn atomic_writes_are_readable_by_others() {
+    use std::os::unix::fs::PermissionsExt;
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("out.ply");
+    write_mesh(
+        &p,
+        &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+        &[[0, 1, 2]],
+    )
+    .unwrap();
+    let mode = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o644, "{mode:o}");
+}
