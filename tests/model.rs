@@ -74,6 +74,16 @@ fn check_model_identities(model: &ShapeModel, shapes: &[Vec<f64>]) {
             assert!((g - expect).abs() < 1e-8, "g(W{a}, W{b}) = {g}");
         }
     }
+    // Sign convention: the training shape with the largest |c_ik| has
+    // c_ik > 0 (models built twice point their modes the same way).
+    for j in 0..k {
+        let big = model
+            .coefficients
+            .iter()
+            .map(|c| c[j])
+            .fold(0.0f64, |a, v| if v.abs() > a.abs() { v } else { a });
+        assert!(big > 0.0, "mode {j}: largest training coefficient {big}");
+    }
     // Cov W_k = (1/m) Σ_i U_i g(U_i, W_k) = λ_k/m W_k.
     let m = shapes.len() as f64;
     let displacements: Vec<Vec<f64>> = shapes
@@ -207,16 +217,23 @@ fn shot_mode_paths_agree_with_linear_ones_to_first_order_and_bend_on_articulated
     let shot = &p.shot.as_ref().unwrap()[0][8];
     let gap = shell_pca::align::aligned_rms_distance(shot, &p.linear[0][8]);
     assert!(gap > 1e-3 * size, "gap {gap:e} vs size {size}");
-    // The shot path keeps the tube's area better than the linear one.
+    // The shot path keeps the tube's area better than the linear one: its
+    // worst area change over the two ends (±2σ) is smaller. (Not at each
+    // end: on one side both change little and the linear one less.)
     let area = |x: &[f64]| -> f64 {
         shell_energy::geometry::face_areas(energy.topology(), x)
             .iter()
             .sum()
     };
     let a0 = area(&model.mean);
-    let da_shot = (area(shot) / a0 - 1.0).abs();
-    let da_linear = (area(&p.linear[0][8]) / a0 - 1.0).abs();
-    assert!(da_shot <= da_linear + 1e-3, "{da_shot} vs {da_linear}");
+    let worst = |frames: &[Vec<f64>]| {
+        [0, 8]
+            .map(|j| (area(&frames[j]) / a0 - 1.0).abs())
+            .into_iter()
+            .fold(0.0, f64::max)
+    };
+    let (da_shot, da_linear) = (worst(&p.shot.as_ref().unwrap()[0]), worst(&p.linear[0]));
+    assert!(da_shot < da_linear, "{da_shot} vs {da_linear}");
     model.mode_paths = Some(p);
 
     // Round trip through the model file, bit-exact.

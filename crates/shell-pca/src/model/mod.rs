@@ -335,12 +335,26 @@ pub fn principal_modes(
     if kept.is_empty() {
         return Err(ModelError::NoVariation(m));
     }
+    // Sign convention (eigenvectors come with an arbitrary sign): the
+    // training shape with the largest |c_ik| has c_ik > 0, so models built
+    // twice, or on another machine, point their modes the same way.
+    let signs: Vec<f64> = kept
+        .iter()
+        .map(|&k| {
+            let col = eig.eigenvectors.column(k);
+            let big = col
+                .iter()
+                .copied()
+                .fold(0.0f64, |a, v| if v.abs() > a.abs() { v } else { a });
+            if big < 0.0 { -1.0 } else { 1.0 }
+        })
+        .collect();
     let dim = displacements[0].len();
     let mut modes = Vec::with_capacity(kept.len());
     let mut eigenvalues = Vec::with_capacity(kept.len());
-    for &k in &kept {
+    for (&k, sign) in kept.iter().zip(&signs) {
         let l = eig.eigenvalues[k];
-        let scale = l.sqrt().recip();
+        let scale = sign * l.sqrt().recip();
         let mut w = vec![0.0; dim];
         for (i, u) in displacements.iter().enumerate() {
             let c = scale * eig.eigenvectors[(i, k)];
@@ -354,7 +368,8 @@ pub fn principal_modes(
     let coefficients = (0..m)
         .map(|i| {
             kept.iter()
-                .map(|&k| eig.eigenvalues[k].sqrt() * eig.eigenvectors[(i, k)])
+                .zip(&signs)
+                .map(|(&k, sign)| sign * eig.eigenvalues[k].sqrt() * eig.eigenvectors[(i, k)])
                 .collect()
         })
         .collect();
