@@ -1,0 +1,87 @@
+//! The desktop viewer draws the model: started unattended on the bundled
+//! demo models (`--mode 1 --sigma ±2 --screenshot`), under the running X
+//! display or an Xvfb of its own (Mesa's software rasteriser), its
+//! screenshots show a mesh in both views and differ between the two mode
+//! values.
+//!
+//! Needs an X server: with neither `DISPLAY` nor `Xvfb` the test says so
+//! and passes, unless `SHELLPCA_REQUIRE_DISPLAY=1` (set by `.ci/run`, which
+//! installs Xvfb and Mesa), in which case it fails.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// A display to draw on: `DISPLAY`, or an Xvfb started here.
+fn display() -> Option<(String, Option<Xvfb>)> {
+    if let Ok(d) = std::env::var("DISPLAY")
+        && !d.is_empty()
+    {
+        return Some((d, None));
+    }
+    let number = 40 + std::process::id() % 200;
+    let name = format!(":{number}");
+    let child = Command::new("Xvfb")
+        .args([&name, "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    let guard = Xvfb(child);
+    // Wait for its socket.
+    let socket = format!("/tmp/.X11-unix/X{number}");
+    let start = Instant::now();
+    while !Path::new(&socket).exists() {
+        if start.elapsed() > Duration::from_secs(10) {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Some((name, Some(guard)))
+}
+
+fn screenshot(display: &str, sigma: &str, out: &Path) -> common::Image {
+    let status = Command::new(env!("CARGO_BIN_EXE_shellpca-viewer"))
+        .args([
+            "--mode", "1", "--sigma", sigma, "--path", "shot", "--size", "1000x600",
+        ])
+        .arg("--screenshot")
+        .arg(out)
+        .env("DISPLAY", display)
+        .env("XDG_RUNTIME_DIR", out.parent().unwrap())
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .status()
+        .unwrap();
+    assert!(status.success(), "viewer exited with {status}");
+    common::read_png(out)
+}
+
+#[test]
+fn desktop_viewer_draws_the_demo_models_and_follows_the_mode_value() {
+    let Some((display, _xvfb)) = display() else {
+        let required = std::env::var("SHELLPCA_REQUIRE_DISPLAY").is_ok_and(|v| v == "1");
+        assert!(
+            !required,
+            "SHELLPCA_REQUIRE_DISPLAY=1 but there is no DISPLAY and Xvfb did not start"
+        );
+        eprintln!("skipped: no DISPLAY and no Xvfb (install xvfb and Mesa to run this test)");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let minus = screenshot(&display, "-2", &dir.path().join("minus.png"));
+    let plus = screenshot(&display, "2", &dir.path().join("plus.png"));
+    common::check_pair(&minus, &plus);
+}
