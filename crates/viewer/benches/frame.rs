@@ -38,7 +38,7 @@ fn frame(c: &mut Criterion) {
                 b.iter(|| {
                     m.shape_into(&coeffs, PathKind::Linear, &mut shape);
                     fields.evaluate(&m, &shape, field).unwrap();
-                    let max = fields.max();
+                    let max = fields.quantile(shellpca_viewer::colour::AUTO_QUANTILE);
                     soup.build(&shape, &m.model.faces, field, &fields.values, max);
                     soup.vertices.len()
                 })

@@ -280,7 +280,7 @@ impl ViewerApp {
             if v.error.is_some() {
                 v.fields.values.clear();
             }
-            v.max = v.fields.max();
+            v.max = v.fields.quantile(colour::AUTO_QUANTILE);
             max = max.max(v.max);
         }
         let top = colour::scale_max(
@@ -376,6 +376,8 @@ impl ViewerApp {
                 }
             }
             #[cfg(not(target_arch = "wasm32"))]
+            ui.menu_button("File", |ui| self.file_menu(ui));
+            #[cfg(not(target_arch = "wasm32"))]
             {
                 ui.add(
                     egui::TextEdit::singleline(&mut self.open_path)
@@ -413,12 +415,7 @@ impl ViewerApp {
                 ui.separator();
                 ui.add(egui::TextEdit::singleline(&mut self.export_path).desired_width(150.0));
                 if ui.button("Save PNG").clicked() {
-                    let slot = self.screenshot.clone();
-                    ui.ctx().request_screenshot(move |image| {
-                        if let Ok(mut s) = slot.lock() {
-                            *s = Some(image);
-                        }
-                    });
+                    self.request_png(ui.ctx());
                 }
                 if ui
                     .button("Save shape")
@@ -432,6 +429,60 @@ impl ViewerApp {
         if let Some(m) = &self.message {
             ui.colored_label(Color32::from_rgb(230, 90, 80), m);
         }
+    }
+
+    /// Native file dialogs (xdg portal on Linux); where none is available
+    /// the typed paths in the top bar do the same.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn file_menu(&mut self, ui: &mut egui::Ui) {
+        if ui.button("Open model or mesh…").clicked() {
+            ui.close();
+            if let Some(path) = rfd::FileDialog::new()
+                .add_filter("shape model", &["npz"])
+                .add_filter("mesh", &["obj", "ply", "off", "gltf", "glb"])
+                .pick_file()
+            {
+                self.open_path_now(&path);
+            }
+        }
+        if ui.button("Open mesh set (folder)…").clicked() {
+            ui.close();
+            if let Some(path) = rfd::FileDialog::new().pick_folder() {
+                self.open_path_now(&path);
+            }
+        }
+        ui.separator();
+        if ui.button("Save PNG as…").clicked() {
+            ui.close();
+            if let Some(path) = rfd::FileDialog::new()
+                .add_filter("PNG", &["png"])
+                .set_file_name("shellpca-view.png")
+                .save_file()
+            {
+                self.export_path = path.display().to_string();
+                self.request_png(ui.ctx());
+            }
+        }
+        if ui.button("Save shape as…").clicked() {
+            ui.close();
+            if let Some(path) = rfd::FileDialog::new()
+                .add_filter("mesh", &["ply", "obj"])
+                .set_file_name("shape.ply")
+                .save_file()
+            {
+                self.export_path = path.display().to_string();
+                self.save_shape();
+            }
+        }
+    }
+
+    fn request_png(&self, ctx: &egui::Context) {
+        let slot = self.screenshot.clone();
+        ctx.request_screenshot(move |image| {
+            if let Ok(mut s) = slot.lock() {
+                *s = Some(image);
+            }
+        });
     }
 
     #[cfg(not(target_arch = "wasm32"))]
@@ -729,12 +780,7 @@ impl ViewerApp {
         a.settled_frames += 1;
         if !a.requested && a.settled_frames >= 4 {
             a.requested = true;
-            let slot = self.screenshot.clone();
-            ctx.request_screenshot(move |image| {
-                if let Ok(mut s) = slot.lock() {
-                    *s = Some(image);
-                }
-            });
+            self.request_png(ctx);
         }
     }
 

@@ -72,11 +72,16 @@ impl Field {
 /// How values map to the ramp.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Scale {
-    /// `[0, max of the current field]`.
+    /// `[0, q]` with `q` the [`AUTO_QUANTILE`] quantile of the current
+    /// field (a few degenerate faces do not wash the map out; values above
+    /// saturate).
     Auto,
     /// `[0, max]` with a chosen `max` (values above saturate).
     Fixed(f64),
 }
+
+/// The quantile [`Scale::Auto`] maps to the top of the ramp.
+pub const AUTO_QUANTILE: f64 = 0.99;
 
 /// Reusable buffers for evaluating a field (sized once per mesh).
 #[derive(Debug, Default)]
@@ -84,6 +89,7 @@ pub struct FieldBuffers {
     /// The field, per face or per vertex.
     pub values: Vec<f64>,
     hinge: Vec<f64>,
+    scratch: Vec<f64>,
 }
 
 impl FieldBuffers {
@@ -141,6 +147,21 @@ impl FieldBuffers {
             }
         }
         Ok(())
+    }
+
+    /// The `q` quantile (`0 ≤ q ≤ 1`) of the finite values (0 when there
+    /// are none); uses a reused scratch buffer, no allocation after the
+    /// first call.
+    pub fn quantile(&mut self, q: f64) -> f64 {
+        self.scratch.clear();
+        self.scratch
+            .extend(self.values.iter().copied().filter(|v| v.is_finite()));
+        if self.scratch.is_empty() {
+            return 0.0;
+        }
+        let k = ((q.clamp(0.0, 1.0) * (self.scratch.len() - 1) as f64).round() as usize)
+            .min(self.scratch.len() - 1);
+        *self.scratch.select_nth_unstable_by(k, f64::total_cmp).1
     }
 
     /// The largest finite value (0 when empty).
@@ -217,6 +238,22 @@ mod tests {
         assert_eq!(linear([0.0, 1.0, 0.5])[0], 0.0);
         assert!((linear([1.0; 3])[1] - 1.0).abs() < 1e-6);
         assert!((linear([0.5; 3])[2] - 0.214).abs() < 1e-3);
+    }
+
+    #[test]
+    fn quantile_ignores_outliers_and_non_finite_values() {
+        let mut f = FieldBuffers {
+            values: (0..=100).map(f64::from).collect(),
+            ..Default::default()
+        };
+        f.values.push(f64::INFINITY);
+        f.values.push(f64::NAN);
+        assert_eq!(f.quantile(0.5), 50.0);
+        assert_eq!(f.quantile(0.99), 99.0);
+        assert_eq!(f.quantile(1.0), 100.0);
+        assert_eq!(f.max(), 100.0);
+        f.values.clear();
+        assert_eq!(f.quantile(0.99), 0.0);
     }
 
     #[test]
