@@ -445,6 +445,12 @@ fn demo(args: &DemoArgs) -> Result<()> {
     println!(
         "  report/summary.md and report/*.svg   compactness, generalisation, specificity of both models"
     );
+    let models = args.output.join("models");
+    println!(
+        "view both models side by side (sliders, shot vs linear paths, energy colours):\n  cargo run --release -p shellpca-viewer -- {} {}",
+        models.join("shell.npz").display(),
+        models.join("euclidean.npz").display()
+    );
     println!(
         "try: shellpca energy {} {}",
         meshes.join("tube_00.ply").display(),

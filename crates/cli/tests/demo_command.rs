@@ -47,6 +47,15 @@ fn demo_writes_shapes_mean_average_and_table() {
     ] {
         assert!(d.path().join(f).is_file(), "{f} missing");
     }
+    // It says how to open both models in the viewer.
+    let view = stdout
+        .lines()
+        .find(|l| l.contains("shellpca-viewer"))
+        .unwrap_or_else(|| panic!("no viewer command in {stdout}"));
+    assert!(
+        view.contains("shell.npz") && view.contains("euclidean.npz"),
+        "{view}"
+    );
     let shell = shell_pca::model::file::load_model(&d.path().join("models/shell.npz")).unwrap();
     let ok = shell
         .mode_paths

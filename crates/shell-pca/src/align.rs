@@ -1,7 +1,7 @@
 //! Rigid alignment (Kabsch): rotation and translation, no scaling, no
 //! reflection.
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Matrix4, Rotation3, Vector3};
 
 /// `x ↦ R x + t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,6 +28,13 @@ impl RigidMotion {
             rotation,
             translation: -(rotation * self.translation),
         }
+    }
+
+    /// The 4×4 homogeneous matrix `[R t; 0 1]`.
+    pub fn to_homogeneous(&self) -> Matrix4<f64> {
+        let mut m = self.rotation.to_homogeneous();
+        m.fixed_view_mut::<3, 1>(0, 3).copy_from(&self.translation);
+        m
     }
 
     /// Applies the motion to vertex-interleaved positions.
@@ -121,6 +128,10 @@ mod tests {
             translation: Vector3::new(1.0, -2.0, 0.5),
         };
         let y = m.apply(&x);
+        // The homogeneous matrix maps like `apply`.
+        let h = m.to_homogeneous();
+        let p = h * nalgebra::Vector4::new(x[0], x[1], x[2], 1.0);
+        assert!((p.xyz() - Vector3::new(y[0], y[1], y[2])).norm() < 1e-12 && p.w == 1.0);
         let found = rigid_alignment(&x, &y);
         assert!((found.rotation.matrix() - m.rotation.matrix()).norm() < 1e-12);
         assert!((found.translation - m.translation).norm() < 1e-12);

@@ -14,6 +14,7 @@ use crate::mesh::{self, SoupBuilder};
 use crate::plot;
 use crate::render::{GpuScene, Uniforms, ViewCallback};
 use crate::scene::{LoadedModel, PathKind, ShapeStatus};
+use shell_pca::model::ModelKind;
 
 /// What to show first, and (desktop) what to do unattended: the
 /// command-line flags or the page's query string.
@@ -34,6 +35,21 @@ pub struct StartOptions {
     /// Write a screenshot of the first settled frame here, then quit
     /// (desktop).
     pub screenshot: Option<std::path::PathBuf>,
+    /// Render a figure instead (desktop): one row per mode and model, one
+    /// column per σ value, written as one PNG, then quit.
+    pub grid: Option<GridPlan>,
+}
+
+/// A figure of mode paths: rows = `modes` × shown models (Shell above
+/// Euclidean for each mode), columns = `sigmas`.
+#[derive(Debug, Clone)]
+pub struct GridPlan {
+    /// Where the PNG goes.
+    pub path: std::path::PathBuf,
+    /// Modes, 1-based.
+    pub modes: Vec<usize>,
+    /// Values in σ units, left to right.
+    pub sigmas: Vec<f64>,
 }
 
 impl StartOptions {
@@ -88,6 +104,8 @@ struct ViewBuffers {
     status: ShapeStatus,
     max: f64,
     error: Option<String>,
+    /// What is shown, e.g. "mode 1 = +2.00σ (shot)".
+    caption: String,
 }
 
 /// Animation along one mode: `t(τ) = A sin(2π τ / period)`, looping.
@@ -98,11 +116,22 @@ struct Animation {
     phase: f64,
 }
 
-/// Where an unattended screenshot run stands.
+/// Where an unattended screenshot or figure run stands.
 struct Automation {
     path: std::path::PathBuf,
     settled_frames: u32,
     requested: bool,
+    /// For a figure: the `(mode index, σ)` cells left to capture (the
+    /// first is being shown) and the captured cells, one image per view.
+    grid: Option<GridRun>,
+}
+
+struct GridRun {
+    pending: Vec<(usize, f64)>,
+    rows: usize,
+    columns: usize,
+    /// `[cell][view]`, cells in (mode, σ) order.
+    cells: Vec<Vec<ColorImage>>,
 }
 
 type Shot = Arc<Mutex<Option<Arc<ColorImage>>>>;
@@ -114,14 +143,20 @@ pub struct ViewerApp {
     shown: Vec<f64>,
     range: f64,
     path: PathKind,
+    /// Whether "shot" also applies to Euclidean models (by default they are
+    /// shown linearly, as Euclidean PCA defines them).
+    shot_euclidean: bool,
     field: Field,
     scale_auto: bool,
     scale_fixed: f64,
     wireframe: bool,
     side_by_side: bool,
     camera: OrbitCamera,
-    /// Bounding-box centre of each shown model's mean.
-    centres: Vec<nalgebra::Vector3<f32>>,
+    /// Per shown model, the placement of its frame in the first model's:
+    /// the rigid alignment of its mean to the first mean (or, for meshes
+    /// that do not correspond, the shift between their box centres), so
+    /// side-by-side views look at both from the same side.
+    placements: Vec<nalgebra::Matrix4<f32>>,
     animation: Animation,
     views: [ViewBuffers; 2],
     dirty: bool,
@@ -131,6 +166,8 @@ pub struct ViewerApp {
     screenshot: Shot,
     export_path: String,
     srgb: bool,
+    /// The views' rectangles in points, as last drawn.
+    view_rects: Vec<egui::Rect>,
     #[cfg(not(target_arch = "wasm32"))]
     open_path: String,
 }
@@ -152,13 +189,14 @@ impl ViewerApp {
             shown: Vec::new(),
             range: 2.0,
             path: start.path,
+            shot_euclidean: false,
             field: start.field,
             scale_auto: true,
             scale_fixed: 1.0,
             wireframe: start.wireframe,
             side_by_side: true,
             camera: OrbitCamera::framing([-1.0; 3], [1.0; 3]),
-            centres: Vec::new(),
+            placements: Vec::new(),
             animation: Animation {
                 playing: start.play,
                 mode: 0,
@@ -169,18 +207,46 @@ impl ViewerApp {
             dirty: true,
             rng: StdRng::seed_from_u64(1),
             message: None,
-            automation: start.screenshot.clone().map(|path| Automation {
-                path,
-                settled_frames: 0,
-                requested: false,
-            }),
+            automation: start
+                .screenshot
+                .clone()
+                .map(|path| Automation {
+                    path,
+                    settled_frames: 0,
+                    requested: false,
+                    grid: None,
+                })
+                .or_else(|| {
+                    start.grid.as_ref().map(|g| Automation {
+                        path: g.path.clone(),
+                        settled_frames: 0,
+                        requested: false,
+                        grid: Some(GridRun {
+                            pending: g
+                                .modes
+                                .iter()
+                                .flat_map(|&m| {
+                                    g.sigmas.iter().map(move |&t| (m.saturating_sub(1), t))
+                                })
+                                .collect(),
+                            rows: g.modes.len(),
+                            columns: g.sigmas.len(),
+                            cells: Vec::new(),
+                        }),
+                    })
+                }),
             screenshot: Arc::new(Mutex::new(None)),
             export_path: "shellpca-view.png".into(),
             srgb: false,
+            view_rects: Vec::new(),
             #[cfg(not(target_arch = "wasm32"))]
             open_path: String::new(),
         };
         app.set_models(models);
+        if let Some(g) = &start.grid {
+            app.range = g.sigmas.iter().fold(app.range, |r, t| r.max(t.abs()));
+        }
+        app.start_grid_cell();
         if let Some(m) = start.mode.filter(|&m| m >= 1) {
             if m <= app.coeffs.len() {
                 app.coeffs[m - 1] = start.sigma;
@@ -206,12 +272,9 @@ impl ViewerApp {
                 self.range = hi.abs().max(0.5);
             }
         }
-        self.centres = models
+        self.placements = models
             .iter()
-            .map(|m| {
-                let (lo, hi) = mesh::bounds(&m.model.mean);
-                nalgebra::Vector3::from_fn(|d, _| (0.5 * (lo[d] + hi[d])) as f32)
-            })
+            .map(|m| placement(&m.model.mean, &models[0].model.mean))
             .collect();
         let modes = models
             .iter()
@@ -237,7 +300,7 @@ impl ViewerApp {
         };
         models.push(model);
         // Shell on the left, Euclidean on the right.
-        models.sort_by_key(|m| m.model.kind != shell_pca::model::ModelKind::Shell);
+        models.sort_by_key(|m| m.model.kind != ModelKind::Shell);
         self.set_models(models);
     }
 
@@ -271,7 +334,28 @@ impl ViewerApp {
         for i in 0..visible {
             let m = &self.models[i];
             let v = &mut self.views[i];
-            v.status = m.shape_into(&self.shown, self.path, &mut v.shape);
+            let kind = if m.model.kind == ModelKind::Euclidean && !self.shot_euclidean {
+                PathKind::Linear
+            } else {
+                self.path
+            };
+            v.status = m.shape_into(&self.shown, kind, &mut v.shape);
+            v.caption.clear();
+            for (k, t) in self.shown.iter().enumerate().take(m.mode_count()) {
+                if *t != 0.0 {
+                    use std::fmt::Write;
+                    let sep = if v.caption.is_empty() { "" } else { ", " };
+                    let _ = write!(v.caption, "{sep}mode {} = {t:+.2}σ", k + 1);
+                }
+            }
+            if v.caption.is_empty() {
+                v.caption.push_str("mean");
+            } else {
+                v.caption.push_str(match kind {
+                    PathKind::Linear => " (linear)",
+                    PathKind::Shot => " (shot)",
+                });
+            }
             v.error = v
                 .fields
                 .evaluate(m, &v.shape, self.field)
@@ -525,6 +609,17 @@ impl ViewerApp {
                 .changed();
             self.dirty |= changed;
         });
+        if self.path == PathKind::Shot
+            && self
+                .models
+                .iter()
+                .any(|m| m.model.kind == ModelKind::Euclidean && m.has_shot_path(0))
+        {
+            self.dirty |= ui
+                .checkbox(&mut self.shot_euclidean, "shot paths for Euclidean too")
+                .on_hover_text("EXP from the Euclidean mean along its modes; off: Euclidean PCA's own linear paths")
+                .changed();
+        }
         ui.horizontal(|ui| {
             ui.label("Range ±");
             ui.add(
@@ -711,16 +806,17 @@ impl ViewerApp {
         }
         let srgb = self.srgb;
         let width = full.width() / visible as f32;
+        self.view_rects.clear();
         for i in 0..visible {
             let rect = egui::Rect::from_min_size(
                 full.min + egui::vec2(width * i as f32, 0.0),
                 egui::vec2(width, full.height()),
             );
+            self.view_rects.push(rect);
             let aspect = rect.width() / rect.height().max(1.0);
-            // One camera for all views, each centred on its own model.
-            let camera = self.camera.shifted(self.centres[i] - self.centres[0]);
-            let view = camera.view();
-            let proj = camera.projection(aspect);
+            // One camera for all views, each model placed in the first's frame.
+            let view = self.camera.view() * self.placements[i];
+            let proj = self.camera.projection(aspect);
             let uniforms = Uniforms::new(proj * view, view, self.wireframe, srgb);
             ui.painter().add(egui_wgpu::Callback::new_paint_callback(
                 rect,
@@ -735,9 +831,16 @@ impl ViewerApp {
                 egui::FontId::proportional(16.0),
                 ui.visuals().strong_text_color(),
             );
+            ui.painter().text(
+                rect.left_top() + egui::vec2(8.0, 26.0),
+                egui::Align2::LEFT_TOP,
+                &v.caption,
+                egui::FontId::proportional(12.0),
+                ui.visuals().text_color(),
+            );
             if let Some(e) = &v.error {
                 ui.painter().text(
-                    rect.left_top() + egui::vec2(8.0, 28.0),
+                    rect.left_top() + egui::vec2(8.0, 44.0),
                     egui::Align2::LEFT_TOP,
                     e,
                     egui::FontId::proportional(12.0),
@@ -784,11 +887,30 @@ impl ViewerApp {
         }
     }
 
+    /// Shows the first pending figure cell (all other modes at 0).
+    fn start_grid_cell(&mut self) {
+        let Some(run) = self.automation.as_ref().and_then(|a| a.grid.as_ref()) else {
+            return;
+        };
+        let Some(&(mode, t)) = run.pending.first() else {
+            return;
+        };
+        self.coeffs.iter_mut().for_each(|c| *c = 0.0);
+        if let Some(c) = self.coeffs.get_mut(mode) {
+            *c = t;
+        }
+        self.dirty = true;
+    }
+
     fn take_screenshot(&mut self, ctx: &egui::Context) {
         let image = self.screenshot.lock().ok().and_then(|mut s| s.take());
         let Some(image) = image else {
             return;
         };
+        if self.automation.as_ref().is_some_and(|a| a.grid.is_some()) {
+            self.grid_captured(ctx, &image);
+            return;
+        }
         let path = match &self.automation {
             Some(a) => a.path.clone(),
             None => std::path::PathBuf::from(self.export_path.trim()),
@@ -807,6 +929,63 @@ impl ViewerApp {
             (None, Err(e)) => self.message = Some(e.to_string()),
         }
     }
+
+    /// Stores the views of a captured figure cell; after the last one,
+    /// writes the figure and quits.
+    fn grid_captured(&mut self, ctx: &egui::Context, image: &ColorImage) {
+        let ppp = ctx.pixels_per_point();
+        let views: Vec<ColorImage> = self
+            .view_rects
+            .iter()
+            .map(|r| crate::export::crop(image, *r, ppp))
+            .collect();
+        let Some(a) = self.automation.as_mut() else {
+            return;
+        };
+        let Some(run) = a.grid.as_mut() else {
+            return;
+        };
+        run.cells.push(views);
+        run.pending.remove(0);
+        a.requested = false;
+        a.settled_frames = 0;
+        if !run.pending.is_empty() {
+            self.start_grid_cell();
+            return;
+        }
+        let figure = crate::export::grid(&run.cells, run.rows, run.columns);
+        match crate::export::write_png(&a.path, &figure) {
+            Ok(()) => {
+                eprintln!(
+                    "wrote {} ({} × {} cells of {} view(s))",
+                    a.path.display(),
+                    run.rows,
+                    run.columns,
+                    run.cells.first().map_or(0, Vec::len)
+                );
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::exit(1);
+            }
+        }
+    }
+}
+
+/// The matrix taking `shape`'s frame into `target`'s: their rigid (Kabsch)
+/// alignment when they have the same vertices, else the shift between
+/// their bounding-box centres.
+fn placement(shape: &[f64], target: &[f64]) -> nalgebra::Matrix4<f32> {
+    if shape.len() == target.len() {
+        let m = shell_pca::align::rigid_alignment(shape, target).to_homogeneous();
+        return m.cast::<f32>();
+    }
+    let centre = |x: &[f64]| {
+        let (lo, hi) = mesh::bounds(x);
+        nalgebra::Vector3::from_fn(|d, _| (0.5 * (lo[d] + hi[d])) as f32)
+    };
+    nalgebra::Matrix4::new_translation(&(centre(target) - centre(shape)))
 }
 
 impl eframe::App for ViewerApp {

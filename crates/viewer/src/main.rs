@@ -5,6 +5,7 @@
 //! shellpca-viewer shell.npz euclidean.npz  # two models side by side
 //! shellpca-viewer shapes/                  # a mesh set (Euclidean PCA on the spot)
 //! shellpca-viewer shell.npz --mode 1 --sigma 2 --path shot --screenshot out.png
+//! shellpca-viewer shell.npz euclidean.npz --path shot --grid modes.png   # a figure
 //! ```
 
 #[cfg(not(target_arch = "wasm32"))]
@@ -23,6 +24,7 @@ mod native {
 
     use anyhow::{Context, anyhow};
     use clap::{Parser, ValueEnum};
+    use shellpca_viewer::app::GridPlan;
     use shellpca_viewer::colour::Field;
     use shellpca_viewer::open::{demo_models, open_paths};
     use shellpca_viewer::scene::PathKind;
@@ -71,6 +73,22 @@ mod native {
         /// Save a screenshot of the first settled frame as PNG, then quit.
         #[arg(long)]
         screenshot: Option<PathBuf>,
+        /// Render a figure of mode paths to this PNG, then quit: one row per
+        /// mode (and per model, when two are shown), one column per value
+        /// of --grid-sigmas.
+        #[arg(long)]
+        grid: Option<PathBuf>,
+        /// Modes of --grid (1-based, comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        grid_modes: Vec<usize>,
+        /// σ values of --grid (comma-separated).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            default_value = "-2,-1,0,1,2"
+        )]
+        grid_sigmas: Vec<f64>,
         /// Window size in points, WIDTHxHEIGHT.
         #[arg(long, default_value = "1280x800")]
         size: String,
@@ -104,6 +122,11 @@ mod native {
             wireframe: args.wireframe,
             play: args.play,
             screenshot: args.screenshot,
+            grid: args.grid.map(|path| GridPlan {
+                path,
+                modes: args.grid_modes,
+                sigmas: args.grid_sigmas,
+            }),
         };
         let options = eframe::NativeOptions {
             viewport: eframe::egui::ViewportBuilder::default()
