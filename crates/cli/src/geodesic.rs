@@ -88,8 +88,9 @@ pub struct ShootArgs {
     /// Relative residual tolerance of each Exp2 solve.
     #[arg(long, default_value_t = 1e-8)]
     tolerance: f64,
-    /// Newton iteration limit per Exp2 step (continuation included).
-    #[arg(long, default_value_t = 200)]
+    /// Newton iteration limit per Exp2 step (continuation included);
+    /// the library's default.
+    #[arg(long, default_value_t = shell_pca::geodesic::Exp2Options::default().max_iterations)]
     max_iterations: usize,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]

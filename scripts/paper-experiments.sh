@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# Redoes the paper's experiments on the real data sets (issue 7):
+#   figures 2/3 analogue  mode paths of Shell (shot) vs Euclidean (linear)
+#                         PCA, modes 1-2 at -2..2 sigma, rendered by the viewer
+#   figure 5 analogue     a held-out face expression reconstructed with 1, 5
+#                         and all modes by both models
+#   figures 6-8 analogue  compactness, generalisation, specificity (shellpca eval)
+# Writes docs/figures/*.png|svg and target/paper/ (models, logs, times.tsv,
+# JSON of every projection); docs/results.md is written from these by hand.
+# One parameter rule for every set: mu = lambda = 1, gamma = (1e-3/3) diag^2,
+# mode paths at -2..2 sigma with 4 frames per side, K = 8 shooting steps for
+# shot reconstructions.
+#
+# Needs: ../shared/data (or SHELLPCA_DATA), an X display or Xvfb (the viewer
+# renders through wgpu; Mesa's software rasteriser is enough) and ImageMagick
+# (montage) for the reconstruction figure.
+# Usage: scripts/paper-experiments.sh [all|modes|faces|eval]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+data=${SHELLPCA_DATA:-../shared/data}
+work=target/paper
+figs=docs/figures
+what=${1:-all}
+mkdir -p "$work" "$figs"
+
+cargo build --release --locked -q -p shellpca-cli -p shellpca-viewer
+cli=target/release/shellpca
+viewer=target/release/shellpca-viewer
+
+if [ -z "${DISPLAY:-}" ]; then
+  Xvfb :77 -screen 0 1800x1000x24 -nolisten tcp > /dev/null 2>&1 &
+  xvfb=$!
+  trap 'kill $xvfb' EXIT
+  export DISPLAY=:77
+  sleep 1
+fi
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
+
+# timed NAME COMMAND...: runs it, logs to $work/NAME.log, appends seconds to times.tsv.
+timed() {
+  local name=$1
+  shift
+  local t0 t1
+  t0=$(date +%s%N)
+  if "$@" > "$work/$name.log" 2>&1; then status=ok; else status="failed ($?)"; fi
+  t1=$(date +%s%N)
+  printf '%s\t%s\t%s\n' "$name" "$(echo "scale=1; ($t1 - $t0) / 1000000000" | bc)" "$status" >> "$work/times.tsv"
+  echo "$name: $status in $(tail -1 "$work/times.tsv" | cut -f2) s"
+}
+
+paths=(--path-modes 2 --max-sigma 2 --frames-per-side 4)
+
+# modes SET INPUTS...: both models of a set and the figure of their modes.
+modes() {
+  local set=$1
+  shift
+  timed "$set-shell" "$cli" build "$@" --kind shell "${paths[@]}" -o "$work/$set-shell.npz"
+  timed "$set-euclidean" "$cli" build "$@" --kind euclidean "${paths[@]}" -o "$work/$set-euclidean.npz"
+  if [ -f "$work/$set-shell.npz" ] && [ -f "$work/$set-euclidean.npz" ]; then
+    timed "$set-figure" "$viewer" "$work/$set-shell.npz" "$work/$set-euclidean.npz" \
+      --path shot --grid "$figs/${set}_modes.png" --size 1700x560
+  fi
+}
+
+if [ "$what" = all ] || [ "$what" = modes ]; then
+  timed demo "$cli" demo -o "$work/demo"
+  timed demo-figure "$viewer" "$work/demo/models/shell.npz" "$work/demo/models/euclidean.npz" \
+    --path shot --grid "$figs/demo_modes.png" --size 1700x560
+  horse=$data/sumner-horse-gallop
+  modes horse10 "$horse"/00{01..10}.obj
+  faust=$data/faust-registrations-subset
+  modes faust5 "$faust"/tr_reg_000.ply "$faust"/tr_reg_003.ply "$faust"/tr_reg_012.off \
+    "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off
+fi
+
+if [ "$what" = all ] || [ "$what" = faces ]; then
+  faces=$data/sumner-face-poses
+  held=$faces/9.obj
+  train=("$faces"/face-poses.obj "$faces"/{1..8}.obj)
+  tiles=()
+  for kind in shell euclidean; do
+    timed "faces-$kind" "$cli" build "${train[@]}" --kind "$kind" --paths none -o "$work/faces-$kind.npz"
+    for k in 1 5 8; do
+      timed "faces-$kind-k$k" "$cli" project "$work/faces-$kind.npz" "$held" -k "$k" \
+        -o "$work/faces-$kind-k$k.ply" --json
+      "$viewer" "$work/faces-$kind-k$k.ply" --screenshot "$work/faces-$kind-k$k.png" --size 900x600 > /dev/null 2>&1
+      convert "$work/faces-$kind-k$k.png" -crop 560x560+330+30 +repage \
+        -gravity North -fill white -pointsize 20 -annotate +0+8 "$kind, K = $k" "$work/tile-$kind-$k.png"
+      tiles+=("$work/tile-$kind-$k.png")
+    done
+  done
+  "$viewer" "$held" --screenshot "$work/faces-truth.png" --size 900x600 > /dev/null 2>&1
+  convert "$work/faces-truth.png" -crop 560x560+330+30 +repage \
+    -gravity North -fill white -pointsize 20 -annotate +0+8 "held out (9.obj)" "$work/tile-truth.png"
+  montage "$work/tile-truth.png" "${tiles[@]:0:3}" "$work/tile-truth.png" "${tiles[@]:3:3}" \
+    -tile 4x2 -geometry +4+4 -background '#111' "$figs/faces_reconstruction.png"
+fi
+
+if [ "$what" = all ] || [ "$what" = eval ]; then
+  timed eval-crane "$cli" eval "$data/vlasic-crane-40" -o "$work/eval-crane" --samples 1000
+  timed eval-faces "$cli" eval "$data/sumner-face-poses" -o "$work/eval-faces" --samples 1000
+  for set in crane faces; do
+    for f in "$work/eval-$set"/*.svg; do
+      cp "$f" "$figs/${set}_$(basename "$f")"
+    done
+  done
+fi
+echo "times: $work/times.tsv"
