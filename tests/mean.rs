@@ -80,6 +80,14 @@ fn mean_of_rigidly_moved_copies_is_the_shape() {
         "energy sum {}",
         m.energy_sum
     );
+    // Returned where its start is, not in the solver's pinned frame (that
+    // laid the FAUST mean along the x axis): without any alignment it is
+    // within the start's noise of the shape.
+    let raw = shell_pca::align::rms_distance(&m.positions, shape);
+    assert!(
+        raw < 0.01 * diag,
+        "mean is {raw:e} from its start's frame (diag {diag})"
+    );
 }
 
 #[test]
@@ -94,7 +102,15 @@ fn mean_moves_rigidly_with_an_input_and_ignores_order() {
         "full |∇F| {full:e} > {:e}",
         base.report.tolerance
     );
-    assert!((full - base.report.final_gradient_norm).abs() <= 1e-12 * full.max(1e-300) + 1e-300);
+    // The report's norm is at the solve's (pinned-frame) point; the
+    // returned mean is that point rigidly moved back, so the two norms agree
+    // up to the round-off of evaluating at rotated coordinates (here both
+    // are ~1e-12, far below the tolerance).
+    let reported = base.report.final_gradient_norm;
+    assert!(
+        (full - reported).abs() <= 1e-6 * full.max(reported) + 1e-2 * base.report.tolerance,
+        "full {full:e} vs reported {reported:e}"
+    );
 
     // Move input 2 rigidly and reverse the order.
     let mut rng = StdRng::seed_from_u64(5);

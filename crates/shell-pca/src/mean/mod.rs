@@ -84,7 +84,8 @@ pub enum StartUsed {
 /// An elastic mean with the report of its solve.
 #[derive(Debug, Clone)]
 pub struct ElasticMean {
-    /// The mean shape (vertex-interleaved), in the pinned frame.
+    /// The mean shape (vertex-interleaved), in the frame of its start (the
+    /// solve runs in the pinned frame and maps the result back).
     pub positions: Vec<f64>,
     /// `Σ_i w_i W[X_i, X̂]`.
     pub energy_sum: f64,
@@ -92,7 +93,7 @@ pub struct ElasticMean {
     pub report: NewtonReport,
     /// The start.
     pub start: StartUsed,
-    /// The pinned frame.
+    /// The pinned frame of the solve (3-2-1 vertices of the start).
     pub frame: PinnedFrame,
 }
 
@@ -258,8 +259,12 @@ pub fn elastic_mean(
         progress,
     )?;
     let energy_sum = report.final_value;
+    // Back from the pinned frame (an exact rigid motion: energies and
+    // gradient norms are unchanged) into the start's frame, so the mean
+    // sits where the data does instead of lying along the pinned axes.
+    let positions = frame.motion_into(&start_x).inverse().apply(&x);
     Ok(ElasticMean {
-        positions: x,
+        positions,
         energy_sum,
         report,
         start,
