@@ -355,6 +355,13 @@ impl ViewerApp {
                     PathKind::Linear => " (linear)",
                     PathKind::Shot => " (shot)",
                 });
+                if v.status.unreached {
+                    v.caption.push_str(" — not reached: last reached frame");
+                } else if v.status.clamped {
+                    v.caption.push_str(" — beyond the stored range: end frame");
+                } else if v.status.linear_fallback {
+                    v.caption.push_str(" — no shot path stored: linear");
+                }
             }
             v.error = v
                 .fields
