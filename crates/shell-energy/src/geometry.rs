@@ -88,11 +88,9 @@ pub fn first_degenerate_face(topology: &Topology, positions: &[f64]) -> Option<(
     })
 }
 
-/// Diagonal of the axis-aligned bounding box (0 for an empty slice).
-pub fn bounding_box_diagonal(positions: &[f64]) -> f64 {
-    if positions.len() < 3 {
-        return 0.0;
-    }
+/// Axis-aligned bounding box `(min, max)` of vertex-interleaved positions
+/// (`(+∞, −∞)` per axis for an empty slice).
+pub fn bounding_box(positions: &[f64]) -> ([f64; 3], [f64; 3]) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in positions.chunks_exact(3) {
@@ -101,5 +99,14 @@ pub fn bounding_box_diagonal(positions: &[f64]) -> f64 {
             hi[j] = hi[j].max(p[j]);
         }
     }
+    (lo, hi)
+}
+
+/// Diagonal of the axis-aligned bounding box (0 for an empty slice).
+pub fn bounding_box_diagonal(positions: &[f64]) -> f64 {
+    if positions.len() < 3 {
+        return 0.0;
+    }
+    let (lo, hi) = bounding_box(positions);
     (0..3).map(|j| (hi[j] - lo[j]).powi(2)).sum::<f64>().sqrt()
 }

@@ -10,7 +10,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::camera::OrbitCamera;
 use crate::colour::{self, Field, FieldBuffers, Scale};
-use crate::mesh::{self, SoupBuilder};
+use crate::mesh::SoupBuilder;
 use crate::plot;
 use crate::render::{GpuScene, Uniforms, ViewCallback};
 use crate::scene::{LoadedModel, PathKind, ShapeStatus};
@@ -266,7 +266,7 @@ impl ViewerApp {
     pub fn set_models(&mut self, mut models: Vec<LoadedModel>) {
         models.truncate(2);
         if let Some(first) = models.first() {
-            let (lo, hi) = mesh::bounds(&first.model.mean);
+            let (lo, hi) = shell_energy::geometry::bounding_box(&first.model.mean);
             self.camera = OrbitCamera::framing(lo, hi);
             if let Some((_, hi)) = first.stored_range() {
                 self.range = hi.abs().max(0.5);
@@ -989,7 +989,7 @@ fn placement(shape: &[f64], target: &[f64]) -> nalgebra::Matrix4<f32> {
         return m.cast::<f32>();
     }
     let centre = |x: &[f64]| {
-        let (lo, hi) = mesh::bounds(x);
+        let (lo, hi) = shell_energy::geometry::bounding_box(x);
         nalgebra::Vector3::from_fn(|d, _| (0.5 * (lo[d] + hi[d])) as f32)
     };
     nalgebra::Matrix4::new_translation(&(centre(target) - centre(shape)))

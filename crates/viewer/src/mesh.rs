@@ -123,19 +123,6 @@ pub fn vertex_normals_into(positions: &[f64], faces: &[[usize; 3]], out: &mut Ve
     }
 }
 
-/// Axis-aligned bounds `(min, max)` of vertex-interleaved positions.
-pub fn bounds(positions: &[f64]) -> ([f64; 3], [f64; 3]) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in positions.chunks_exact(3) {
-        for d in 0..3 {
-            lo[d] = lo[d].min(p[d]);
-            hi[d] = hi[d].max(p[d]);
-        }
-    }
-    (lo, hi)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -103,21 +103,7 @@ impl LoadedModel {
             name: name.clone(),
             source,
         })?;
-        let face_areas = model
-            .faces
-            .iter()
-            .map(|f| {
-                let p = |i: usize| {
-                    let v = f[i];
-                    [
-                        model.mean[3 * v],
-                        model.mean[3 * v + 1],
-                        model.mean[3 * v + 2],
-                    ]
-                };
-                triangle_area(p(0), p(1), p(2))
-            })
-            .collect();
+        let face_areas = shell_energy::geometry::face_areas(&topology, &model.mean);
         let sigmas = model.sigmas();
         let energy = ShellEnergy::new(topology, model.params);
         Ok(Self {
@@ -234,18 +220,6 @@ pub fn bracket(values: &[f64], t: f64) -> (usize, f64, bool) {
     (j, w, false)
 }
 
-/// Area of the triangle `a b c`.
-pub fn triangle_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-    let n = [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ];
-    0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
-}
-
 /// The file name of `path` (without folders), for the UI.
 pub fn display_name(path: &str) -> String {
     Path::new(path)
@@ -270,10 +244,5 @@ mod tests {
         assert_eq!(bracket(&v, 2.0), (3, 1.0, false));
         assert_eq!(bracket(&v, 3.0), (3, 1.0, true));
         assert_eq!(bracket(&v, -3.0), (0, 0.0, true));
-    }
-
-    #[test]
-    fn unit_triangle_area() {
-        assert!((triangle_area([0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]) - 0.5).abs() < 1e-15);
     }
 }
