@@ -14,7 +14,7 @@
 # Needs: ../shared/data (or SHELLPCA_DATA), an X display or Xvfb (the viewer
 # renders through wgpu; Mesa's software rasteriser is enough) and ImageMagick
 # (montage) for the reconstruction figure.
-# Usage: scripts/paper-experiments.sh [all|modes|faces|eval]
+# Usage: [PROFILE=test] scripts/paper-experiments.sh [all|modes|faces|eval]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${SHELLPCA_DATA:-../shared/data}
@@ -23,9 +23,13 @@ figs=docs/figures
 what=${1:-all}
 mkdir -p "$work" "$figs"
 
-cargo build --release --locked -q -p shellpca-cli -p shellpca-viewer
-cli=target/release/shellpca
-viewer=target/release/shellpca-viewer
+# PROFILE=test reuses the optimised test build (target/debug) instead of a
+# second cold build of the viewer in release.
+profile=${PROFILE:-release}
+cargo build --profile "$profile" --locked -q -p shellpca-cli -p shellpca-viewer
+bin=target/$([ "$profile" = release ] && echo release || echo debug)
+cli=$bin/shellpca
+viewer=$bin/shellpca-viewer
 
 if [ -z "${DISPLAY:-}" ]; then
   Xvfb :77 -screen 0 1800x1000x24 -nolisten tcp > /dev/null 2>&1 &
@@ -77,23 +81,30 @@ if [ "$what" = all ] || [ "$what" = faces ]; then
   faces=$data/sumner-face-poses
   held=$faces/9.obj
   train=("$faces"/face-poses.obj "$faces"/{1..8}.obj)
-  tiles=()
+  # tile IMAGE LABEL OUT: the model view of a single-mesh screenshot, labelled.
+  tile() {
+    convert "$1" -crop 560x560+330+30 +repage -gravity North -fill white \
+      -pointsize 20 -annotate +0+8 "$2" "$3"
+  }
+  "$viewer" "$held" --screenshot "$work/faces-truth.png" --size 900x600 > /dev/null 2>&1
+  tile "$work/faces-truth.png" "held out (9.obj)" "$work/tile-truth.png"
+  rows=()
   for kind in shell euclidean; do
     timed "faces-$kind" "$cli" build "${train[@]}" --kind "$kind" --paths none -o "$work/faces-$kind.npz"
+    [ -f "$work/faces-$kind.npz" ] || continue
+    row=("$work/tile-truth.png")
     for k in 1 5 8; do
       timed "faces-$kind-k$k" "$cli" project "$work/faces-$kind.npz" "$held" -k "$k" \
         -o "$work/faces-$kind-k$k.ply" --json
       "$viewer" "$work/faces-$kind-k$k.ply" --screenshot "$work/faces-$kind-k$k.png" --size 900x600 > /dev/null 2>&1
-      convert "$work/faces-$kind-k$k.png" -crop 560x560+330+30 +repage \
-        -gravity North -fill white -pointsize 20 -annotate +0+8 "$kind, K = $k" "$work/tile-$kind-$k.png"
-      tiles+=("$work/tile-$kind-$k.png")
+      tile "$work/faces-$kind-k$k.png" "$kind, K = $k" "$work/tile-$kind-$k.png"
+      row+=("$work/tile-$kind-$k.png")
     done
+    rows+=("${row[@]}")
   done
-  "$viewer" "$held" --screenshot "$work/faces-truth.png" --size 900x600 > /dev/null 2>&1
-  convert "$work/faces-truth.png" -crop 560x560+330+30 +repage \
-    -gravity North -fill white -pointsize 20 -annotate +0+8 "held out (9.obj)" "$work/tile-truth.png"
-  montage "$work/tile-truth.png" "${tiles[@]:0:3}" "$work/tile-truth.png" "${tiles[@]:3:3}" \
-    -tile 4x2 -geometry +4+4 -background '#111' "$figs/faces_reconstruction.png"
+  if ((${#rows[@]})); then
+    montage "${rows[@]}" -tile 4x -geometry +4+4 -background '#111' "$figs/faces_reconstruction.png"
+  fi
 fi
 
 if [ "$what" = all ] || [ "$what" = eval ]; then
@@ -101,7 +112,7 @@ if [ "$what" = all ] || [ "$what" = eval ]; then
   timed eval-faces "$cli" eval "$data/sumner-face-poses" -o "$work/eval-faces" --samples 1000
   for set in crane faces; do
     for f in "$work/eval-$set"/*.svg; do
-      cp "$f" "$figs/${set}_$(basename "$f")"
+      [ -f "$f" ] && cp "$f" "$figs/${set}_$(basename "$f")"
     done
   done
 fi
