@@ -95,6 +95,9 @@ impl StartOptions {
     }
 }
 
+/// Seconds an unattended run (`--screenshot`, `--grid`) may take.
+const AUTOMATION_TIMEOUT_S: f64 = 120.0;
+
 /// Per-view CPU buffers, reused frame to frame.
 #[derive(Default)]
 struct ViewBuffers {
@@ -119,6 +122,8 @@ struct Animation {
 /// Where an unattended screenshot or figure run stands.
 struct Automation {
     path: std::path::PathBuf,
+    /// egui time of the first unattended frame.
+    started: Option<f64>,
     settled_frames: u32,
     requested: bool,
     /// For a figure: the `(mode index, σ)` cells left to capture (the
@@ -212,6 +217,7 @@ impl ViewerApp {
                 .clone()
                 .map(|path| Automation {
                     path,
+                    started: None,
                     settled_frames: 0,
                     requested: false,
                     grid: None,
@@ -219,6 +225,7 @@ impl ViewerApp {
                 .or_else(|| {
                     start.grid.as_ref().map(|g| Automation {
                         path: g.path.clone(),
+                        started: None,
                         settled_frames: 0,
                         requested: false,
                         grid: Some(GridRun {
@@ -886,6 +893,16 @@ impl ViewerApp {
             return;
         };
         ctx.request_repaint();
+        // Unattended runs never hang: a screenshot that has not arrived a
+        // minute after the first frame is an error.
+        let now = ctx.input(|i| i.time);
+        let started = *a.started.get_or_insert(now);
+        if now - started > AUTOMATION_TIMEOUT_S {
+            eprintln!(
+                "error: no screenshot after {AUTOMATION_TIMEOUT_S} s (is the window visible to the compositor?)"
+            );
+            std::process::exit(1);
+        }
         // A few frames for the window and the first upload to settle.
         a.settled_frames += 1;
         if !a.requested && a.settled_frames >= 4 {
@@ -953,7 +970,9 @@ impl ViewerApp {
             return;
         };
         run.cells.push(views);
-        run.pending.remove(0);
+        if !run.pending.is_empty() {
+            run.pending.remove(0);
+        }
         a.requested = false;
         a.settled_frames = 0;
         if !run.pending.is_empty() {

@@ -22,7 +22,7 @@ fn main() {
 mod native {
     use std::path::PathBuf;
 
-    use anyhow::{Context, anyhow};
+    use anyhow::{Context, anyhow, bail};
     use clap::{Parser, ValueEnum};
     use shellpca_viewer::app::GridPlan;
     use shellpca_viewer::colour::Field;
@@ -106,6 +106,25 @@ mod native {
         } else {
             open_paths(&args.paths)?
         };
+        // Unattended runs must not quietly render the mean instead.
+        let modes = models.iter().map(|m| m.mode_count()).max().unwrap_or(0);
+        let check = |m: usize, flag: &str| {
+            if m == 0 || m > modes {
+                bail!("{flag} {m}: the model has modes 1 to {modes}");
+            }
+            Ok(())
+        };
+        if let Some(m) = args.mode {
+            check(m, "--mode")?;
+        }
+        if args.grid.is_some() {
+            if args.grid_modes.is_empty() || args.grid_sigmas.is_empty() {
+                bail!("--grid needs at least one mode and one sigma value");
+            }
+            for &m in &args.grid_modes {
+                check(m, "--grid-modes")?;
+            }
+        }
         let start = StartOptions {
             mode: args.mode,
             sigma: args.sigma,

@@ -85,3 +85,30 @@ fn desktop_viewer_draws_the_demo_models_and_follows_the_mode_value() {
     let plus = screenshot(&display, "2", &dir.path().join("plus.png"));
     common::check_pair(&minus, &plus);
 }
+
+/// Unattended runs with a mode the model lacks fail before any window opens
+/// (instead of quietly rendering the mean).
+#[test]
+fn unattended_runs_refuse_modes_the_model_lacks() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        vec!["--mode", "99", "--screenshot"],
+        vec!["--grid-modes", "1,42", "--grid"],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_shellpca-viewer"))
+            .args(&args)
+            .arg(dir.path().join("x.png"))
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .env_remove("RUST_BACKTRACE")
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("the model has modes 1 to 8"),
+            "{args:?}: {err}"
+        );
+        assert!(!dir.path().join("x.png").exists());
+    }
+}
