@@ -50,7 +50,9 @@ pub(crate) fn pick_file() {
     input.set_type("file");
     input.set_accept(".npz,.obj,.ply,.off");
     let target = input.clone();
-    let on_change = Closure::<dyn FnMut()>::new(move || {
+    // A one-shot handler: wasm-bindgen frees it after its call (only a
+    // cancelled picker leaves one behind).
+    let on_change = Closure::once_into_js(move || {
         let Some(file) = target.files().and_then(|list| list.get(0)) else {
             return;
         };
@@ -62,9 +64,7 @@ pub(crate) fn pick_file() {
             deliver(name, js_sys::Uint8Array::new(&buffer).to_vec());
         });
     });
-    input.set_onchange(Some(on_change.as_ref().unchecked_ref()));
-    // The picker lives as long as the page.
-    on_change.forget();
+    input.set_onchange(Some(on_change.unchecked_ref()));
     input.click();
 }
 
