@@ -1,5 +1,6 @@
 //! The eframe application: controls, views, animation and exports.
 
+use std::fmt::Write;
 use std::sync::{Arc, Mutex};
 
 use eframe::egui::{self, Color32, ColorImage, RichText};
@@ -9,7 +10,7 @@ use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::camera::OrbitCamera;
-use crate::colour::{self, Field, FieldBuffers, Scale};
+use crate::colour::{self, Field, FieldBuffers};
 use crate::mesh::SoupBuilder;
 use crate::plot;
 use crate::render::{GpuScene, Uniforms, ViewCallback};
@@ -105,7 +106,6 @@ struct ViewBuffers {
     fields: FieldBuffers,
     soup: SoupBuilder,
     status: ShapeStatus,
-    max: f64,
     error: Option<String>,
     /// What is shown, e.g. "mode 1 = +2.00σ (shot)".
     caption: String,
@@ -350,7 +350,6 @@ impl ViewerApp {
             v.caption.clear();
             for (k, t) in self.shown.iter().enumerate().take(m.mode_count()) {
                 if *t != 0.0 {
-                    use std::fmt::Write;
                     let sep = if v.caption.is_empty() { "" } else { ", " };
                     let _ = write!(v.caption, "{sep}mode {} = {t:+.2}σ", k + 1);
                 }
@@ -358,10 +357,7 @@ impl ViewerApp {
             if v.caption.is_empty() {
                 v.caption.push_str("mean");
             } else {
-                v.caption.push_str(match kind {
-                    PathKind::Linear => " (linear)",
-                    PathKind::Shot => " (shot)",
-                });
+                let _ = write!(v.caption, " ({})", kind.name());
                 if v.status.unreached {
                     v.caption.push_str(" — not reached: last reached frame");
                 } else if v.status.clamped {
@@ -378,20 +374,14 @@ impl ViewerApp {
             if v.error.is_some() {
                 v.fields.values.clear();
             }
-            v.max = v.fields.quantile(colour::AUTO_QUANTILE);
-            max = max.max(v.max);
+            max = max.max(v.fields.quantile(colour::AUTO_QUANTILE));
         }
-        let top = colour::scale_max(
-            if self.scale_auto {
-                Scale::Auto
-            } else {
-                Scale::Fixed(self.scale_fixed)
-            },
-            max,
-        );
+        // The scale's top: the automatic one (kept in `scale_fixed` so the
+        // box shows it and the legend reads it) or the chosen one.
         if self.scale_auto {
-            self.scale_fixed = top;
+            self.scale_fixed = max;
         }
+        let top = self.scale_fixed;
         let Some(rs) = frame.wgpu_render_state() else {
             return;
         };
@@ -427,15 +417,10 @@ impl ViewerApp {
     fn handle_drops(&mut self, ctx: &egui::Context) {
         let dropped = ctx.input(|i| i.raw.dropped_files.clone());
         for file in dropped {
-            let name = file.path().to_string_lossy().into_owned();
             #[cfg(not(target_arch = "wasm32"))]
-            {
-                let _ = name;
-                let path = file.path().to_path_buf();
-                self.open_path_now(&path);
-            }
+            self.open_path_now(file.path());
             #[cfg(target_arch = "wasm32")]
-            crate::web::read_dropped(name, file);
+            crate::web::read_dropped(file.path().to_string_lossy().into_owned(), file);
         }
         #[cfg(target_arch = "wasm32")]
         if let Some((name, bytes)) = crate::web::take_picked_file() {
@@ -446,10 +431,9 @@ impl ViewerApp {
     #[cfg(not(target_arch = "wasm32"))]
     fn open_path_now(&mut self, path: &std::path::Path) {
         match crate::open::open_paths(&[path.to_path_buf()]) {
-            Ok(models) => {
+            Ok(mut models) => {
                 self.message = None;
                 if models.len() == 1 {
-                    let mut models = models;
                     self.add_model(models.remove(0));
                 } else {
                     self.set_models(models);
@@ -862,19 +846,11 @@ impl ViewerApp {
                 );
             }
             if self.field != Field::None && i + 1 == visible {
-                let top = if self.scale_auto {
-                    self.views[..visible]
-                        .iter()
-                        .map(|v| v.max)
-                        .fold(0.0, f64::max)
-                } else {
-                    self.scale_fixed
-                };
                 plot::legend(
                     ui.painter(),
                     rect,
                     self.field,
-                    top,
+                    self.scale_fixed,
                     ui.visuals().text_color(),
                 );
             }

@@ -69,18 +69,9 @@ impl Field {
     }
 }
 
-/// How values map to the ramp.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Scale {
-    /// `[0, q]` with `q` the [`AUTO_QUANTILE`] quantile of the current
-    /// field (a few degenerate faces do not wash the map out; values above
-    /// saturate).
-    Auto,
-    /// `[0, max]` with a chosen `max` (values above saturate).
-    Fixed(f64),
-}
-
-/// The quantile [`Scale::Auto`] maps to the top of the ramp.
+/// The automatic colour scale is `[0, q]` with `q` this quantile of the
+/// current field (over every shown view), so a few degenerate faces do not
+/// wash the map out; values above `q` saturate.
 pub const AUTO_QUANTILE: f64 = 0.99;
 
 /// Reusable buffers for evaluating a field (sized once per mesh).
@@ -206,14 +197,6 @@ pub fn linear(c: [f32; 3]) -> [f32; 3] {
             ((v + 0.055) / 1.055).powf(2.4)
         }
     })
-}
-
-/// The upper end of the colour scale for values with maximum `max`.
-pub fn scale_max(scale: Scale, max: f64) -> f64 {
-    match scale {
-        Scale::Auto => max,
-        Scale::Fixed(m) => m,
-    }
 }
 
 #[cfg(test)]
