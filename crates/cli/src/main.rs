@@ -1,5 +1,6 @@
 //! `shellpca`: the command line of the shellpca workspace.
 
+mod defects;
 mod geodesic;
 mod model;
 mod plot;
@@ -24,6 +25,9 @@ struct Cli {
 enum Command {
     /// Shell energy W[A, B] of deforming A (reference) into B, with gradient norms.
     Energy(EnergyArgs),
+    /// Lists faces that collapse and hinges that fold back in some shapes
+    /// of a set (exit status 1 when it finds any).
+    Check(defects::CheckArgs),
     /// Elastic (Fréchet) mean of a set of shapes in correspondence.
     Mean(MeanArgs),
     /// Discrete geodesic between two shapes: writes its K + 1 frames.
@@ -78,6 +82,8 @@ struct MeanArgs {
     /// Start of the solve.
     #[arg(long, value_enum, default_value = "medoid")]
     init: InitArg,
+    #[command(flatten)]
+    defects: defects::DefectArgs,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -224,10 +230,12 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
     use shell_pca::newton::NewtonOptions;
     use std::time::Instant;
     let start = Instant::now();
-    let set = load_mesh_set(&args.inputs, &LoadOptions::default())?;
-    for w in &set.warnings {
-        eprintln!("warning: {w}");
-    }
+    let set = defects::apply_policy(
+        crate::model::load_set(&args.inputs)?,
+        &args.defects,
+        defects::SetUse::Shell,
+        1,
+    )?;
     let shapes = set.shape_slices();
     let params = args.material.params(shapes[0]);
     eprintln!(
@@ -266,6 +274,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
         );
     })?;
     shell_pca::io::write_mesh(&args.output, &m.positions, &set.faces)?;
+    defects::warn_mean_defects(&set, &m.positions, &args.defects);
     let seconds = start.elapsed().as_secs_f64();
     let r = &m.report;
     let start_text = match m.start {
@@ -463,6 +472,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Energy(a) => energy(a).map(|()| ExitCode::SUCCESS),
+        Command::Check(a) => defects::check(a),
         Command::Mean(a) => mean(a),
         Command::Geodesic(a) => geodesic::geodesic(a),
         Command::Shoot(a) => geodesic::shoot_command(a),

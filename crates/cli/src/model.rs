@@ -73,12 +73,14 @@ pub struct BuildArgs {
     /// Frames on each side of the mean (shooting steps per side).
     #[arg(long, default_value_t = 6)]
     frames_per_side: usize,
+    #[command(flatten)]
+    defects: crate::defects::DefectArgs,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
 }
 
-fn load_set(inputs: &[PathBuf]) -> Result<shell_pca::io::MeshSet> {
+pub fn load_set(inputs: &[PathBuf]) -> Result<shell_pca::io::MeshSet> {
     let set = load_mesh_set(inputs, &LoadOptions::default())?;
     for w in &set.warnings {
         eprintln!("warning: {w}");
@@ -99,10 +101,14 @@ fn mean_progress(it: &shell_pca::newton::Iteration) {
 
 pub fn build(args: &BuildArgs) -> Result<()> {
     let t = Instant::now();
-    let set = load_set(&args.inputs)?;
+    let kind: ModelKind = args.kind.into();
+    let usage = match kind {
+        ModelKind::Shell => crate::defects::SetUse::Shell,
+        ModelKind::Euclidean => crate::defects::SetUse::Euclidean,
+    };
+    let set = crate::defects::apply_policy(load_set(&args.inputs)?, &args.defects, usage, 2)?;
     let shapes = set.shape_slices();
     let params = args.material.params(shapes[0]);
-    let kind: ModelKind = args.kind.into();
     eprintln!(
         "{} model of {} shapes, {} vertices; mu = {}, lambda = {}, gamma = {:.4e}{}",
         kind.name(),
@@ -115,10 +121,14 @@ pub fn build(args: &BuildArgs) -> Result<()> {
     );
     let options = BuildOptions::new(kind, params);
     let mut model = build_model(&shapes, &set.faces, &options, mean_progress)?;
+    if kind == ModelKind::Shell {
+        crate::defects::warn_mean_defects(&set, &model.mean, &args.defects);
+    }
     model.provenance = format!(
-        "shellpca {} build --kind {}; inputs: {}",
+        "shellpca {} build --kind {} --defects {}; inputs: {}",
         env!("CARGO_PKG_VERSION"),
         kind.name(),
+        args.defects.policy(usage).name(),
         set.paths
             .iter()
             .map(|p| p.display().to_string())
@@ -490,6 +500,8 @@ pub struct EvalArgs {
     /// Random seed of the specificity samples.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    #[command(flatten)]
+    defects: crate::defects::DefectArgs,
 }
 
 /// One fold's errors as two CSV lines (vertex distances, energies).
@@ -535,7 +547,12 @@ fn curve_csv(kind: &str, what: &str, c: &ErrorCurve, out: &mut String) {
 
 pub fn eval(args: &EvalArgs) -> Result<()> {
     let t = Instant::now();
-    let set = load_set(&args.inputs)?;
+    let set = crate::defects::apply_policy(
+        load_set(&args.inputs)?,
+        &args.defects,
+        crate::defects::SetUse::Shell,
+        3,
+    )?;
     let shapes = set.shape_slices();
     let m = shapes.len();
     anyhow::ensure!(m >= 3, "eval needs at least 3 shapes, got {m}");
@@ -560,12 +577,47 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         }
     );
     let mut curves = Vec::new();
+    // Folds of an earlier run are reused only for the same setup.
+    let setup = format!(
+        "inputs: {}\nmu {} lambda {} gamma {:e}\nmax modes {max_modes}\nshot {}\ndefects {}\n",
+        set.paths
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" "),
+        params.mu,
+        params.lambda,
+        params.bending_weight,
+        args.shot,
+        args.defects.policy(crate::defects::SetUse::Shell).name(),
+    );
+    let folds = args.output.join("folds");
+    let setup_file = folds.join("setup.txt");
+    if std::fs::read_to_string(&setup_file).ok().as_deref() != Some(setup.as_str()) {
+        if folds.exists() {
+            std::fs::remove_dir_all(&folds)
+                .with_context(|| format!("cannot clear {}", folds.display()))?;
+        }
+        std::fs::create_dir_all(&folds)
+            .with_context(|| format!("cannot create {}", folds.display()))?;
+        write_atomically(&setup_file, |w| {
+            use std::io::Write;
+            w.write_all(setup.as_bytes())
+        })?;
+    }
+    summary.push_str(&format!(
+        "Defects (`shellpca check`): {}.\n\n",
+        args.defects.policy(crate::defects::SetUse::Shell).name()
+    ));
     summary.push_str("| kind | modes | compactness K=1 | generalisation K=1 (vertex) | generalisation K=max (vertex) | specificity K=1 (vertex) | time (s) |\n|---|---|---|---|---|---|---|\n");
     for kind in [ModelKind::Euclidean, ModelKind::Shell] {
         let tk = Instant::now();
         let options = BuildOptions::new(kind, params);
         eprintln!("{}: building the model of all {m} shapes", kind.name());
         let model = build_model(&shapes, &set.faces, &options, |_| {})?;
+        if kind == ModelKind::Shell {
+            crate::defects::warn_mean_defects(&set, &model.mean, &args.defects);
+        }
         for (k, c) in model.compactness().iter().enumerate() {
             compactness.push_str(&format!("{},{},{c}\n", kind.name(), k + 1));
         }
@@ -580,9 +632,6 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         let warm = (kind == ModelKind::Shell).then_some(model.mean.as_slice());
         // Finished folds are kept in report/folds/ so an interrupted run
         // resumes where it stopped.
-        let folds = args.output.join("folds");
-        std::fs::create_dir_all(&folds)
-            .with_context(|| format!("cannot create {}", folds.display()))?;
         let fold_file = |i: usize| folds.join(format!("{}_{i:03}.csv", kind.name()));
         let reused = (0..m)
             .filter(|&i| read_fold(&fold_file(i)).is_some())
@@ -753,6 +802,7 @@ pub fn demo_models(shapes_dir: &Path, out: &Path) -> Result<()> {
             path_modes: 3,
             max_sigma: 2.0,
             frames_per_side: 4,
+            defects: crate::defects::DefectArgs::default(),
             json: false,
         })?;
         modes(&ModesArgs {
@@ -770,5 +820,6 @@ pub fn demo_models(shapes_dir: &Path, out: &Path) -> Result<()> {
         max_modes: None,
         shot: false,
         seed: 1,
+        defects: crate::defects::DefectArgs::default(),
     })
 }

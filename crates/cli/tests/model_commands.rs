@@ -174,4 +174,18 @@ fn eval_writes_tables_for_both_models() {
     );
     let compactness = std::fs::read_to_string(report.join("compactness.csv")).unwrap();
     assert!(compactness.lines().count() >= 7);
+    // Another setup (a different bending weight) must not reuse them.
+    let (out, stderr) = run(&[
+        "eval",
+        s(d.path()),
+        "-o",
+        s(&report),
+        "--samples",
+        "20",
+        "--bending-weight",
+        "0.01",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("resuming"), "{stderr}");
+    assert!(stderr.contains("generalisation fold 4/4"), "{stderr}");
 }

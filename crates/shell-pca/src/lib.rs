@@ -6,7 +6,8 @@
 //! - [`io`]: reading and writing meshes and mesh sets in correspondence.
 //! - [`align`]: Kabsch alignment; [`newton`]: the sparse Newton solver
 //!   (Cholesky, pinned LU, GMRES); [`mean`]: the elastic mean;
-//!   [`data`]: where the real data sets are.
+//!   [`data`]: where the real data sets are; [`defects`]: collapsed faces
+//!   and folded hinges that ruin a Shell model.
 //! - [`geodesic`]: discrete geodesics, Exp2 shooting, EXP and LOG.
 //! - [`model`]: Euclidean and Shell PCA models, synthesis, projection,
 //!   sampling, mode paths, evaluation, the `.npz` model file, GLB export.
@@ -24,6 +25,7 @@
 
 pub mod align;
 pub mod data;
+pub mod defects;
 pub mod geodesic;
 pub mod io;
 pub mod mean;

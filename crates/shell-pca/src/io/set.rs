@@ -77,6 +77,22 @@ impl MeshSet {
     pub fn shape_slices(&self) -> Vec<&[f64]> {
         self.shapes.iter().map(Vec::as_slice).collect()
     }
+
+    /// The set without the shapes at `indices` (and their paths); indices
+    /// out of range are ignored.
+    pub fn without_shapes(mut self, indices: &[usize]) -> Self {
+        let mut k = 0;
+        self.shapes.retain(|_| {
+            k += 1;
+            !indices.contains(&(k - 1))
+        });
+        let mut k = 0;
+        self.paths.retain(|_| {
+            k += 1;
+            !indices.contains(&(k - 1))
+        });
+        self
+    }
 }
 
 /// "Natural" order of file names: digit runs compare as numbers, so

@@ -1,0 +1,307 @@
+//! `shellpca check` and the `--defects` policy of the commands that solve
+//! on a set (see `shell_pca::defects` for why collapsed faces and folded
+//! hinges ruin a Shell model).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::Args;
+use shell_pca::defects::{Defect, DefectOptions, defective_shapes, find_defects};
+use shell_pca::io::MeshSet;
+
+/// What a command does with shapes that have defects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DefectPolicy {
+    /// Stop with an error naming every defective shape and its worst defect.
+    Error,
+    /// Print the defects and go on with every shape.
+    Warn,
+    /// Print the defects and leave those shapes out.
+    Exclude,
+    /// Smooth the few vertices of each defective element in its shape
+    /// (1-ring averages, repeated until no defect is left, at most 10
+    /// rounds) and go on with every shape.
+    Repair,
+}
+
+/// Smoothing rounds of `--defects repair`.
+const REPAIR_ROUNDS: usize = 10;
+
+/// The `--defects` flag and its thresholds.
+#[derive(Debug, Args)]
+pub struct DefectArgs {
+    /// Shapes in which a face collapses or a hinge folds back (see `shellpca
+    /// check`): stop, warn and keep them, or leave them out. Default: error,
+    /// except for a Euclidean model (warn), which they do not dominate.
+    #[arg(long, value_enum)]
+    pub defects: Option<DefectPolicy>,
+    /// A face is collapsed below this fraction of its median area share.
+    #[arg(long, default_value_t = DefectOptions::default().area_ratio)]
+    pub collapse_ratio: f64,
+    /// A hinge is folded beyond this dihedral angle (degrees), when it is
+    /// more than 90° from its median over the set.
+    #[arg(long, default_value_t = DefectOptions::default().fold_angle.to_degrees().round())]
+    pub fold_degrees: f64,
+}
+
+impl Default for DefectArgs {
+    /// The command line's defaults.
+    fn default() -> Self {
+        let o = DefectOptions::default();
+        Self {
+            defects: None,
+            collapse_ratio: o.area_ratio,
+            fold_degrees: o.fold_angle.to_degrees().round(),
+        }
+    }
+}
+
+impl DefectPolicy {
+    /// The flag's value.
+    pub fn name(self) -> &'static str {
+        match self {
+            DefectPolicy::Error => "error",
+            DefectPolicy::Warn => "warn",
+            DefectPolicy::Exclude => "exclude",
+            DefectPolicy::Repair => "repair",
+        }
+    }
+}
+
+impl DefectArgs {
+    /// The policy given, or the default for `usage`.
+    pub fn policy(&self, usage: SetUse) -> DefectPolicy {
+        self.defects.unwrap_or(match usage {
+            SetUse::Shell => DefectPolicy::Error,
+            SetUse::Euclidean => DefectPolicy::Warn,
+        })
+    }
+
+    fn options(&self) -> DefectOptions {
+        DefectOptions {
+            area_ratio: self.collapse_ratio,
+            fold_angle: self.fold_degrees.to_radians(),
+        }
+    }
+}
+
+/// One line per defective shape: its file, the number of defects and the
+/// worst one.
+fn shape_lines(set: &MeshSet, defects: &[Defect]) -> Vec<String> {
+    defective_shapes(defects)
+        .into_iter()
+        .map(|s| {
+            let mine: Vec<&Defect> = defects.iter().filter(|d| d.shape() == s).collect();
+            format!(
+                "{}: {} defect{}, worst: {}",
+                set.paths[s].display(),
+                mine.len(),
+                if mine.len() == 1 { "" } else { "s" },
+                mine[0]
+            )
+        })
+        .collect()
+}
+
+/// Whether the set feeds a Shell solve (defects dominate it) or only a
+/// Euclidean model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SetUse {
+    /// An elastic mean, a Shell model or both kinds.
+    Shell,
+    /// A Euclidean model only.
+    Euclidean,
+}
+
+/// Applies `args`' policy to a loaded set: returns it unchanged (no
+/// defects, or `warn`), without the defective shapes (`exclude`, which
+/// must leave at least `min_shapes`), or an error (`error`).
+pub fn apply_policy(
+    set: MeshSet,
+    args: &DefectArgs,
+    usage: SetUse,
+    min_shapes: usize,
+) -> Result<MeshSet> {
+    let defects = find_defects(&set.topology, &set.shape_slices(), &args.options());
+    if defects.is_empty() {
+        return Ok(set);
+    }
+    let bad = defective_shapes(&defects);
+    let lines = shape_lines(&set, &defects);
+    match args.policy(usage) {
+        DefectPolicy::Error => anyhow::bail!(
+            "{} of {} shapes have collapsed faces or folded hinges, which dominate a Shell model:\n  {}\n(`shellpca check` lists every defect; --defects exclude leaves these shapes out, --defects warn keeps them)",
+            bad.len(),
+            set.len(),
+            lines.join("\n  ")
+        ),
+        DefectPolicy::Warn => {
+            for l in &lines {
+                eprintln!("warning: {l}");
+            }
+            Ok(set)
+        }
+        DefectPolicy::Exclude => {
+            for l in &lines {
+                eprintln!("excluded: {l}");
+            }
+            let kept = set.len() - bad.len();
+            anyhow::ensure!(
+                kept >= min_shapes,
+                "only {kept} of {} shapes are free of defects, fewer than the {min_shapes} needed",
+                set.len()
+            );
+            Ok(set.without_shapes(&bad))
+        }
+        DefectPolicy::Repair => {
+            let mut set = set;
+            let report = shell_pca::defects::repair_defects(
+                &set.topology,
+                &mut set.shapes,
+                &args.options(),
+                REPAIR_ROUNDS,
+            );
+            for (s, moved) in report.moved.iter().enumerate() {
+                if !moved.is_empty() {
+                    eprintln!(
+                        "repaired: {}: {} vertices smoothed",
+                        set.paths[s].display(),
+                        moved.len()
+                    );
+                }
+            }
+            for l in shape_lines(&set, &report.remaining) {
+                eprintln!("warning: not repaired in {REPAIR_ROUNDS} rounds: {l}");
+            }
+            Ok(set)
+        }
+    }
+}
+
+/// Warns about defects of a computed `mean` relative to its inputs (a
+/// triangle the elastic mean collapsed): they dominate the Hessian metric
+/// of a Shell model built at it.
+pub fn warn_mean_defects(set: &MeshSet, mean: &[f64], args: &DefectArgs) {
+    let found = shell_pca::defects::defects_relative_to(
+        &set.topology,
+        &set.shape_slices(),
+        mean,
+        &args.options(),
+    );
+    if let Some(worst) = found.first() {
+        eprintln!(
+            "warning: the elastic mean has {} defect{} relative to its inputs, worst: {worst}; a Shell model's first modes will be dominated by {}",
+            found.len(),
+            if found.len() == 1 { "" } else { "s" },
+            if found.len() == 1 { "it" } else { "them" }
+        );
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// A folder of meshes (natural order) or a list of mesh files.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// A face is collapsed below this fraction of its median area share.
+    #[arg(long, default_value_t = DefectOptions::default().area_ratio)]
+    collapse_ratio: f64,
+    /// A hinge is folded beyond this dihedral angle (degrees).
+    #[arg(long, default_value_t = DefectOptions::default().fold_angle.to_degrees().round())]
+    fold_degrees: f64,
+    /// Defects listed per shape (worst first).
+    #[arg(long, default_value_t = 5)]
+    per_shape: usize,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Exit status of `check` when it finds defects.
+const DEFECTS_FOUND: u8 = 1;
+
+fn defect_json(d: &Defect) -> serde_json::Value {
+    match *d {
+        Defect::CollapsedFace {
+            face,
+            vertices,
+            area_ratio,
+            ..
+        } => serde_json::json!({
+            "kind": "collapsed_face", "face": face, "vertices": vertices, "area_ratio": area_ratio,
+        }),
+        Defect::FoldedHinge {
+            edge,
+            vertices,
+            angle,
+            median_angle,
+            ..
+        } => serde_json::json!({
+            "kind": "folded_hinge", "edge": edge, "vertices": vertices,
+            "angle_degrees": angle.to_degrees(), "median_angle_degrees": median_angle.to_degrees(),
+        }),
+    }
+}
+
+pub fn check(args: &CheckArgs) -> Result<ExitCode> {
+    let set = crate::model::load_set(&args.inputs)?;
+    let options = DefectOptions {
+        area_ratio: args.collapse_ratio,
+        fold_angle: args.fold_degrees.to_radians(),
+    };
+    let defects = find_defects(&set.topology, &set.shape_slices(), &options);
+    let bad = defective_shapes(&defects);
+    if args.json {
+        let shapes: Vec<serde_json::Value> = bad
+            .iter()
+            .map(|&s| {
+                let mine: Vec<serde_json::Value> = defects
+                    .iter()
+                    .filter(|d| d.shape() == s)
+                    .map(defect_json)
+                    .collect();
+                serde_json::json!({ "file": set.paths[s], "index": s, "defects": mine })
+            })
+            .collect();
+        let v = serde_json::json!({
+            "shapes": set.len(),
+            "vertices": set.vertex_count(),
+            "faces": set.faces.len(),
+            "defective_shapes": shapes,
+            "collapse_ratio": options.area_ratio,
+            "fold_degrees": args.fold_degrees,
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "{} shapes, {} vertices, {} faces; collapsed: area share < {} of the face's median, folded: |dihedral| > {}° and > 90° from its median",
+            set.len(),
+            set.vertex_count(),
+            set.faces.len(),
+            options.area_ratio,
+            args.fold_degrees
+        );
+        for &s in &bad {
+            let mine: Vec<&Defect> = defects.iter().filter(|d| d.shape() == s).collect();
+            println!("{}: {} defects", set.paths[s].display(), mine.len());
+            for d in mine.iter().take(args.per_shape) {
+                println!("  {d}");
+            }
+        }
+        if bad.is_empty() {
+            println!("no defects");
+        } else {
+            println!(
+                "{} of {} shapes have defects; `--defects exclude` leaves them out of mean, build and eval",
+                bad.len(),
+                set.len()
+            );
+        }
+    }
+    Ok(if bad.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(DEFECTS_FOUND)
+    })
+}

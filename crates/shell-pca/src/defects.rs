@@ -1,0 +1,461 @@
+//! Local defects of a shape set that ruin a Shell model: a triangle that
+//! collapses in some shapes, or a hinge folded back onto itself in some
+//! shapes but not in the others.
+//!
+//! **Why they matter.** The membrane energy of a tiny reference triangle
+//! grows like `|T|²/|T̄|` when it is stretched back to its usual size, so one
+//! input in which a triangle nearly collapsed pulls that triangle of the
+//! elastic mean towards zero area; the mean's Hessian `∂₂²W[X̂,X̂]` is then
+//! dominated by that triangle and its hinges, the first Shell mode is the
+//! defect (a displacement of a few vertices, with a huge eigenvalue), and
+//! shooting along it fails at once because a displacement of 1 % of σ
+//! already flips the tiny triangle. A hinge folded back (dihedral angle
+//! near ±π) in a few shapes does the same through the bending term.
+//! Measured on the shared data: `goast-cactus` (cactus8: a face at 0.2 % of
+//! its usual area; cactus17: 4 %) gave a first Shell eigenvalue 75× the
+//! second and no shot frame; without those two shapes mode 1 is the
+//! articulation and shooting it to 2σ takes 3 Newton iterations per step.
+//!
+//! **Criteria** (both scale-free, compared per element across the set):
+//! - *collapsed face*: in shape `i`, `a_i(f) < area_ratio · median_j a_j(f)`
+//!   where `a_i(f) = |T_f| / Σ_g |T_g|` is the face's share of the shape's
+//!   surface area;
+//! - *folded hinge*: in shape `i`, `|θ_i(e)| > fold_angle` and
+//!   `|θ_i(e) − median_j θ_j(e)| > π/2` (θ the signed dihedral angle of
+//!   [`shell_energy::geometry::hinge_dihedral_angles`], 0 for a flat hinge,
+//!   radians), so a sharp crease present in every shape is not a defect.
+
+use shell_energy::Topology;
+use shell_energy::geometry::{face_areas, hinge_dihedral_angles};
+
+/// Thresholds of [`find_defects`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DefectOptions {
+    /// A face is collapsed in a shape when its share of the surface area is
+    /// below this fraction of its median share over the set.
+    pub area_ratio: f64,
+    /// A hinge is folded in a shape when its dihedral angle exceeds this
+    /// (radians) in absolute value and is more than π/2 from its median.
+    pub fold_angle: f64,
+}
+
+impl Default for DefectOptions {
+    fn default() -> Self {
+        Self {
+            area_ratio: 0.05,
+            fold_angle: 2.6,
+        }
+    }
+}
+
+/// One defect, with the data needed to find it in the file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Defect {
+    /// Face `face` (vertices `vertices`, 0-based) of shape `shape` has
+    /// `area_ratio` times its median share of the surface area.
+    CollapsedFace {
+        /// Index of the shape in the set.
+        shape: usize,
+        /// Face index.
+        face: usize,
+        /// Its vertices.
+        vertices: [usize; 3],
+        /// Area share relative to the median over the set.
+        area_ratio: f64,
+    },
+    /// The hinge on edge `vertices` of shape `shape` has dihedral angle
+    /// `angle` while its median over the set is `median_angle` (radians).
+    FoldedHinge {
+        /// Index of the shape in the set.
+        shape: usize,
+        /// Edge index.
+        edge: usize,
+        /// The edge's two vertices.
+        vertices: [usize; 2],
+        /// Dihedral angle in this shape.
+        angle: f64,
+        /// Median dihedral angle of this hinge over the set.
+        median_angle: f64,
+    },
+}
+
+impl Defect {
+    /// The shape the defect is in.
+    pub fn shape(&self) -> usize {
+        match *self {
+            Defect::CollapsedFace { shape, .. } | Defect::FoldedHinge { shape, .. } => shape,
+        }
+    }
+
+    /// A severity for ordering, larger is worse: `1/area_ratio` for a face,
+    /// `1/(π − |angle|)` for a hinge (both grow without bound as the
+    /// element degenerates).
+    pub fn severity(&self) -> f64 {
+        match *self {
+            Defect::CollapsedFace { area_ratio, .. } => 1.0 / area_ratio.max(f64::MIN_POSITIVE),
+            Defect::FoldedHinge { angle, .. } => {
+                1.0 / (std::f64::consts::PI - angle.abs()).max(f64::MIN_POSITIVE)
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for Defect {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Defect::CollapsedFace {
+                face,
+                vertices,
+                area_ratio,
+                ..
+            } => write!(
+                f,
+                "face {face} (vertices {} {} {}) collapsed to {:.2e} of its usual area",
+                vertices[0], vertices[1], vertices[2], area_ratio
+            ),
+            Defect::FoldedHinge {
+                edge,
+                vertices,
+                angle,
+                median_angle,
+                ..
+            } => write!(
+                f,
+                "hinge on edge {edge} (vertices {} {}) folded to {:.0}° (median over the set {:.0}°)",
+                vertices[0],
+                vertices[1],
+                angle.to_degrees(),
+                median_angle.to_degrees()
+            ),
+        }
+    }
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// Every defect of `shapes` (positions of `topology`'s vertices), worst
+/// first. Empty for a clean set; a set of one shape has only collapsed
+/// faces relative to itself, so none.
+pub fn find_defects(
+    topology: &Topology,
+    shapes: &[&[f64]],
+    options: &DefectOptions,
+) -> Vec<Defect> {
+    let m = shapes.len();
+    let mut out = Vec::new();
+    if m == 0 {
+        return out;
+    }
+    let shares: Vec<Vec<f64>> = shapes
+        .iter()
+        .map(|s| {
+            let a = face_areas(topology, s);
+            let total: f64 = a.iter().sum();
+            a.into_iter().map(|x| x / total).collect()
+        })
+        .collect();
+    let angles: Vec<Vec<f64>> = shapes
+        .iter()
+        .map(|s| hinge_dihedral_angles(topology, s))
+        .collect();
+    let mut column = vec![0.0; m];
+    for (face, tri) in topology.faces().iter().enumerate() {
+        for (c, s) in column.iter_mut().zip(&shares) {
+            *c = s[face];
+        }
+        let med = median(&mut column);
+        for (shape, s) in shares.iter().enumerate() {
+            let ratio = s[face] / med;
+            if ratio < options.area_ratio {
+                out.push(Defect::CollapsedFace {
+                    shape,
+                    face,
+                    vertices: tri.map(|v| v as usize),
+                    area_ratio: ratio,
+                });
+            }
+        }
+    }
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    for (k, hinge) in topology.hinges().iter().enumerate() {
+        for (c, a) in column.iter_mut().zip(&angles) {
+            *c = a[k];
+        }
+        let med = median(&mut column);
+        for (shape, a) in angles.iter().enumerate() {
+            let angle = a[k];
+            if angle.abs() > options.fold_angle && (angle - med).abs() > half_pi {
+                let edge = hinge.edge as usize;
+                out.push(Defect::FoldedHinge {
+                    shape,
+                    edge,
+                    vertices: topology.edges()[edge].map(|v| v as usize),
+                    angle,
+                    median_angle: med,
+                });
+            }
+        }
+    }
+    out.sort_by(|a, b| b.severity().total_cmp(&a.severity()));
+    out
+}
+
+/// Defects of a computed shape (an elastic mean, say) relative to the set
+/// it came from: [`find_defects`] of `shapes` with `shape` appended, kept
+/// for `shape` only (their `shape` index is `shapes.len()`). The elastic
+/// mean can collapse a small triangle whose dihedral angles disagree
+/// across the inputs even when no input is defective; this names it.
+pub fn defects_relative_to(
+    topology: &Topology,
+    shapes: &[&[f64]],
+    shape: &[f64],
+    options: &DefectOptions,
+) -> Vec<Defect> {
+    let mut all = shapes.to_vec();
+    all.push(shape);
+    let m = shapes.len();
+    find_defects(topology, &all, options)
+        .into_iter()
+        .filter(|d| d.shape() == m)
+        .collect()
+}
+
+/// The shapes with at least one defect, ascending.
+pub fn defective_shapes(defects: &[Defect]) -> Vec<usize> {
+    let mut s: Vec<usize> = defects.iter().map(Defect::shape).collect();
+    s.sort_unstable();
+    s.dedup();
+    s
+}
+
+impl Defect {
+    /// The vertices of the defective element: a face's three, or for a
+    /// hinge its edge's two and the two opposite vertices.
+    fn element_vertices(&self, topology: &Topology) -> Vec<usize> {
+        match *self {
+            Defect::CollapsedFace { vertices, .. } => vertices.to_vec(),
+            Defect::FoldedHinge { edge, .. } => topology
+                .hinges()
+                .iter()
+                .find(|h| h.edge as usize == edge)
+                .map(|h| h.vertices.iter().map(|&v| v as usize).collect())
+                .unwrap_or_default(),
+        }
+    }
+}
+
+/// What [`repair_defects`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RepairReport {
+    /// Per shape, the vertices that were moved (ascending).
+    pub moved: Vec<Vec<usize>>,
+    /// Rounds of detection and smoothing.
+    pub rounds: usize,
+    /// Defects left after the last round (empty when all were repaired).
+    pub remaining: Vec<Defect>,
+}
+
+/// Repairs defects in place by local smoothing: every vertex of a defective
+/// element (and, in later rounds, its 1-ring) is moved to the average of
+/// its neighbours in that shape, then the set is checked again, for at most
+/// `max_rounds` rounds. Only those few vertices of the defective shapes
+/// move; the rest of every shape is untouched. Returns what moved.
+pub fn repair_defects(
+    topology: &Topology,
+    shapes: &mut [Vec<f64>],
+    options: &DefectOptions,
+    max_rounds: usize,
+) -> RepairReport {
+    let n = topology.vertex_count();
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for e in topology.edges() {
+        let (a, b) = (e[0] as usize, e[1] as usize);
+        neighbours[a].push(b);
+        neighbours[b].push(a);
+    }
+    let mut moved: Vec<Vec<usize>> = vec![Vec::new(); shapes.len()];
+    let mut rounds = 0;
+    let find = |shapes: &[Vec<f64>]| {
+        let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+        find_defects(topology, &refs, options)
+    };
+    let mut defects = find(shapes);
+    while !defects.is_empty() && rounds < max_rounds {
+        rounds += 1;
+        for shape in defective_shapes(&defects) {
+            let mut verts: Vec<usize> = defects
+                .iter()
+                .filter(|d| d.shape() == shape)
+                .flat_map(|d| d.element_vertices(topology))
+                .collect();
+            // A defect that survived a round of smoothing gets its 1-ring
+            // smoothed too (the neighbours may hold the fold in place).
+            for _ in 1..rounds.min(3) {
+                let ring: Vec<usize> = verts.iter().flat_map(|&v| neighbours[v].clone()).collect();
+                verts.extend(ring);
+            }
+            verts.sort_unstable();
+            verts.dedup();
+            let x = &mut shapes[shape];
+            // A few Jacobi sweeps over the chosen vertices only.
+            for _ in 0..3 {
+                let old = x.clone();
+                for &v in &verts {
+                    let k = neighbours[v].len() as f64;
+                    for d in 0..3 {
+                        x[3 * v + d] =
+                            neighbours[v].iter().map(|&u| old[3 * u + d]).sum::<f64>() / k;
+                    }
+                }
+            }
+            moved[shape].extend(verts);
+            moved[shape].sort_unstable();
+            moved[shape].dedup();
+        }
+        defects = find(shapes);
+    }
+    RepairReport {
+        moved,
+        rounds,
+        remaining: defects,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic;
+
+    fn grid() -> (Topology, Vec<f64>) {
+        let (x, faces) = synthetic::grid(6, 6, 1.0, 1.0);
+        let topo = Topology::new(x.len() / 3, &faces).unwrap();
+        (topo, x)
+    }
+
+    #[test]
+    fn clean_sets_have_no_defects() {
+        let (topo, x) = grid();
+        // Bent copies: a smooth bend of every shape is not a defect.
+        let shapes: Vec<Vec<f64>> = (0..4)
+            .map(|k| {
+                let b = 0.3 * k as f64;
+                x.chunks(3)
+                    .flat_map(|p| [p[0], p[1], b * p[0] * p[0]])
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+        assert!(find_defects(&topo, &refs, &DefectOptions::default()).is_empty());
+    }
+
+    #[test]
+    fn a_face_collapsed_in_one_shape_is_named() {
+        let (topo, x) = grid();
+        let face = 17;
+        let [a, b, c] = topo.faces()[face].map(|v| v as usize);
+        // Move vertex a onto the midpoint of b and c in shape 2 only.
+        let mut bad = x.clone();
+        for d in 0..3 {
+            bad[3 * a + d] = 0.5 * (x[3 * b + d] + x[3 * c + d]) + 1e-4 * (d as f64);
+        }
+        let shapes = [x.clone(), x.clone(), bad, x.clone()];
+        let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+        let defects = find_defects(&topo, &refs, &DefectOptions::default());
+        assert!(!defects.is_empty());
+        assert_eq!(defective_shapes(&defects), vec![2]);
+        assert!(defects.iter().any(|d| matches!(
+            d,
+            Defect::CollapsedFace { face: f, area_ratio, .. } if *f == face && *area_ratio < 1e-2
+        )));
+        assert!(defects[0].to_string().contains("collapsed"));
+    }
+
+    #[test]
+    fn a_hinge_folded_in_one_shape_is_named_and_a_common_crease_is_not() {
+        let (topo, x) = grid();
+        // Fold the grid along x = 0.5 by `angle` (radians of dihedral).
+        let fold = |angle: f64| -> Vec<f64> {
+            x.chunks(3)
+                .flat_map(|p| {
+                    if p[0] <= 0.5 + 1e-12 {
+                        [p[0], p[1], 0.0]
+                    } else {
+                        let r = p[0] - 0.5;
+                        [0.5 + r * angle.cos(), p[1], r * angle.sin()]
+                    }
+                })
+                .collect()
+        };
+        let shapes = [fold(0.1), fold(0.2), fold(2.9), fold(0.15)];
+        let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+        let defects = find_defects(&topo, &refs, &DefectOptions::default());
+        assert_eq!(defective_shapes(&defects), vec![2]);
+        assert!(
+            defects
+                .iter()
+                .all(|d| matches!(d, Defect::FoldedHinge { angle, .. } if angle.abs() > 2.8))
+        );
+        // The same sharp crease in every shape is the shape, not a defect.
+        let shapes = [fold(2.9), fold(2.85), fold(2.95)];
+        let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+        assert!(find_defects(&topo, &refs, &DefectOptions::default()).is_empty());
+    }
+
+    #[test]
+    fn a_defect_of_a_computed_shape_is_named_against_its_set() {
+        let (topo, x) = grid();
+        let [a, b, c] = topo.faces()[5].map(|v| v as usize);
+        let mut mean = x.clone();
+        for d in 0..3 {
+            mean[3 * a + d] = 0.5 * (x[3 * b + d] + x[3 * c + d]);
+        }
+        mean[3 * a + 2] += 1e-6;
+        let set = [x.as_slice(), x.as_slice(), x.as_slice()];
+        let o = DefectOptions::default();
+        let found = defects_relative_to(&topo, &set, &mean, &o);
+        assert!(!found.is_empty());
+        assert!(found.iter().all(|d| d.shape() == 3));
+        assert!(defects_relative_to(&topo, &set, &x, &o).is_empty());
+    }
+
+    #[test]
+    fn repair_smooths_only_the_defect_and_removes_it() {
+        let (topo, x) = grid();
+        let face = 17;
+        let [a, b, c] = topo.faces()[face].map(|v| v as usize);
+        let mut bad = x.clone();
+        for d in 0..3 {
+            bad[3 * a + d] = 0.5 * (x[3 * b + d] + x[3 * c + d]);
+        }
+        bad[3 * a + 2] += 1e-5;
+        let mut shapes = vec![x.clone(), bad, x.clone()];
+        let options = DefectOptions::default();
+        let report = repair_defects(&topo, &mut shapes, &options, 10);
+        assert!(report.remaining.is_empty(), "{:?}", report.remaining);
+        assert!(report.rounds >= 1);
+        assert!(report.moved[0].is_empty() && report.moved[2].is_empty());
+        assert!(report.moved[1].contains(&a));
+        // Clean shapes untouched; in the repaired one only the moved
+        // vertices changed.
+        assert_eq!(shapes[0], x);
+        for v in 0..topo.vertex_count() {
+            if !report.moved[1].contains(&v) {
+                assert_eq!(
+                    &shapes[1][3 * v..3 * v + 3],
+                    &x[3 * v..3 * v + 3],
+                    "vertex {v}"
+                );
+            }
+        }
+        let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+        assert!(find_defects(&topo, &refs, &options).is_empty());
+    }
+}
