@@ -9,7 +9,8 @@
 # JSON of every projection); docs/results.md is written from these by hand.
 # One parameter rule for every set: mu = lambda = 1, gamma = (1e-3/3) diag^2,
 # mode paths at -2..2 sigma with 4 frames per side, K = 8 shooting steps for
-# shot reconstructions.
+# shot reconstructions; shapes with collapsed faces or folded hinges repaired
+# (--defects repair, see `shellpca check`) for both models of every set.
 #
 # Needs: ../shared/data (or SHELLPCA_DATA), an X display or Xvfb (the viewer
 # renders through wgpu; Mesa's software rasteriser is enough) and ImageMagick
@@ -58,8 +59,9 @@ paths=(--path-modes 2 --max-sigma 2 --frames-per-side 4)
 modes() {
   local set=$1
   shift
-  timed "$set-shell" "$cli" build "$@" --kind shell "${paths[@]}" -o "$work/$set-shell.npz"
-  timed "$set-euclidean" "$cli" build "$@" --kind euclidean "${paths[@]}" -o "$work/$set-euclidean.npz"
+  "$cli" check "$@" > "$work/$set-check.log" || true   # exit 1: defects found
+  timed "$set-shell" "$cli" build "$@" --kind shell --defects repair "${paths[@]}" -o "$work/$set-shell.npz"
+  timed "$set-euclidean" "$cli" build "$@" --kind euclidean --defects repair "${paths[@]}" -o "$work/$set-euclidean.npz"
   if [ -f "$work/$set-shell.npz" ] && [ -f "$work/$set-euclidean.npz" ]; then
     timed "$set-figure" "$viewer" "$work/$set-shell.npz" "$work/$set-euclidean.npz" \
       --path shot --grid "$figs/${set}_modes.png" --size 1700x560
@@ -90,7 +92,7 @@ if [ "$what" = all ] || [ "$what" = faces ]; then
   tile "$work/faces-truth.png" "held out (9.obj)" "$work/tile-truth.png"
   rows=()
   for kind in shell euclidean; do
-    timed "faces-$kind" "$cli" build "${train[@]}" --kind "$kind" --paths none -o "$work/faces-$kind.npz"
+    timed "faces-$kind" "$cli" build "${train[@]}" --kind "$kind" --defects repair --paths none -o "$work/faces-$kind.npz"
     [ -f "$work/faces-$kind.npz" ] || continue
     row=("$work/tile-truth.png")
     for k in 1 5 8; do
@@ -108,8 +110,8 @@ if [ "$what" = all ] || [ "$what" = faces ]; then
 fi
 
 if [ "$what" = all ] || [ "$what" = eval ]; then
-  timed eval-crane "$cli" eval "$data/vlasic-crane-40" -o "$work/eval-crane" --samples 1000
-  timed eval-faces "$cli" eval "$data/sumner-face-poses" -o "$work/eval-faces" --samples 1000
+  timed eval-crane "$cli" eval "$data/vlasic-crane-40" -o "$work/eval-crane" --samples 1000 --defects repair
+  timed eval-faces "$cli" eval "$data/sumner-face-poses" -o "$work/eval-faces" --samples 1000 --defects repair
   for set in crane faces; do
     for f in "$work/eval-$set"/*.svg; do
       [ -f "$f" ] && cp "$f" "$figs/${set}_$(basename "$f")"
