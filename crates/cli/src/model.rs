@@ -579,7 +579,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
     let mut curves = Vec::new();
     // Folds of an earlier run are reused only for the same setup.
     let setup = format!(
-        "inputs: {}\nmu {} lambda {} gamma {:e}\nmax modes {max_modes}\nshot {}\ndefects {}\n",
+        "inputs: {}\nmu {} lambda {} gamma {:e}\nmax modes {max_modes}\nshot {}\ndefects {} (collapse ratio {}, fold {} degrees)\n",
         set.paths
             .iter()
             .map(|p| p.display().to_string())
@@ -590,6 +590,8 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         params.bending_weight,
         args.shot,
         args.defects.policy(crate::defects::SetUse::Shell).name(),
+        args.defects.collapse_ratio,
+        args.defects.fold_degrees,
     );
     let folds = args.output.join("folds");
     let setup_file = folds.join("setup.txt");

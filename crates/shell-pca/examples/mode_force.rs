@@ -1,5 +1,6 @@
 //! Energy and force along mode 1 of a saved model, `W[X̂, X̂ + t σ W_1]`.
 use shell_pca::model::file::load_model;
+use shell_pca::model::synth::{Synthesis, Units};
 fn main() {
     let path = std::env::args().nth(1).expect("model.npz");
     let model = load_model(path.as_ref()).expect("model");
@@ -13,12 +14,9 @@ fn main() {
         sigma * norm(&model.modes[0]) / ((n / 3) as f64).sqrt()
     );
     for t in [1.0, 0.3, 0.1, 0.03, 0.01, 0.001] {
-        let x: Vec<f64> = model
-            .mean
-            .iter()
-            .zip(&model.modes[0])
-            .map(|(m, w)| m + t * sigma * w)
-            .collect();
+        let x = model
+            .synthesize(&energy, &[t], Units::Sigma, &Synthesis::Linear)
+            .expect("synthesis");
         let w = energy.energy(&model.mean, &x).expect("energy");
         let mut g = vec![0.0; n];
         energy

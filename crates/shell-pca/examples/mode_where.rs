@@ -5,19 +5,16 @@
 //! model.npz [t] [folder] [N]`. This is how the collapsed faces behind
 //! `shell_pca::defects` were found.
 use shell_pca::model::file::load_model;
+use shell_pca::model::synth::{Synthesis, Units};
 fn main() {
     let path = std::env::args().nth(1).expect("model.npz");
     let t: f64 = std::env::args().nth(2).map_or(0.01, |a| a.parse().unwrap());
     let model = load_model(path.as_ref()).expect("model");
     let energy = model.energy().expect("energy");
     let topo = energy.topology();
-    let sigma = model.sigmas()[0];
-    let x: Vec<f64> = model
-        .mean
-        .iter()
-        .zip(&model.modes[0])
-        .map(|(m, w)| m + t * sigma * w)
-        .collect();
+    let x = model
+        .synthesize(&energy, &[t], Units::Sigma, &Synthesis::Linear)
+        .expect("synthesis");
     let mut e = Vec::new();
     energy
         .hinge_bending_energies_into(&model.mean, &x, &mut e)

@@ -340,6 +340,19 @@ mod tests {
         (topo, x)
     }
 
+    /// `x` with the first vertex of `face` moved onto the midpoint of the
+    /// face's other two (lifted by `lift` out of the plane): that face
+    /// collapses. Returns the shape and the moved vertex.
+    fn collapse(topo: &Topology, x: &[f64], face: usize, lift: f64) -> (Vec<f64>, usize) {
+        let [a, b, c] = topo.faces()[face].map(|v| v as usize);
+        let mut bad = x.to_vec();
+        for d in 0..3 {
+            bad[3 * a + d] = 0.5 * (x[3 * b + d] + x[3 * c + d]);
+        }
+        bad[3 * a + 2] += lift;
+        (bad, a)
+    }
+
     #[test]
     fn clean_sets_have_no_defects() {
         let (topo, x) = grid();
@@ -360,12 +373,8 @@ mod tests {
     fn a_face_collapsed_in_one_shape_is_named() {
         let (topo, x) = grid();
         let face = 17;
-        let [a, b, c] = topo.faces()[face].map(|v| v as usize);
-        // Move vertex a onto the midpoint of b and c in shape 2 only.
-        let mut bad = x.clone();
-        for d in 0..3 {
-            bad[3 * a + d] = 0.5 * (x[3 * b + d] + x[3 * c + d]) + 1e-4 * (d as f64);
-        }
+        // Collapsed in shape 2 only.
+        let (bad, _) = collapse(&topo, &x, face, 1e-4);
         let shapes = [x.clone(), x.clone(), bad, x.clone()];
         let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
         let defects = find_defects(&topo, &refs, &DefectOptions::default());
@@ -412,12 +421,7 @@ mod tests {
     #[test]
     fn a_defect_of_a_computed_shape_is_named_against_its_set() {
         let (topo, x) = grid();
-        let [a, b, c] = topo.faces()[5].map(|v| v as usize);
-        let mut mean = x.clone();
-        for d in 0..3 {
-            mean[3 * a + d] = 0.5 * (x[3 * b + d] + x[3 * c + d]);
-        }
-        mean[3 * a + 2] += 1e-6;
+        let (mean, _) = collapse(&topo, &x, 5, 1e-6);
         let set = [x.as_slice(), x.as_slice(), x.as_slice()];
         let o = DefectOptions::default();
         let found = defects_relative_to(&topo, &set, &mean, &o);
@@ -429,13 +433,7 @@ mod tests {
     #[test]
     fn repair_smooths_only_the_defect_and_removes_it() {
         let (topo, x) = grid();
-        let face = 17;
-        let [a, b, c] = topo.faces()[face].map(|v| v as usize);
-        let mut bad = x.clone();
-        for d in 0..3 {
-            bad[3 * a + d] = 0.5 * (x[3 * b + d] + x[3 * c + d]);
-        }
-        bad[3 * a + 2] += 1e-5;
+        let (bad, a) = collapse(&topo, &x, 17, 1e-5);
         let mut shapes = vec![x.clone(), bad, x.clone()];
         let options = DefectOptions::default();
         let report = repair_defects(&topo, &mut shapes, &options, 10);
