@@ -113,7 +113,7 @@ if [ "$what" = all ] || [ "$what" = eval ]; then
   timed eval-crane "$cli" eval "$data/vlasic-crane-40" -o "$work/eval-crane" --samples 1000 --defects repair
   timed eval-faces "$cli" eval "$data/sumner-face-poses" -o "$work/eval-faces" --samples 1000 --defects repair
   for set in crane faces; do
-    for f in "$work/eval-$set"/*.svg; do
+    for f in "$work/eval-$set"/*.svg "$work/eval-$set"/*.png; do
       [ -f "$f" ] && cp "$f" "$figs/${set}_$(basename "$f")"
     done
   done

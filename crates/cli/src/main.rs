@@ -452,7 +452,7 @@ fn demo(args: &DemoArgs) -> Result<()> {
         "  modes_shell/modes.glb, modes_euclidean/modes.glb   modes from -2 to +2 sigma as glTF morph-target animations (open in Blender or any glTF viewer); mode_K_linear/ and mode_K_shot/ as PLY sequences"
     );
     println!(
-        "  report/summary.md and report/*.svg   compactness, generalisation, specificity of both models"
+        "  report/summary.md and report/*.png|svg   compactness, generalisation, specificity of both models"
     );
     let models = args.output.join("models");
     println!(

@@ -696,84 +696,85 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         Ok(())
     };
     summary.push_str(&format!(
-        "\nTables: `compactness.csv`, `errors.csv` (generalisation and specificity per K, in mean vertex distance after rigid alignment and in W[truth, result]); figures: `compactness.svg`, `generalisation_vertex.svg`, `generalisation_energy.svg`, `specificity_vertex.svg`, `specificity_energy.svg`. Total time {:.1} s.\n",
+        "\nTables: `compactness.csv`, `errors.csv` (generalisation and specificity per K, in mean vertex distance after rigid alignment and in W[truth, result]); figures (each as `.png` and `.svg`): `compactness`, `generalisation_vertex`, `generalisation_energy`, `specificity_vertex`, `specificity_energy`. Total time {:.1} s.\n",
         t.elapsed().as_secs_f64()
     ));
-    // The figures: both models on one axis per measure.
+    // The figures: both models on one axis per measure, as SVG and PNG.
     let colour = |k: ModelKind| match k {
-        ModelKind::Euclidean => "#1f77b4",
-        ModelKind::Shell => "#d62728",
+        ModelKind::Euclidean => (31, 119, 180),
+        ModelKind::Shell => (214, 39, 40),
     };
     let label = |k: ModelKind| match k {
         ModelKind::Euclidean => "Euclidean PCA",
         ModelKind::Shell => "Shell PCA",
-    };
-    let figure = |title: &str, y: &str, pick: &dyn Fn(&KindCurves) -> Vec<(f64, f64)>| {
-        let series: Vec<crate::plot::Series> = curves
-            .iter()
-            .map(|c| crate::plot::Series {
-                name: label(c.0),
-                colour: colour(c.0),
-                points: pick(c),
-            })
-            .collect();
-        crate::plot::line_chart(title, "number of modes K", y, &series)
     };
     let points = |c: &ErrorCurve, energy: bool| -> Vec<(f64, f64)> {
         c.modes
             .iter()
             .enumerate()
             .map(|(i, k)| {
-                (
-                    *k as f64,
-                    if energy {
-                        c.energy[i]
-                    } else {
-                        c.vertex_distance[i]
-                    },
-                )
+                let y = if energy {
+                    c.energy[i]
+                } else {
+                    c.vertex_distance[i]
+                };
+                (*k as f64, y)
             })
             .collect()
     };
-    let figures = [
+    type Pick<'a> = &'a dyn Fn(&KindCurves) -> Vec<(f64, f64)>;
+    let figures: [(&str, &str, &str, Pick); 5] = [
+        ("compactness", "Compactness", "explained variance", &|c| {
+            c.1.iter()
+                .enumerate()
+                .map(|(i, v)| ((i + 1) as f64, *v))
+                .collect()
+        }),
         (
-            "compactness.svg",
-            figure("Compactness", "explained variance", &|c| {
-                c.1.iter()
-                    .enumerate()
-                    .map(|(i, v)| ((i + 1) as f64, *v))
-                    .collect()
-            }),
+            "generalisation_vertex",
+            "Generalisation (leave one out)",
+            "mean vertex distance",
+            &|c| points(&c.2, false),
         ),
         (
-            "generalisation_vertex.svg",
-            figure(
-                "Generalisation (leave one out)",
-                "mean vertex distance",
-                &|c| points(&c.2, false),
-            ),
+            "generalisation_energy",
+            "Generalisation (leave one out)",
+            "W[truth, reconstruction]",
+            &|c| points(&c.2, true),
         ),
         (
-            "generalisation_energy.svg",
-            figure(
-                "Generalisation (leave one out)",
-                "W[truth, reconstruction]",
-                &|c| points(&c.2, true),
-            ),
+            "specificity_vertex",
+            "Specificity",
+            "mean vertex distance to nearest",
+            &|c| points(&c.3, false),
         ),
         (
-            "specificity_vertex.svg",
-            figure("Specificity", "mean vertex distance to nearest", &|c| {
-                points(&c.3, false)
-            }),
-        ),
-        (
-            "specificity_energy.svg",
-            figure("Specificity", "W[nearest, sample]", &|c| points(&c.3, true)),
+            "specificity_energy",
+            "Specificity",
+            "W[nearest, sample]",
+            &|c| points(&c.3, true),
         ),
     ];
-    for (name, svg) in &figures {
-        write(name, svg)?;
+    for (name, title, y_label, pick) in figures {
+        let chart = crate::plot::Chart {
+            title,
+            x_label: "number of modes K",
+            y_label,
+            series: curves
+                .iter()
+                .map(|c| crate::plot::Series {
+                    name: label(c.0),
+                    colour: colour(c.0),
+                    points: pick(c),
+                })
+                .collect(),
+        };
+        write(&format!("{name}.svg"), &crate::plot::chart_svg(&chart)?)?;
+        let png = crate::plot::chart_png(&chart)?;
+        write_atomically(&args.output.join(format!("{name}.png")), |w| {
+            use std::io::Write;
+            w.write_all(&png)
+        })?;
     }
     write("compactness.csv", &compactness)?;
     write("errors.csv", &errors)?;

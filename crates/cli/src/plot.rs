@@ -1,39 +1,58 @@
-//! Line plots as standalone SVG (the evaluation figures: one axis, the
-//! Euclidean and the Shell curve, as the paper's figures 6–8).
+//! Line charts of the evaluation (the paper's figures 6–8: one axis, the
+//! Euclidean and the Shell curve) drawn once with plotters and written as
+//! SVG and as PNG. Text uses the Ubuntu Light font embedded in the binary
+//! (`epaint_default_fonts`), so the PNG looks the same on a machine without
+//! system fonts.
 
-use std::fmt::Write;
+use anyhow::{Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
 
-/// One curve: a name, a colour and its points.
+/// One curve: a name, a colour (RGB) and its points.
 pub struct Series<'a> {
     pub name: &'a str,
-    pub colour: &'a str,
+    pub colour: (u8, u8, u8),
     pub points: Vec<(f64, f64)>,
 }
 
-fn nice_ticks(lo: f64, hi: f64, count: usize) -> Vec<f64> {
-    let span = (hi - lo).max(f64::MIN_POSITIVE);
-    let raw = span / count.max(1) as f64;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    let first = (lo / step).ceil() * step;
-    (0..=count + 1)
-        .map(|i| first + i as f64 * step)
-        .filter(|t| *t <= hi + 1e-12 * span)
-        .collect()
+/// A chart: title, axis labels and curves.
+pub struct Chart<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub series: Vec<Series<'a>>,
 }
 
-/// An SVG line chart of `series` with a title and axis labels.
-pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
-    let (w, h) = (640.0, 420.0);
-    let (left, right, top, bottom) = (80.0, 20.0, 40.0, 60.0);
-    let pts = series.iter().flat_map(|s| s.points.iter());
+/// Pixel size of the PNG (the SVG has the same user units).
+const SIZE: (u32, u32) = (800, 520);
+
+/// The font family name the embedded font is registered under.
+const FAMILY: &str = "sans-serif";
+
+fn register_font() -> Result<()> {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(
+            FAMILY,
+            FontStyle::Normal,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        )
+        .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!("the embedded plot font could not be loaded"))
+    }
+}
+
+/// The data range of all finite points: `x` exactly, `y` from 0 (or below
+/// if negative) to 5 % above the largest value; a degenerate range is
+/// widened to 1.
+fn ranges(series: &[Series]) -> ((f64, f64), (f64, f64)) {
     let (mut x0, mut x1, mut y0, mut y1) =
         (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, f64::NEG_INFINITY);
-    for &(x, y) in pts {
+    for &(x, y) in series.iter().flat_map(|s| s.points.iter()) {
         if x.is_finite() && y.is_finite() {
             x0 = x0.min(x);
             x1 = x1.max(x);
@@ -50,102 +69,167 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
     if y1 <= y0 {
         y1 = y0 + 1.0;
     }
-    y1 *= 1.05;
-    let sx = |x: f64| left + (x - x0) / (x1 - x0) * (w - left - right);
-    let sy = |y: f64| h - bottom - (y - y0) / (y1 - y0) * (h - top - bottom);
-    let mut svg = String::new();
-    let _ = writeln!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(svg, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-    let _ = writeln!(
-        svg,
-        r#"<text x="{}" y="22" text-anchor="middle" font-size="15">{title}</text>"#,
-        w / 2.0
-    );
-    for t in nice_ticks(y0, y1, 6) {
-        let y = sy(t);
-        let _ = writeln!(
-            svg,
-            r##"<line x1="{left}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-            w - right,
-            left - 6.0,
-            y + 4.0,
-            format_tick(t)
-        );
-    }
-    for t in nice_ticks(x0, x1, 8) {
-        let x = sx(t);
-        let _ = writeln!(
-            svg,
-            r#"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="black"/><text x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
-            h - bottom,
-            h - bottom + 5.0,
-            h - bottom + 20.0,
-            format_tick(t)
-        );
-    }
-    let _ = writeln!(
-        svg,
-        r#"<rect x="{left}" y="{top}" width="{:.1}" height="{:.1}" fill="none" stroke="black"/>"#,
-        w - left - right,
-        h - top - bottom
-    );
-    let _ = writeln!(
-        svg,
-        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{x_label}</text>"#,
-        (left + w - right) / 2.0,
-        h - 18.0
-    );
-    let _ = writeln!(
-        svg,
-        r#"<text transform="translate(18 {:.1}) rotate(-90)" text-anchor="middle">{y_label}</text>"#,
-        (top + h - bottom) / 2.0
-    );
-    for (i, s) in series.iter().enumerate() {
-        let path: Vec<String> = s
-            .points
-            .iter()
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .map(|&(x, y)| format!("{:.1},{:.1}", sx(x), sy(y)))
-            .collect();
-        let _ = writeln!(
-            svg,
-            r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
-            path.join(" "),
-            s.colour
-        );
-        for p in &path {
-            let (x, y) = p.split_once(',').unwrap_or(("0", "0"));
-            let _ = writeln!(
-                svg,
-                r#"<circle cx="{x}" cy="{y}" r="3" fill="{}"/>"#,
-                s.colour
-            );
-        }
-        let ly = top + 16.0 + 18.0 * i as f64;
-        let _ = writeln!(
-            svg,
-            r#"<line x1="{:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="2"/><text x="{:.1}" y="{:.1}">{}</text>"#,
-            w - right - 130.0,
-            w - right - 105.0,
-            s.colour,
-            w - right - 98.0,
-            ly + 4.0,
-            s.name
-        );
-    }
-    svg.push_str("</svg>\n");
-    svg
+    ((x0, x1), (y0, y1 + 0.05 * (y1 - y0)))
 }
 
-fn format_tick(t: f64) -> String {
+fn tick_label(t: &f64) -> String {
+    let t = *t;
     if t == 0.0 {
         "0".into()
-    } else if t.abs() >= 1e-2 && t.abs() < 1e4 {
+    } else if t.abs() >= 1e-3 && t.abs() < 1e4 {
         format!("{}", (t * 1e6).round() / 1e6)
     } else {
         format!("{t:.1e}")
+    }
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the chart: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    let ((x0, x1), (y0, y1)) = ranges(&chart.series);
+    let mut c = ChartBuilder::on(root)
+        .caption(chart.title, (FAMILY, 24))
+        .margin(14)
+        .x_label_area_size(48)
+        .y_label_area_size(78)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    c.configure_mesh()
+        .x_desc(chart.x_label)
+        .y_desc(chart.y_label)
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()
+        .map_err(err)?;
+    for s in &chart.series {
+        let (r, g, b) = s.colour;
+        let colour = RGBColor(r, g, b);
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .collect();
+        c.draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+            .map_err(err)?
+            .label(s.name)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
+            });
+        c.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+            .map_err(err)?;
+    }
+    c.configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FAMILY, 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(120, 120, 120))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The chart as a standalone SVG document.
+pub fn chart_svg(chart: &Chart) -> Result<String> {
+    register_font()?;
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, SIZE).into_drawing_area();
+        draw(&root, chart)?;
+    }
+    Ok(out)
+}
+
+/// The chart as PNG bytes (RGB, 8 bit).
+pub fn chart_png(chart: &Chart) -> Result<Vec<u8>> {
+    register_font()?;
+    let (w, h) = SIZE;
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+        draw(&root, chart)?;
+    }
+    let mut bytes = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut bytes, w, h);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(&rgb)?;
+    }
+    Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chart() -> Chart<'static> {
+        Chart {
+            title: "Compactness",
+            x_label: "number of modes K",
+            y_label: "explained variance",
+            series: vec![
+                Series {
+                    name: "Euclidean PCA",
+                    colour: (31, 119, 180),
+                    points: vec![(1.0, 0.4), (2.0, 0.7), (3.0, 1.0)],
+                },
+                Series {
+                    name: "Shell PCA",
+                    colour: (214, 39, 40),
+                    points: vec![(1.0, 0.5), (2.0, 0.8), (3.0, 1.0)],
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn png_decodes_and_shows_both_curves_and_text() {
+        let bytes = chart_png(&chart()).unwrap();
+        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), SIZE);
+        let px: Vec<&[u8]> = buf[..info.buffer_size()].chunks(3).collect();
+        let near = |p: &[u8], c: (u8, u8, u8)| {
+            (p[0] as i32 - c.0 as i32).abs() < 30
+                && (p[1] as i32 - c.1 as i32).abs() < 30
+                && (p[2] as i32 - c.2 as i32).abs() < 30
+        };
+        for s in &chart().series {
+            let n = px.iter().filter(|p| near(p, s.colour)).count();
+            assert!(n > 200, "{}: {n} pixels of its colour", s.name);
+        }
+        // Text (title, ticks, legend) is drawn: many dark grey pixels.
+        let dark = px
+            .iter()
+            .filter(|p| p[0] < 90 && p[1] < 90 && p[2] < 90)
+            .count();
+        assert!(dark > 2000, "{dark} dark pixels");
+    }
+
+    #[test]
+    fn svg_has_the_title_the_labels_and_both_curves() {
+        let svg = chart_svg(&chart()).unwrap();
+        assert!(svg.starts_with("<svg"));
+        for t in [
+            "Compactness",
+            "Euclidean PCA",
+            "Shell PCA",
+            "explained variance",
+        ] {
+            assert!(svg.contains(t), "{t}");
+        }
+        assert!(svg.matches("<polyline").count() >= 2);
     }
 }

@@ -44,6 +44,7 @@ fn demo_writes_shapes_mean_average_and_table() {
         "modes_euclidean/mode_2_linear/frame_000.ply",
         "report/summary.md",
         "report/generalisation_vertex.svg",
+        "report/generalisation_vertex.png",
     ] {
         assert!(d.path().join(f).is_file(), "{f} missing");
     }

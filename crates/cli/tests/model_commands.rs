@@ -158,6 +158,15 @@ fn eval_writes_tables_for_both_models() {
             svg.starts_with("<svg") && svg.contains("Shell PCA") && svg.contains("<polyline"),
             "{fig}"
         );
+        // The same figure as a PNG that decodes to the chart's size.
+        let png = std::fs::read(report.join(fig.replace(".svg", ".png"))).unwrap();
+        let info = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .unwrap();
+        assert!(
+            info.info().width >= 640 && info.info().height >= 400,
+            "{fig}"
+        );
     }
     // Resuming: with the folds kept, a second run reuses all of them and
     // writes the same tables.
