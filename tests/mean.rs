@@ -162,6 +162,46 @@ fn issue_3_mean_of_the_19_cactus_poses() {
 }
 
 #[test]
+fn issue_8_multiresolution_mean_of_the_cactus_reaches_the_single_level_minimum() {
+    let Some(dir) = common::data_dir("issue_8_multiresolution_mean_of_the_cactus") else {
+        return;
+    };
+    let set = load_mesh_set(&[dir.join("goast-cactus")], &LoadOptions::default()).unwrap();
+    let shapes = set.shape_slices();
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(shapes[0]));
+    let single = elastic_mean(&energy, &shapes, &MeanOptions::default(), |_| {}).unwrap();
+    let mut levels_seen = Vec::new();
+    let multi = shell_pca::multires::multires_mean(
+        &energy,
+        &shapes,
+        &MeanOptions::default(),
+        &shell_pca::multires::MultiresOptions::with_levels(2),
+        |level, _| levels_seen.push(level),
+    )
+    .unwrap();
+    eprintln!(
+        "cactus (19): single level {} iterations, energy sum {:.10}; two levels {:?} iterations, energy sum {:.10}",
+        single.report.iterations,
+        single.energy_sum,
+        multi
+            .levels
+            .iter()
+            .map(|l| l.report.iterations)
+            .collect::<Vec<_>>(),
+        multi.mean.energy_sum
+    );
+    assert!(single.report.converged() && multi.mean.report.converged());
+    assert_eq!(multi.levels.len(), 2);
+    assert_eq!(multi.levels[0].vertices, 526);
+    assert!(levels_seen.contains(&0) && levels_seen.contains(&1));
+    let rel = (multi.mean.energy_sum - single.energy_sum).abs() / single.energy_sum;
+    assert!(rel < 1e-7, "energy sums differ by {rel:e}");
+    assert!(
+        full_gradient_norm(&energy, &shapes, &multi.mean.positions) <= multi.mean.report.tolerance
+    );
+}
+
+#[test]
 fn issue_3_mean_of_the_first_10_horse_gallop_frames() {
     let Some(dir) = common::data_dir("issue_3_mean_of_the_first_10_horse_gallop_frames") else {
         return;

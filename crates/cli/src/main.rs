@@ -84,9 +84,43 @@ struct MeanArgs {
     init: InitArg,
     #[command(flatten)]
     defects: defects::DefectArgs,
+    #[command(flatten)]
+    levels: LevelArgs,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
+}
+
+/// Multiresolution settings shared by `mean` and `build`.
+#[derive(Debug, Args)]
+pub struct LevelArgs {
+    /// Levels of the coarse-to-fine solve (1: the input mesh only); the
+    /// shapes are simplified together, the mean solved on the coarsest
+    /// level and prolongated level by level.
+    #[arg(long, default_value_t = 1)]
+    pub levels: usize,
+    /// Vertex fraction of the coarsest level.
+    #[arg(long, default_value_t = 0.1)]
+    pub coarsest_fraction: f64,
+}
+
+impl LevelArgs {
+    /// The multiresolution options, `None` for one level.
+    pub fn options(&self) -> Option<shell_pca::multires::MultiresOptions> {
+        (self.levels > 1).then(|| shell_pca::multires::MultiresOptions {
+            coarsest_fraction: self.coarsest_fraction,
+            ..shell_pca::multires::MultiresOptions::with_levels(self.levels)
+        })
+    }
+}
+
+impl Default for LevelArgs {
+    fn default() -> Self {
+        Self {
+            levels: 1,
+            coarsest_fraction: 0.1,
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -261,10 +295,12 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             InitArg::Euclidean => MeanInit::EuclideanAverage,
         },
         weights: None,
+        multires: None,
     };
-    let m = elastic_mean(&energy, &shapes, &options, |it| {
+    let line = |level: Option<usize>, it: &shell_pca::newton::Iteration| {
         eprintln!(
-            "iter {:4}  F = {:.10e}  |grad F| = {:.3e}  step = {:.3e}  shift = {:.1e}{}",
+            "{}iter {:4}  F = {:.10e}  |grad F| = {:.3e}  step = {:.3e}  shift = {:.1e}{}",
+            level.map_or(String::new(), |l| format!("level {l}  ")),
             it.iteration,
             it.value,
             it.gradient_norm,
@@ -272,7 +308,26 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             it.shift,
             crate::hessian_note(it.hessian)
         );
-    })?;
+    };
+    let (m, levels) = match args.levels.options() {
+        None => (
+            elastic_mean(&energy, &shapes, &options, |it| line(None, it))?,
+            Vec::new(),
+        ),
+        Some(mr) => {
+            let r =
+                shell_pca::multires::multires_mean(&energy, &shapes, &options, &mr, |l, it| {
+                    line(Some(l), it)
+                })?;
+            (r.mean, r.levels)
+        }
+    };
+    for (l, level) in levels.iter().enumerate() {
+        eprintln!(
+            "level {l}: {} vertices, {} iterations ({:?}), energy sum {:.10e}",
+            level.vertices, level.report.iterations, level.report.termination, level.energy_sum
+        );
+    }
     shell_pca::io::write_mesh(&args.output, &m.positions, &set.faces)?;
     defects::warn_mean_defects(&set, &m.positions, &args.defects);
     let seconds = start.elapsed().as_secs_f64();
@@ -300,6 +355,13 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             "projected_iterations": r.projected_iterations,
             "shifted_iterations": r.shifted_iterations,
             "start": start_text,
+            "levels": levels.iter().map(|l| serde_json::json!({
+                "vertices": l.vertices,
+                "faces": l.faces,
+                "iterations": l.report.iterations,
+                "termination": format!("{:?}", l.report.termination),
+                "energy_sum": l.energy_sum,
+            })).collect::<Vec<_>>(),
             "mu": params.mu,
             "lambda": params.lambda,
             "bending_weight": params.bending_weight,

@@ -75,6 +75,9 @@ pub struct BuildArgs {
     frames_per_side: usize,
     #[command(flatten)]
     defects: crate::defects::DefectArgs,
+    /// Coarse-to-fine elastic mean (Shell).
+    #[command(flatten)]
+    levels: crate::LevelArgs,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -119,7 +122,8 @@ pub fn build(args: &BuildArgs) -> Result<()> {
         params.bending_weight,
         crate::rule_note(&args.material)
     );
-    let options = BuildOptions::new(kind, params);
+    let mut options = BuildOptions::new(kind, params);
+    options.mean.multires = args.levels.options();
     let mut model = build_model(&shapes, &set.faces, &options, mean_progress)?;
     if kind == ModelKind::Shell {
         crate::defects::warn_mean_defects(&set, &model.mean, &args.defects);
@@ -806,6 +810,7 @@ pub fn demo_models(shapes_dir: &Path, out: &Path) -> Result<()> {
             max_sigma: 2.0,
             frames_per_side: 4,
             defects: crate::defects::DefectArgs::default(),
+            levels: crate::LevelArgs::default(),
             json: false,
         })?;
         modes(&ModesArgs {

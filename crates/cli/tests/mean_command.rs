@@ -2,13 +2,19 @@
 
 use std::process::Command;
 
-#[test]
-fn mean_of_demo_tubes_converges_and_writes_the_mesh() {
+/// A temporary folder with four demo tubes as PLY, and their faces.
+fn tube_folder() -> (tempfile::TempDir, Vec<[usize; 3]>) {
     let d = tempfile::tempdir().unwrap();
     let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(4);
     for (k, x) in shapes.iter().enumerate() {
         shell_pca::io::write_mesh(&d.path().join(format!("t{k}.ply")), x, &faces).unwrap();
     }
+    (d, faces)
+}
+
+#[test]
+fn mean_of_demo_tubes_converges_and_writes_the_mesh() {
+    let (d, faces) = tube_folder();
     let out_path = d.path().join("out/mean.obj");
     std::fs::create_dir_all(out_path.parent().unwrap()).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
@@ -41,4 +47,36 @@ fn mean_of_demo_tubes_converges_and_writes_the_mesh() {
             .count(),
         1
     );
+}
+
+#[test]
+fn mean_with_two_levels_reports_each_level() {
+    let (d, faces) = tube_folder();
+    let outputs = tempfile::tempdir().unwrap();
+    let out_path = outputs.path().join("mean.ply");
+    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
+        .args([
+            "mean",
+            d.path().to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+            "--levels",
+            "2",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("level 0  iter") && stderr.contains("level 1  iter"),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let levels = v["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 2, "{v}");
+    assert!(levels[0]["vertices"].as_u64().unwrap() < levels[1]["vertices"].as_u64().unwrap());
+    let vertices = 1 + faces.iter().flatten().max().unwrap();
+    assert_eq!(levels[1]["vertices"], vertices);
+    assert_eq!(v["converged"], true);
 }

@@ -9,6 +9,8 @@
 //!   [`data`]: where the real data sets are; [`defects`]: collapsed faces
 //!   and folded hinges that ruin a Shell model.
 //! - [`geodesic`]: discrete geodesics, Exp2 shooting, EXP and LOG.
+//! - [`multires`]: groupwise simplification, prolongation, coarse-to-fine
+//!   means.
 //! - [`model`]: Euclidean and Shell PCA models, synthesis, projection,
 //!   sampling, mode paths, evaluation, the `.npz` model file, GLB export.
 //! - [`synthetic`]: meshes made by code (spheres, grids, cylinders).
@@ -30,6 +32,7 @@ pub mod geodesic;
 pub mod io;
 pub mod mean;
 pub mod model;
+pub mod multires;
 pub mod newton;
 pub mod synthetic;
 

@@ -44,6 +44,10 @@ pub struct MeanOptions {
     pub init: MeanInit,
     /// Weights `w_i` (default all 1).
     pub weights: Option<Vec<f64>>,
+    /// Solve coarse to fine ([`crate::multires`]); `None` or one level:
+    /// on the input mesh only. Ignored for a [`MeanInit::Given`] start
+    /// (a warm start is already close).
+    pub multires: Option<crate::multires::MultiresOptions>,
 }
 
 /// Iteration limit of the mean's default Newton options: articulated sets
@@ -59,6 +63,7 @@ impl Default for MeanOptions {
             },
             init: MeanInit::default(),
             weights: None,
+            multires: None,
         }
     }
 }
@@ -115,6 +120,9 @@ pub enum MeanError {
     /// The Newton solve failed.
     #[error("Newton solve: {0}")]
     Newton(#[from] NewtonError<EnergyError>),
+    /// A level of a multiresolution solve failed.
+    #[error("multiresolution: {0}")]
+    Multires(Box<crate::multires::MultiresError>),
 }
 
 /// `F(X) = Σ_i w_i W[X_i, X]` as a Newton objective.
@@ -213,6 +221,27 @@ pub fn medoid(
 /// Computes the elastic mean of `shapes` (see the module docs);
 /// `progress` receives every Newton iteration.
 pub fn elastic_mean(
+    energy: &ShellEnergy,
+    shapes: &[&[f64]],
+    options: &MeanOptions,
+    progress: impl FnMut(&Iteration),
+) -> Result<ElasticMean, MeanError> {
+    if shapes.is_empty() {
+        return Err(MeanError::NoShapes);
+    }
+    if let Some(mr) = options.multires.filter(|mr| mr.levels > 1)
+        && !matches!(options.init, MeanInit::Given(_))
+    {
+        let mut progress = progress;
+        return crate::multires::multires_mean(energy, shapes, options, &mr, |_, it| progress(it))
+            .map(|m| m.mean)
+            .map_err(|e| MeanError::Multires(Box::new(e)));
+    }
+    single_level_mean(energy, shapes, options, progress)
+}
+
+/// [`elastic_mean`] on the input mesh only (`options.multires` ignored).
+pub(crate) fn single_level_mean(
     energy: &ShellEnergy,
     shapes: &[&[f64]],
     options: &MeanOptions,

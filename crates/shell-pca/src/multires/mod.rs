@@ -1,0 +1,270 @@
+//! Multiresolution solves (paper §5): the shapes of a set are simplified
+//! *together* ([`simplify`]: one collapse sequence, so every level shares
+//! one connectivity), the elastic mean is solved on the coarsest level, and
+//! each solution is prolongated ([`prolong`]) to the next finer level as
+//! its start.
+//!
+//! Levels: `L` levels keep `n · f^{(L−1−k)/(L−1)}` vertices on level `k`
+//! (`k = 0` coarsest, `L − 1` the input mesh), `f` the coarsest fraction
+//! (default 0.1, as the reference implementation's 5–10 %). The energy of a
+//! coarse level is the same `W` with the same `μ, λ, γ` on the coarse mesh.
+//! Coarse levels are solved to a relative gradient tolerance of
+//! `max(1e-6, tol)` (they only provide a start); the finest to the
+//! caller's tolerance, so the result is a minimiser of the fine problem,
+//! checked by the same full-gradient test as a single-level solve.
+
+pub mod prolong;
+pub mod simplify;
+
+use shell_energy::{ShellEnergy, Topology, TopologyError};
+use thiserror::Error;
+
+use crate::mean::{
+    ElasticMean, MeanError, MeanInit, MeanOptions, StartUsed, euclidean_average, single_level_mean,
+};
+use crate::newton::{Iteration, NewtonReport};
+pub use prolong::Prolongation;
+pub use simplify::{Simplified, SimplifyOptions, simplify_groupwise};
+
+/// How a coarse solution becomes the next level's start (see [`prolong`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProlongationKind {
+    /// The reference's detail moved by the barycentric interpolation of
+    /// the coarse displacements (smooth; converged where the frames did
+    /// not: horse frames 1–10, 122 vs > 200 Newton iterations).
+    #[default]
+    Displacement,
+    /// Every removed vertex rebuilt in the frame of one coarse triangle
+    /// (exact for similarity transforms, but creased along coarse edges).
+    LocalFrames,
+}
+
+/// Settings of a multiresolution solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MultiresOptions {
+    /// Number of levels `L ≥ 1` (1: the input mesh only).
+    pub levels: usize,
+    /// Vertex fraction of the coarsest level.
+    pub coarsest_fraction: f64,
+    /// Collapse thresholds (the target count is set per level).
+    pub simplify: SimplifyOptions,
+    /// How each solution is carried to the next level.
+    pub prolongation: ProlongationKind,
+}
+
+impl MultiresOptions {
+    /// `levels` levels, coarsest 10 % of the vertices.
+    pub fn with_levels(levels: usize) -> Self {
+        Self {
+            levels,
+            coarsest_fraction: 0.1,
+            simplify: SimplifyOptions::to_vertices(0),
+            prolongation: ProlongationKind::default(),
+        }
+    }
+}
+
+/// Why a multiresolution solve failed.
+#[derive(Debug, Error)]
+pub enum MultiresError {
+    /// No shapes.
+    #[error("a multiresolution solve needs at least one shape")]
+    NoShapes,
+    /// A coarse level is not a valid mesh (a bug in the simplification).
+    #[error("coarse level {level} is not a valid mesh: {source}")]
+    CoarseTopology {
+        /// The level (0 coarsest).
+        level: usize,
+        /// Why.
+        source: TopologyError,
+    },
+    /// A level's mean failed.
+    #[error("level {level} ({vertices} vertices): {source}")]
+    Mean {
+        /// The level (0 coarsest).
+        level: usize,
+        /// Its vertex count.
+        vertices: usize,
+        /// Why.
+        source: MeanError,
+    },
+}
+
+/// The coarse levels of a mesh set, coarsest first: `levels[k]` maps the
+/// vertices of level `k` into level `k + 1` (the last into the input mesh).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hierarchy {
+    /// One simplification per coarse level.
+    pub levels: Vec<Simplified>,
+}
+
+impl Hierarchy {
+    /// Simplifies `shapes` (sharing `faces`) into `options.levels − 1`
+    /// coarse levels.
+    pub fn build(
+        faces: &[[usize; 3]],
+        shapes: &[&[f64]],
+        options: &MultiresOptions,
+    ) -> Result<Self, MultiresError> {
+        let Some(first) = shapes.first() else {
+            return Err(MultiresError::NoShapes);
+        };
+        let n = first.len() / 3;
+        let l = options.levels.max(1);
+        let mut levels = Vec::new();
+        let mut faces = faces.to_vec();
+        let mut current: Vec<Vec<f64>> = shapes.iter().map(|s| s.to_vec()).collect();
+        // From the finest coarse level down to the coarsest.
+        for k in (0..l - 1).rev() {
+            let fraction = options
+                .coarsest_fraction
+                .powf((l - 1 - k) as f64 / (l - 1) as f64);
+            let target = ((n as f64) * fraction).round().max(4.0) as usize;
+            let refs: Vec<&[f64]> = current.iter().map(Vec::as_slice).collect();
+            let level = simplify_groupwise(
+                &faces,
+                &refs,
+                &SimplifyOptions {
+                    target_vertices: target,
+                    ..options.simplify
+                },
+            )?;
+            Topology::new(level.kept.len(), &level.faces)
+                .map_err(|source| MultiresError::CoarseTopology { level: k, source })?;
+            current = current.iter().map(|s| level.restrict(s)).collect();
+            faces = level.faces.clone();
+            levels.push(level);
+        }
+        levels.reverse();
+        Ok(Self { levels })
+    }
+
+    /// A fine shape restricted to every level, coarsest first, the input
+    /// itself last.
+    pub fn restrict_all(&self, fine: &[f64]) -> Vec<Vec<f64>> {
+        let mut out = vec![fine.to_vec()];
+        for level in self.levels.iter().rev() {
+            let next = level.restrict(out.last().map_or(&[][..], Vec::as_slice));
+            out.push(next);
+        }
+        out.reverse();
+        out
+    }
+}
+
+/// One level of a multiresolution mean.
+#[derive(Debug, Clone)]
+pub struct LevelSolve {
+    /// Vertices of the level.
+    pub vertices: usize,
+    /// Faces of the level.
+    pub faces: usize,
+    /// `Σ_i w_i W[X_i, X̂]` on that level.
+    pub energy_sum: f64,
+    /// Its Newton report.
+    pub report: NewtonReport,
+}
+
+/// A multiresolution elastic mean: the fine mean and one report per level
+/// (coarsest first; the last is the input mesh).
+#[derive(Debug, Clone)]
+pub struct MultiresMean {
+    /// The mean on the input mesh (its `start` is the coarsest level's).
+    pub mean: ElasticMean,
+    /// Every level's solve.
+    pub levels: Vec<LevelSolve>,
+}
+
+/// The elastic mean of `shapes` solved coarse to fine (see the module
+/// docs) with `options` (its `init` applies on the coarsest level; the
+/// prolongation takes its local frames in that start shape on each finer
+/// level). `progress(level, iteration)` receives every Newton iteration.
+pub fn multires_mean(
+    energy: &ShellEnergy,
+    shapes: &[&[f64]],
+    options: &MeanOptions,
+    multires: &MultiresOptions,
+    mut progress: impl FnMut(usize, &Iteration),
+) -> Result<MultiresMean, MultiresError> {
+    if shapes.is_empty() {
+        return Err(MultiresError::NoShapes);
+    }
+    let faces: Vec<[usize; 3]> = energy
+        .topology()
+        .faces()
+        .iter()
+        .map(|t| t.map(|v| v as usize))
+        .collect();
+    let hierarchy = Hierarchy::build(&faces, shapes, multires)?;
+    let per_shape: Vec<Vec<Vec<f64>>> = shapes.iter().map(|s| hierarchy.restrict_all(s)).collect();
+    let l = hierarchy.levels.len() + 1;
+    let mut levels = Vec::with_capacity(l);
+    let mut start: Option<Vec<f64>> = None;
+    let mut first_start = None;
+    let mut result = None;
+    for k in 0..l {
+        let level_shapes: Vec<&[f64]> = per_shape.iter().map(|s| s[k].as_slice()).collect();
+        let level_energy = if k + 1 == l {
+            None
+        } else {
+            let level = &hierarchy.levels[k];
+            let topology = Topology::new(level.kept.len(), &level.faces)
+                .map_err(|source| MultiresError::CoarseTopology { level: k, source })?;
+            Some(ShellEnergy::new(topology, *energy.params()))
+        };
+        let e = level_energy.as_ref().unwrap_or(energy);
+        let mut level_options = options.clone();
+        if k + 1 < l {
+            level_options.newton.relative_tolerance = options.newton.relative_tolerance.max(1e-6);
+        }
+        level_options.init = match (&start, &options.init) {
+            (Some(x), _) => MeanInit::Given(x.clone()),
+            (None, MeanInit::Given(x)) => MeanInit::Given(hierarchy.restrict_all(x).swap_remove(0)),
+            (None, init) => init.clone(),
+        };
+        let vertices = level_shapes[0].len() / 3;
+        let m = single_level_mean(e, &level_shapes, &level_options, |it| progress(k, it)).map_err(
+            |source| MultiresError::Mean {
+                level: k,
+                vertices,
+                source,
+            },
+        )?;
+        levels.push(LevelSolve {
+            vertices,
+            faces: e.topology().faces().len(),
+            energy_sum: m.energy_sum,
+            report: m.report.clone(),
+        });
+        if first_start.is_none() {
+            first_start = Some(m.start);
+        }
+        if k + 1 < l {
+            // The shape the coarsest solve started from, on the next level.
+            let reference: Vec<f64> = match (first_start, &options.init) {
+                (Some(StartUsed::Medoid { index, .. }) | Some(StartUsed::Shape(index)), _) => {
+                    per_shape[index][k + 1].clone()
+                }
+                (_, MeanInit::Given(x)) => hierarchy.restrict_all(x).swap_remove(k + 1),
+                _ => {
+                    let next: Vec<&[f64]> = per_shape.iter().map(|s| s[k + 1].as_slice()).collect();
+                    euclidean_average(&next)
+                }
+            };
+            let prolongation = Prolongation::new(&hierarchy.levels[k], &reference);
+            start = Some(match multires.prolongation {
+                ProlongationKind::Displacement => prolongation.apply_displacement(&m.positions),
+                ProlongationKind::LocalFrames => prolongation.apply(&m.positions),
+            });
+        }
+        result = Some(m);
+    }
+    let mut mean = result.ok_or(MultiresError::NoShapes)?;
+    if let Some(s) = first_start {
+        mean.start = s;
+    }
+    Ok(MultiresMean { mean, levels })
+}
+
+#[cfg(test)]
+mod tests;
