@@ -74,6 +74,7 @@ if [ "$what" = all ] || [ "$what" = modes ]; then
     --path shot --grid "$figs/demo_modes.png" --size 1700x560
   horse=$data/sumner-horse-gallop
   modes horse10 "$horse"/00{01..10}.obj
+  modes cactus "$data"/goast-cactus
   faust=$data/faust-registrations-subset
   modes faust5 "$faust"/tr_reg_000.ply "$faust"/tr_reg_003.ply "$faust"/tr_reg_012.off \
     "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off

@@ -145,6 +145,7 @@ struct State<'a> {
     shapes: &'a [&'a [f64]],
     faces: Vec<[usize; 3]>,
     face_alive: Vec<bool>,
+    alive_faces: usize,
     vertex_faces: Vec<Vec<usize>>,
     vertex_alive: Vec<bool>,
     boundary: Vec<bool>,
@@ -212,8 +213,7 @@ impl State<'_> {
             return false;
         }
         // A closed mesh must keep at least a tetrahedron.
-        let alive_faces = self.face_alive.iter().filter(|&&x| x).count();
-        if alive_faces <= 4 + shared.len() {
+        if self.alive_faces <= 4 + shared.len() {
             return false;
         }
         let cos_max = self.options.max_normal_turn.cos();
@@ -245,6 +245,7 @@ impl State<'_> {
         for f in std::mem::take(&mut self.vertex_faces[a]) {
             if self.faces[f].contains(&b) {
                 self.face_alive[f] = false;
+                self.alive_faces -= 1;
                 for v in self.faces[f] {
                     if v != a {
                         self.vertex_faces[v].retain(|&g| g != f);
@@ -340,6 +341,7 @@ pub fn simplify_groupwise(
         shapes,
         faces: faces.to_vec(),
         face_alive: vec![true; faces.len()],
+        alive_faces: faces.len(),
         vertex_faces,
         vertex_alive: vec![true; n],
         boundary,
