@@ -492,8 +492,9 @@ pub struct EvalArgs {
     output: PathBuf,
     #[command(flatten)]
     material: MaterialArgs,
-    /// Specificity samples per number of modes.
-    #[arg(long, default_value_t = 1000)]
+    /// Specificity samples per number of modes (10 000 as in the paper;
+    /// the runs in docs/results.md use 1000).
+    #[arg(long, default_value_t = 10_000)]
     samples: usize,
     /// Largest number of modes evaluated (default m - 1).
     #[arg(long)]
