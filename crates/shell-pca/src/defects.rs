@@ -11,10 +11,11 @@
 //! shooting along it fails at once because a displacement of 1 % of σ
 //! already flips the tiny triangle. A hinge folded back (dihedral angle
 //! near ±π) in a few shapes does the same through the bending term.
-//! Measured on the shared data: `goast-cactus` (cactus8: a face at 0.2 % of
-//! its usual area; cactus17: 4 %) gave a first Shell eigenvalue 75× the
-//! second and no shot frame; without those two shapes mode 1 is the
-//! articulation and shooting it to 2σ takes 3 Newton iterations per step.
+//! Measured on the shared data: `goast-cactus` (cactus8: a face at 7.6e-6
+//! of its usual area; cactus17: one at 7.0e-4) gave a first Shell
+//! eigenvalue 75× the second and no shot frame; without those two shapes
+//! (or with them repaired) mode 1 is the articulation and shooting it to 2σ
+//! takes 3 Newton iterations per step.
 //!
 //! **Criteria** (both scale-free, compared per element across the set):
 //! - *collapsed face*: in shape `i`, `a_i(f) < area_ratio · median_j a_j(f)`
