@@ -176,9 +176,10 @@ pub struct MultiresMean {
 }
 
 /// The elastic mean of `shapes` solved coarse to fine (see the module
-/// docs) with `options` (its `init` applies on the coarsest level; the
-/// prolongation takes its local frames in that start shape on each finer
-/// level). `progress(level, iteration)` receives every Newton iteration.
+/// docs) with `options` (its `init` applies on the coarsest level; on each
+/// finer level the prolongation's reference is that same start shape, e.g.
+/// the medoid, on that level). `progress(level, iteration)` receives every
+/// Newton iteration.
 pub fn multires_mean(
     energy: &ShellEnergy,
     shapes: &[&[f64]],
