@@ -28,14 +28,9 @@ pub enum DefectPolicy {
 /// Smoothing rounds of `--defects repair`.
 const REPAIR_ROUNDS: usize = 10;
 
-/// The `--defects` flag and its thresholds.
+/// The thresholds of `shellpca check` and `--defects`.
 #[derive(Debug, Args)]
-pub struct DefectArgs {
-    /// Shapes in which a face collapses or a hinge folds back (see `shellpca
-    /// check`): stop, warn and keep them, or leave them out. Default: error,
-    /// except for a Euclidean model (warn), which they do not dominate.
-    #[arg(long, value_enum)]
-    pub defects: Option<DefectPolicy>,
+pub struct DefectThresholds {
     /// A face is collapsed below this fraction of its median area share.
     #[arg(long, default_value_t = DefectOptions::default().area_ratio)]
     pub collapse_ratio: f64,
@@ -45,16 +40,37 @@ pub struct DefectArgs {
     pub fold_degrees: f64,
 }
 
-impl Default for DefectArgs {
+impl Default for DefectThresholds {
     /// The command line's defaults.
     fn default() -> Self {
         let o = DefectOptions::default();
         Self {
-            defects: None,
             collapse_ratio: o.area_ratio,
             fold_degrees: o.fold_angle.to_degrees().round(),
         }
     }
+}
+
+impl DefectThresholds {
+    /// The library's options.
+    pub fn options(&self) -> DefectOptions {
+        DefectOptions {
+            area_ratio: self.collapse_ratio,
+            fold_angle: self.fold_degrees.to_radians(),
+        }
+    }
+}
+
+/// The `--defects` flag and its thresholds.
+#[derive(Debug, Default, Args)]
+pub struct DefectArgs {
+    /// Shapes in which a face collapses or a hinge folds back (see `shellpca
+    /// check`): stop, warn and keep them, or leave them out. Default: error,
+    /// except for a Euclidean model (warn), which they do not dominate.
+    #[arg(long, value_enum)]
+    pub defects: Option<DefectPolicy>,
+    #[command(flatten)]
+    pub thresholds: DefectThresholds,
 }
 
 impl DefectPolicy {
@@ -79,20 +95,25 @@ impl DefectArgs {
     }
 
     fn options(&self) -> DefectOptions {
-        DefectOptions {
-            area_ratio: self.collapse_ratio,
-            fold_angle: self.fold_degrees.to_radians(),
-        }
+        self.thresholds.options()
     }
+}
+
+/// The defects grouped by shape (ascending; each group worst first, as
+/// `find_defects` orders them).
+fn by_shape(defects: &[Defect]) -> Vec<(usize, Vec<&Defect>)> {
+    defective_shapes(defects)
+        .into_iter()
+        .map(|s| (s, defects.iter().filter(|d| d.shape() == s).collect()))
+        .collect()
 }
 
 /// One line per defective shape: its file, the number of defects and the
 /// worst one.
 fn shape_lines(set: &MeshSet, defects: &[Defect]) -> Vec<String> {
-    defective_shapes(defects)
+    by_shape(defects)
         .into_iter()
-        .map(|s| {
-            let mine: Vec<&Defect> = defects.iter().filter(|d| d.shape() == s).collect();
+        .map(|(s, mine)| {
             format!(
                 "{}: {} defect{}, worst: {}",
                 set.paths[s].display(),
@@ -204,12 +225,8 @@ pub struct CheckArgs {
     /// A folder of meshes (natural order) or a list of mesh files.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
-    /// A face is collapsed below this fraction of its median area share.
-    #[arg(long, default_value_t = DefectOptions::default().area_ratio)]
-    collapse_ratio: f64,
-    /// A hinge is folded beyond this dihedral angle (degrees).
-    #[arg(long, default_value_t = DefectOptions::default().fold_angle.to_degrees().round())]
-    fold_degrees: f64,
+    #[command(flatten)]
+    thresholds: DefectThresholds,
     /// Defects listed per shape (worst first).
     #[arg(long, default_value_t = 5)]
     per_shape: usize,
@@ -246,22 +263,15 @@ fn defect_json(d: &Defect) -> serde_json::Value {
 
 pub fn check(args: &CheckArgs) -> Result<ExitCode> {
     let set = crate::model::load_set(&args.inputs)?;
-    let options = DefectOptions {
-        area_ratio: args.collapse_ratio,
-        fold_angle: args.fold_degrees.to_radians(),
-    };
+    let options = args.thresholds.options();
     let defects = find_defects(&set.topology, &set.shape_slices(), &options);
-    let bad = defective_shapes(&defects);
+    let groups = by_shape(&defects);
     if args.json {
-        let shapes: Vec<serde_json::Value> = bad
+        let shapes: Vec<serde_json::Value> = groups
             .iter()
-            .map(|&s| {
-                let mine: Vec<serde_json::Value> = defects
-                    .iter()
-                    .filter(|d| d.shape() == s)
-                    .map(defect_json)
-                    .collect();
-                serde_json::json!({ "file": set.paths[s], "index": s, "defects": mine })
+            .map(|(s, mine)| {
+                let mine: Vec<serde_json::Value> = mine.iter().map(|d| defect_json(d)).collect();
+                serde_json::json!({ "file": set.paths[*s], "index": s, "defects": mine })
             })
             .collect();
         let v = serde_json::json!({
@@ -270,7 +280,7 @@ pub fn check(args: &CheckArgs) -> Result<ExitCode> {
             "faces": set.faces.len(),
             "defective_shapes": shapes,
             "collapse_ratio": options.area_ratio,
-            "fold_degrees": args.fold_degrees,
+            "fold_degrees": args.thresholds.fold_degrees,
         });
         println!("{v}");
     } else {
@@ -280,26 +290,25 @@ pub fn check(args: &CheckArgs) -> Result<ExitCode> {
             set.vertex_count(),
             set.faces.len(),
             options.area_ratio,
-            args.fold_degrees
+            args.thresholds.fold_degrees
         );
-        for &s in &bad {
-            let mine: Vec<&Defect> = defects.iter().filter(|d| d.shape() == s).collect();
-            println!("{}: {} defects", set.paths[s].display(), mine.len());
+        for (s, mine) in &groups {
+            println!("{}: {} defects", set.paths[*s].display(), mine.len());
             for d in mine.iter().take(args.per_shape) {
                 println!("  {d}");
             }
         }
-        if bad.is_empty() {
+        if groups.is_empty() {
             println!("no defects");
         } else {
             println!(
                 "{} of {} shapes have defects; `--defects exclude` leaves them out of mean, build and eval",
-                bad.len(),
+                groups.len(),
                 set.len()
             );
         }
     }
-    Ok(if bad.is_empty() {
+    Ok(if groups.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(DEFECTS_FOUND)

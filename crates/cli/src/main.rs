@@ -100,7 +100,7 @@ pub struct LevelArgs {
     #[arg(long, default_value_t = 1)]
     pub levels: usize,
     /// Vertex fraction of the coarsest level.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = shell_pca::multires::MultiresOptions::with_levels(1).coarsest_fraction)]
     pub coarsest_fraction: f64,
 }
 
@@ -115,10 +115,12 @@ impl LevelArgs {
 }
 
 impl Default for LevelArgs {
+    /// One level (the command line's default).
     fn default() -> Self {
         Self {
             levels: 1,
-            coarsest_fraction: 0.1,
+            coarsest_fraction: shell_pca::multires::MultiresOptions::with_levels(1)
+                .coarsest_fraction,
         }
     }
 }
@@ -481,10 +483,7 @@ fn demo(args: &DemoArgs) -> Result<()> {
         ));
     }
     let csv_path = args.output.join("energies.csv");
-    shell_pca::io::write_atomically(&csv_path, |w| {
-        use std::io::Write;
-        w.write_all(csv.as_bytes())
-    })?;
+    crate::model::write_file(&csv_path, csv.as_bytes())?;
     anyhow::ensure!(
         mean.report.converged(),
         "the demo mean did not converge ({:?})",

@@ -91,6 +91,15 @@ pub fn load_set(inputs: &[PathBuf]) -> Result<shell_pca::io::MeshSet> {
     Ok(set)
 }
 
+/// Writes `bytes` to `path` atomically (temporary file, then rename).
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomically(path, |w| {
+        use std::io::Write;
+        w.write_all(bytes)
+    })?;
+    Ok(())
+}
+
 fn mean_progress(it: &shell_pca::newton::Iteration) {
     eprintln!(
         "mean iter {:4}  F = {:.10e}  |grad F| = {:.3e}  step = {:.3e}{}",
@@ -469,10 +478,7 @@ pub fn sample(args: &SampleArgs) -> Result<()> {
         }
         csv.push('\n');
     }
-    write_atomically(&args.output.join("coefficients.csv"), |w| {
-        use std::io::Write;
-        w.write_all(csv.as_bytes())
-    })?;
+    write_file(&args.output.join("coefficients.csv"), csv.as_bytes())?;
     println!(
         "wrote {} samples ({k} modes, seed {}) and coefficients.csv to {}",
         args.n,
@@ -518,11 +524,7 @@ fn write_fold(path: &Path, fold: &FoldErrors) -> Result<()> {
             .join(",")
     };
     let text = format!("{}\n{}\n", line(&fold.vertex_distance), line(&fold.energy));
-    write_atomically(path, |w| {
-        use std::io::Write;
-        w.write_all(text.as_bytes())
-    })?;
-    Ok(())
+    write_file(path, text.as_bytes())
 }
 
 /// A fold written by [`write_fold`], if the file exists and parses.
@@ -583,6 +585,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
     );
     let mut curves = Vec::new();
     // Folds of an earlier run are reused only for the same setup.
+    let policy = args.defects.policy(crate::defects::SetUse::Shell).name();
     let setup = format!(
         "inputs: {}\nmu {} lambda {} gamma {:e}\nmax modes {max_modes}\nshot {}\ndefects {} (collapse ratio {}, fold {} degrees)\n",
         set.paths
@@ -594,9 +597,9 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         params.lambda,
         params.bending_weight,
         args.shot,
-        args.defects.policy(crate::defects::SetUse::Shell).name(),
-        args.defects.collapse_ratio,
-        args.defects.fold_degrees,
+        policy,
+        args.defects.thresholds.collapse_ratio,
+        args.defects.thresholds.fold_degrees,
     );
     let folds = args.output.join("folds");
     let setup_file = folds.join("setup.txt");
@@ -607,15 +610,9 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         }
         std::fs::create_dir_all(&folds)
             .with_context(|| format!("cannot create {}", folds.display()))?;
-        write_atomically(&setup_file, |w| {
-            use std::io::Write;
-            w.write_all(setup.as_bytes())
-        })?;
+        write_file(&setup_file, setup.as_bytes())?;
     }
-    summary.push_str(&format!(
-        "Defects (`shellpca check`): {}.\n\n",
-        args.defects.policy(crate::defects::SetUse::Shell).name()
-    ));
+    summary.push_str(&format!("Defects (`shellpca check`): {policy}.\n\n"));
     summary.push_str("| kind | modes | compactness K=1 | generalisation K=1 (vertex) | generalisation K=max (vertex) | specificity K=1 (vertex) | time (s) |\n|---|---|---|---|---|---|---|\n");
     for kind in [ModelKind::Euclidean, ModelKind::Shell] {
         let tk = Instant::now();
@@ -693,13 +690,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
             tk.elapsed().as_secs_f64()
         ));
     }
-    let write = |name: &str, text: &str| -> Result<()> {
-        write_atomically(&args.output.join(name), |w| {
-            use std::io::Write;
-            w.write_all(text.as_bytes())
-        })?;
-        Ok(())
-    };
+    let write = |name: &str, bytes: &[u8]| write_file(&args.output.join(name), bytes);
     summary.push_str(&format!(
         "\nTables: `compactness.csv`, `errors.csv` (generalisation and specificity per K, in mean vertex distance after rigid alignment and in W[truth, result]); figures (each as `.png` and `.svg`): `compactness`, `generalisation_vertex`, `generalisation_energy`, `specificity_vertex`, `specificity_energy`. Total time {:.1} s.\n",
         t.elapsed().as_secs_f64()
@@ -774,16 +765,15 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
                 })
                 .collect(),
         };
-        write(&format!("{name}.svg"), &crate::plot::chart_svg(&chart)?)?;
-        let png = crate::plot::chart_png(&chart)?;
-        write_atomically(&args.output.join(format!("{name}.png")), |w| {
-            use std::io::Write;
-            w.write_all(&png)
-        })?;
+        write(
+            &format!("{name}.svg"),
+            crate::plot::chart_svg(&chart)?.as_bytes(),
+        )?;
+        write(&format!("{name}.png"), &crate::plot::chart_png(&chart)?)?;
     }
-    write("compactness.csv", &compactness)?;
-    write("errors.csv", &errors)?;
-    write("summary.md", &summary)?;
+    write("compactness.csv", compactness.as_bytes())?;
+    write("errors.csv", errors.as_bytes())?;
+    write("summary.md", summary.as_bytes())?;
     println!("{summary}");
     println!("wrote {}", args.output.display());
     Ok(())

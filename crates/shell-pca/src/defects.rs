@@ -69,6 +69,8 @@ pub enum Defect {
     FoldedHinge {
         /// Index of the shape in the set.
         shape: usize,
+        /// Hinge index ([`Topology::hinges`]).
+        hinge: usize,
         /// Edge index.
         edge: usize,
         /// The edge's two vertices.
@@ -197,6 +199,7 @@ pub fn find_defects(
                 let edge = hinge.edge as usize;
                 out.push(Defect::FoldedHinge {
                     shape,
+                    hinge: k,
                     edge,
                     vertices: topology.edges()[edge].map(|v| v as usize),
                     angle,
@@ -243,12 +246,11 @@ impl Defect {
     fn element_vertices(&self, topology: &Topology) -> Vec<usize> {
         match *self {
             Defect::CollapsedFace { vertices, .. } => vertices.to_vec(),
-            Defect::FoldedHinge { edge, .. } => topology
-                .hinges()
+            Defect::FoldedHinge { hinge, .. } => topology.hinges()[hinge]
+                .vertices
                 .iter()
-                .find(|h| h.edge as usize == edge)
-                .map(|h| h.vertices.iter().map(|&v| v as usize).collect())
-                .unwrap_or_default(),
+                .map(|&v| v as usize)
+                .collect(),
         }
     }
 }

@@ -199,6 +199,11 @@ pub fn multires_mean(
     let hierarchy = Hierarchy::build(&faces, shapes, multires)?;
     let per_shape: Vec<Vec<Vec<f64>>> = shapes.iter().map(|s| hierarchy.restrict_all(s)).collect();
     let l = hierarchy.levels.len() + 1;
+    // A given start on every level.
+    let given = match &options.init {
+        MeanInit::Given(x) => Some(hierarchy.restrict_all(x)),
+        _ => None,
+    };
     let mut levels = Vec::with_capacity(l);
     let mut start: Option<Vec<f64>> = None;
     let mut first_start = None;
@@ -218,10 +223,10 @@ pub fn multires_mean(
         if k + 1 < l {
             level_options.newton.relative_tolerance = options.newton.relative_tolerance.max(1e-6);
         }
-        level_options.init = match (&start, &options.init) {
+        level_options.init = match (&start, &given) {
             (Some(x), _) => MeanInit::Given(x.clone()),
-            (None, MeanInit::Given(x)) => MeanInit::Given(hierarchy.restrict_all(x).swap_remove(0)),
-            (None, init) => init.clone(),
+            (None, Some(g)) => MeanInit::Given(g[0].clone()),
+            (None, None) => options.init.clone(),
         };
         let vertices = level_shapes[0].len() / 3;
         let m = single_level_mean(e, &level_shapes, &level_options, |it| progress(k, it)).map_err(
@@ -242,11 +247,11 @@ pub fn multires_mean(
         }
         if k + 1 < l {
             // The shape the coarsest solve started from, on the next level.
-            let reference: Vec<f64> = match (first_start, &options.init) {
+            let reference: Vec<f64> = match (first_start, &given) {
                 (Some(StartUsed::Medoid { index, .. }) | Some(StartUsed::Shape(index)), _) => {
                     per_shape[index][k + 1].clone()
                 }
-                (_, MeanInit::Given(x)) => hierarchy.restrict_all(x).swap_remove(k + 1),
+                (_, Some(g)) => g[k + 1].clone(),
                 _ => {
                     let next: Vec<&[f64]> = per_shape.iter().map(|s| s[k + 1].as_slice()).collect();
                     euclidean_average(&next)

@@ -84,14 +84,14 @@ impl Prolongation {
                     .filter_map(|&f| {
                         let tri = level.faces[f];
                         let p = tri.map(|c| point(&coarse, c));
-                        let inv = frame(p).try_inverse()?;
-                        let c = inv * (x - p[0]);
+                        let f = frame(p);
+                        let c = f.try_inverse()? * (x - p[0]);
                         // Distance-like score: the normal offset plus how far
                         // the projection lies outside the triangle.
                         let outside =
                             (-c.x).max(0.0) + (-c.y).max(0.0) + (c.x + c.y - 1.0).max(0.0);
                         let size = (p[1] - p[0]).norm() + (p[2] - p[0]).norm();
-                        let nu_len = frame(p).column(2).norm();
+                        let nu_len = f.column(2).norm();
                         let score = c.z.abs() * nu_len + outside * size;
                         Some((score, tri, [c.x, c.y, c.z]))
                     })

@@ -371,10 +371,11 @@ pub fn simplify_groupwise(
         state.collapse(a, b);
         collapsed_into[a] = b;
         alive -= 1;
-        for u in state.neighbours(b) {
+        let around = state.neighbours(b);
+        for &u in &around {
             state.stamps[u] += 1;
         }
-        for u in state.neighbours(b) {
+        for u in around {
             heap.push(state.candidate(u, b));
             heap.push(state.candidate(b, u));
             // Edges around the neighbours: their validity may have changed
