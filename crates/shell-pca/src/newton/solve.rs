@@ -70,6 +70,7 @@ pub fn minimize<O: Objective>(
     let mut grad = vec![0.0; n];
     let mut dir = vec![0.0; n];
     let mut trial = vec![0.0; n];
+    let mut trial_grad = vec![0.0; n];
 
     let mut value = objective.value(x).map_err(NewtonError::Objective)?;
     if !value.is_finite() {
@@ -162,9 +163,14 @@ pub fn minimize<O: Objective>(
         chol.solve_in_place(&mut dir);
         let slope: f64 = grad.iter().zip(&dir).map(|(g, d)| g * d).sum();
 
-        // Armijo backtracking; NaN/+∞ never accepted.
+        // Armijo backtracking; NaN/+∞ never accepted. Near the minimum the
+        // predicted decrease `−slope` drops to the round-off of the energy
+        // (a few ε·|F|) and Armijo can no longer tell a good step from a bad
+        // one: the full step is then taken if it lowers the gradient norm.
+        let unresolved = -slope <= 64.0 * f64::EPSILON * value.abs();
         let mut alpha = 1.0;
         let mut steps = 0;
+        let mut trial_grad_ready = false;
         let accepted = loop {
             for p in 0..n {
                 trial[p] = x[p] + alpha * dir[p];
@@ -172,6 +178,15 @@ pub fn minimize<O: Objective>(
             let v = objective.value(&trial).map_err(NewtonError::Objective)?;
             if v.is_finite() && v <= value + options.armijo * alpha * slope {
                 break Some(v);
+            }
+            if steps == 0 && unresolved && v.is_finite() {
+                objective
+                    .gradient(&trial, &mut trial_grad)
+                    .map_err(NewtonError::Objective)?;
+                if norm(&trial_grad) < gnorm {
+                    trial_grad_ready = true;
+                    break Some(v);
+                }
             }
             alpha *= options.backtracking;
             steps += 1;
@@ -193,9 +208,13 @@ pub fn minimize<O: Objective>(
         let flat =
             (value - new_value).abs() <= 16.0 * f64::EPSILON * value.abs().max(f64::MIN_POSITIVE);
         value = new_value;
-        objective
-            .gradient(x, &mut grad)
-            .map_err(NewtonError::Objective)?;
+        if trial_grad_ready {
+            std::mem::swap(&mut grad, &mut trial_grad);
+        } else {
+            objective
+                .gradient(x, &mut grad)
+                .map_err(NewtonError::Objective)?;
+        }
         gnorm = norm(&grad);
         let info = Iteration {
             iteration: it,
