@@ -21,10 +21,19 @@
 //! - *collapsed face*: in shape `i`, `a_i(f) < area_ratio · median_j a_j(f)`
 //!   where `a_i(f) = |T_f| / Σ_g |T_g|` is the face's share of the shape's
 //!   surface area;
-//! - *folded hinge*: in shape `i`, `|θ_i(e)| > fold_angle` and
-//!   `|θ_i(e) − median_j θ_j(e)| > π/2` (θ the signed dihedral angle of
+//! - *folded hinge*: in shape `i`, either `|θ_i(e)| > fold_angle` and
+//!   `|θ_i(e) − median_j θ_j(e)| > π/2`, or the hinge is folded beyond a
+//!   right angle the other way round than its median (`θ_i` and the median
+//!   of opposite signs, both beyond `±π/2`: between the two the flap turns
+//!   through the flat fold at `±π`, where the signed angle jumps by `2π`)
+//!   (θ the signed dihedral angle of
 //!   [`shell_energy::geometry::hinge_dihedral_angles`], 0 for a flat hinge,
 //!   radians), so a sharp crease present in every shape is not a defect.
+//!   The second case was found on FAUST (session 5): two hinges at
+//!   vertices 3283–3311 are creased to 137°–162° in four registrations and
+//!   the other way round in the fifth; the bending term `(θ̄ − θ)²` then sees
+//!   a 4.8 rad difference, the elastic mean unfolds the crease to 1°, and
+//!   mode 1 was that crease snapping back, so shooting it failed at once.
 
 use shell_energy::Topology;
 use shell_energy::geometry::{face_areas, hinge_dihedral_angles};
@@ -36,7 +45,9 @@ pub struct DefectOptions {
     /// below this fraction of its median share over the set.
     pub area_ratio: f64,
     /// A hinge is folded in a shape when its dihedral angle exceeds this
-    /// (radians) in absolute value and is more than π/2 from its median.
+    /// (radians) in absolute value and is more than π/2 from its median
+    /// (or, whatever this is, when it is folded beyond a right angle the
+    /// other way round than its median; see the module docs).
     pub fold_angle: f64,
 }
 
@@ -195,7 +206,9 @@ pub fn find_defects(
         let med = median(&mut column);
         for (shape, a) in angles.iter().enumerate() {
             let angle = a[k];
-            if angle.abs() > options.fold_angle && (angle - med).abs() > half_pi {
+            let beyond = angle.abs() > options.fold_angle && (angle - med).abs() > half_pi;
+            let through_the_cut = angle * med < 0.0 && angle.abs() > half_pi && med.abs() > half_pi;
+            if beyond || through_the_cut {
                 let edge = hinge.edge as usize;
                 out.push(Defect::FoldedHinge {
                     shape,
@@ -419,6 +432,23 @@ mod tests {
         let shapes = [fold(2.9), fold(2.85), fold(2.95)];
         let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
         assert!(find_defects(&topo, &refs, &DefectOptions::default()).is_empty());
+        // Creased the other way round beyond a right angle (FAUST, session
+        // 5): a defect though below `fold_angle`; a crease that changes sign
+        // near flat, or stays on one side, is not.
+        let shapes = [fold(2.4), fold(2.3), fold(-2.4), fold(2.5)];
+        let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+        let defects = find_defects(&topo, &refs, &DefectOptions::default());
+        assert_eq!(defective_shapes(&defects), vec![2]);
+        assert!(defects.iter().all(
+            |d| matches!(d, Defect::FoldedHinge { angle, median_angle, .. } if angle * median_angle < 0.0 && angle.abs() > 2.3 && median_angle.abs() > 2.25)
+        ));
+        for shapes in [
+            [fold(0.4), fold(0.3), fold(-0.4), fold(0.5)],
+            [fold(2.4), fold(1.7), fold(1.9), fold(2.5)],
+        ] {
+            let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+            assert!(find_defects(&topo, &refs, &DefectOptions::default()).is_empty());
+        }
     }
 
     #[test]
