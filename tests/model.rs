@@ -310,3 +310,56 @@ fn damaged_model_files_are_refused_with_a_clear_error() {
     let msg = load_model(&cut).unwrap_err().to_string();
     assert!(msg.contains("cut.npz"), "{msg}");
 }
+
+#[test]
+fn shot_frames_with_several_steps_per_frame_are_the_finer_exp_of_the_same_velocity() {
+    let (shapes, faces) = tubes(6);
+    let model = build(ModelKind::Shell, &shapes, &faces);
+    let energy = model.energy().unwrap();
+    let size = shell_energy::geometry::bounding_box_diagonal(&model.mean);
+    let (f, s, max_sigma) = (2, 3, 1.0);
+    let options = ModePathOptions {
+        modes: 1,
+        max_sigma,
+        frames_per_side: f,
+        steps_per_frame: s,
+        ..Default::default()
+    };
+    let p = model
+        .compute_mode_paths(&energy, &options, |_, _| {})
+        .unwrap();
+    assert!(p.shot_converged.as_ref().unwrap()[0].iter().all(|&b| b));
+    let sigma = model.sigmas()[0];
+    for (j, sign) in [(1, 1.0), (2, 1.0), (2, -1.0)] {
+        // Frame j is EXP^{jS} of j/F of the velocity, not EXP^j.
+        let t = sign * max_sigma * j as f64 / f as f64;
+        let v: Vec<f64> = model.modes[0].iter().map(|w| t * sigma * w).collect();
+        let fine = shell_pca::geodesic::discrete_exp(
+            &energy,
+            &model.mean,
+            &v,
+            j * s,
+            &Default::default(),
+            |_, _| {},
+        )
+        .unwrap();
+        let idx = if sign > 0.0 { f + j } else { f - j };
+        let frame = &p.shot.as_ref().unwrap()[0][idx];
+        let gap = shell_pca::align::rms_distance(frame, fine.frames.last().unwrap());
+        assert!(gap < 1e-7 * size, "frame {idx}: {gap:e}");
+        let coarse = shell_pca::geodesic::discrete_exp(
+            &energy,
+            &model.mean,
+            &v,
+            j,
+            &Default::default(),
+            |_, _| {},
+        )
+        .unwrap();
+        let coarse_gap = shell_pca::align::rms_distance(frame, coarse.frames.last().unwrap());
+        assert!(
+            coarse_gap > 1e3 * gap.max(1e-12 * size),
+            "frame {idx}: {coarse_gap:e}"
+        );
+    }
+}

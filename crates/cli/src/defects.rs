@@ -202,8 +202,8 @@ pub fn apply_policy(
 
 /// Warns about defects of a computed `mean` relative to its inputs (a
 /// triangle the elastic mean collapsed): they dominate the Hessian metric
-/// of a Shell model built at it.
-pub fn warn_mean_defects(set: &MeshSet, mean: &[f64], args: &DefectArgs) {
+/// of a Shell model built at it. Returns how many there are.
+pub fn warn_mean_defects(set: &MeshSet, mean: &[f64], args: &DefectArgs) -> usize {
     let found = shell_pca::defects::defects_relative_to(
         &set.topology,
         &set.shape_slices(),
@@ -218,6 +218,7 @@ pub fn warn_mean_defects(set: &MeshSet, mean: &[f64], args: &DefectArgs) {
             if found.len() == 1 { "it" } else { "them" }
         );
     }
+    found.len()
 }
 
 #[derive(Debug, Args)]

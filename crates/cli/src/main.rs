@@ -138,9 +138,10 @@ struct DemoArgs {
 /// How reports name the bending weight's origin: the default rule, or
 /// nothing when the user gave it.
 fn rule_note(material: &MaterialArgs) -> String {
-    match material.bending_weight {
-        None => format!(" (default: {})", shell_energy::DEFAULT_BENDING_RULE),
-        Some(_) => String::new(),
+    match (material.bending_weight, material.bending_factor) {
+        (None, None) => format!(" (default: {})", shell_energy::DEFAULT_BENDING_RULE),
+        (None, Some(k)) => format!(" (gamma = {k:e} x bbox diagonal^2)"),
+        (Some(_), _) => String::new(),
     }
 }
 
@@ -161,10 +162,14 @@ struct MaterialArgs {
     /// Membrane area weight λ.
     #[arg(long, default_value_t = 1.0)]
     lambda: f64,
-    /// Bending weight γ (length²). Default: (1e-3/3) · (bounding-box
+    /// Bending weight γ (length²). Default: (1e-5/3) · (bounding-box
     /// diagonal of the (first) reference shape)².
-    #[arg(long)]
+    #[arg(long, conflicts_with = "bending_factor")]
     bending_weight: Option<f64>,
+    /// The factor κ of the rule γ = κ · diag² instead of the default 1e-5/3
+    /// (dimensionless, so it carries over between data sets of any size).
+    #[arg(long)]
+    bending_factor: Option<f64>,
 }
 
 impl MaterialArgs {
@@ -172,9 +177,14 @@ impl MaterialArgs {
         ShellParams {
             mu: self.mu,
             lambda: self.lambda,
-            bending_weight: self
-                .bending_weight
-                .unwrap_or_else(|| default_bending_weight(reference)),
+            bending_weight: match (self.bending_weight, self.bending_factor) {
+                (Some(g), _) => g,
+                (None, Some(k)) => {
+                    let d = shell_energy::geometry::bounding_box_diagonal(reference);
+                    k * d * d
+                }
+                (None, None) => default_bending_weight(reference),
+            },
         }
     }
 }
@@ -331,7 +341,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
         );
     }
     shell_pca::io::write_mesh(&args.output, &m.positions, &set.faces)?;
-    defects::warn_mean_defects(&set, &m.positions, &args.defects);
+    let mean_defects = defects::warn_mean_defects(&set, &m.positions, &args.defects);
     let seconds = start.elapsed().as_secs_f64();
     let r = &m.report;
     let start_text = match m.start {
@@ -357,6 +367,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             "projected_iterations": r.projected_iterations,
             "shifted_iterations": r.shifted_iterations,
             "start": start_text,
+            "mean_defects": mean_defects,
             "levels": levels.iter().map(|l| serde_json::json!({
                 "vertices": l.vertices,
                 "faces": l.faces,

@@ -70,9 +70,13 @@ pub struct BuildArgs {
     /// Paths run from -S to +S standard deviations.
     #[arg(long, default_value_t = 3.0)]
     max_sigma: f64,
-    /// Frames on each side of the mean (shooting steps per side).
+    /// Frames on each side of the mean.
     #[arg(long, default_value_t = 6)]
     frames_per_side: usize,
+    /// Exp2 steps per frame when shooting (each side takes frames × steps):
+    /// smaller steps reach further on articulated data.
+    #[arg(long, default_value_t = 2)]
+    steps_per_frame: usize,
     #[command(flatten)]
     defects: crate::defects::DefectArgs,
     /// Coarse-to-fine elastic mean (Shell).
@@ -134,9 +138,8 @@ pub fn build(args: &BuildArgs) -> Result<()> {
     let mut options = BuildOptions::new(kind, params);
     options.mean.multires = args.levels.options();
     let mut model = build_model(&shapes, &set.faces, &options, mean_progress)?;
-    if kind == ModelKind::Shell {
-        crate::defects::warn_mean_defects(&set, &model.mean, &args.defects);
-    }
+    let mean_defects = (kind == ModelKind::Shell)
+        .then(|| crate::defects::warn_mean_defects(&set, &model.mean, &args.defects));
     model.provenance = format!(
         "shellpca {} build --kind {} --defects {}; inputs: {}",
         env!("CARGO_PKG_VERSION"),
@@ -171,6 +174,7 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             modes: args.path_modes,
             max_sigma: args.max_sigma,
             frames_per_side: args.frames_per_side,
+            steps_per_frame: args.steps_per_frame,
             shot,
             exp2: Exp2Options::default(),
         };
@@ -209,6 +213,12 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             "eigenvalues": model.eigenvalues,
             "compactness": model.compactness(),
             "mean_iterations": model.mean_report.as_ref().map(|r| r.iterations),
+            "mean_termination": model.mean_report.as_ref().map(|r| format!("{:?}", r.termination)),
+            "mean_defects": mean_defects,
+            "bending_weight": model.params.bending_weight,
+            "shot_frames_reached": model.mode_paths.as_ref().and_then(|p| p.shot_converged.as_ref()).map(|ok| {
+                ok.iter().map(|f| f.iter().filter(|b| **b).count()).collect::<Vec<_>>()
+            }),
             "seconds": seconds,
         });
         println!("{v}");
@@ -788,6 +798,7 @@ pub fn demo_models(shapes_dir: &Path, out: &Path) -> Result<()> {
         mu: 1.0,
         lambda: 1.0,
         bending_weight: None,
+        bending_factor: None,
     };
     for (kind, name) in [(KindArg::Shell, "shell"), (KindArg::Euclidean, "euclidean")] {
         let model_path = out.join("models").join(format!("{name}.npz"));
@@ -800,6 +811,7 @@ pub fn demo_models(shapes_dir: &Path, out: &Path) -> Result<()> {
             path_modes: 3,
             max_sigma: 2.0,
             frames_per_side: 4,
+            steps_per_frame: 2,
             defects: crate::defects::DefectArgs::default(),
             levels: crate::LevelArgs::default(),
             json: false,

@@ -43,7 +43,9 @@ fn main() {
             t.elapsed().as_secs_f64()
         ),
         Err(e) => {
-            if let shell_pca::geodesic::GeodesicError::Exp2NotConverged { report, .. } = &e {
+            if let shell_pca::geodesic::GeodesicError::Exp2NotConverged { report, frames, .. } = &e
+            {
+                where_it_grew(&energy, frames);
                 for h in report.history.iter().take(40) {
                     println!(
                         "  it {} load {:.3} residual {:.3e} step {:.2e}",
@@ -53,5 +55,61 @@ fn main() {
             }
             println!("{e} after {:.2} s", t.elapsed().as_secs_f64());
         }
+    }
+}
+
+/// The faces and hinges whose energy grew most from the first segment
+/// `W[y_0, y_1]` to the last one reached: where the shot path blows up.
+fn where_it_grew(energy: &shell_energy::ShellEnergy, frames: &[Vec<f64>]) {
+    let n = frames.len();
+    if n < 3 {
+        return;
+    }
+    let topo = energy.topology();
+    let (mut m0, mut m1, mut b0, mut b1) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    energy
+        .face_membrane_energies_into(&frames[0], &frames[1], &mut m0)
+        .unwrap();
+    energy
+        .face_membrane_energies_into(&frames[n - 2], &frames[n - 1], &mut m1)
+        .unwrap();
+    energy
+        .hinge_bending_energies_into(&frames[0], &frames[1], &mut b0)
+        .unwrap();
+    energy
+        .hinge_bending_energies_into(&frames[n - 2], &frames[n - 1], &mut b1)
+        .unwrap();
+    let (s0, s1): (f64, f64) = (m0.iter().chain(&b0).sum(), m1.iter().chain(&b1).sum());
+    println!(
+        "segment energy first {s0:.3e}, last {s1:.3e} (membrane {:.3e} -> {:.3e})",
+        m0.iter().sum::<f64>(),
+        m1.iter().sum::<f64>()
+    );
+    let mut f: Vec<usize> = (0..m1.len()).collect();
+    f.sort_by(|a, b| (m1[*b] - m0[*b]).total_cmp(&(m1[*a] - m0[*a])));
+    for &k in f.iter().take(5) {
+        println!(
+            "  face {k} {:?}: membrane {:.3e} -> {:.3e}",
+            topo.faces()[k],
+            m0[k],
+            m1[k]
+        );
+    }
+    let th: Vec<Vec<f64>> = frames
+        .iter()
+        .map(|x| shell_energy::geometry::hinge_dihedral_angles(topo, x))
+        .collect();
+    let mut h: Vec<usize> = (0..b1.len()).collect();
+    h.sort_by(|a, b| (b1[*b] - b0[*b]).total_cmp(&(b1[*a] - b0[*a])));
+    for &k in h.iter().take(5) {
+        println!(
+            "  hinge {k} {:?}: bending {:.3e} -> {:.3e}, theta along the path {:?}",
+            topo.hinges()[k].vertices,
+            b0[k],
+            b1[k],
+            th.iter()
+                .map(|t| (t[k] * 100.0).round() / 100.0)
+                .collect::<Vec<_>>()
+        );
     }
 }

@@ -163,8 +163,10 @@ impl ShapeModel {
                 .collect();
             progress(k, "linear");
             if options.shot {
-                // Frame j of EXP^F_X̂(±max σ W_k) is EXP^j_X̂(±j (max σ / F) W_k):
-                // one shot per side gives every frame of that side.
+                // Frame j of EXP^{FS}_X̂(±max σ W_k) after jS steps is
+                // EXP^{jS}_X̂(±j (max σ / F) W_k): one shot per side gives every
+                // frame of that side.
+                let s = options.steps_per_frame.max(1);
                 let mut frames_shot = vec![Vec::new(); 2 * f + 1];
                 let mut ok = vec![false; 2 * f + 1];
                 frames_shot[f] = self.mean.clone();
@@ -175,20 +177,22 @@ impl ShapeModel {
                         .map(|w| sign * options.max_sigma * sigmas[k] * w)
                         .collect();
                     let path =
-                        match discrete_exp(energy, &self.mean, &v, f, &options.exp2, |_, _| {}) {
+                        match discrete_exp(energy, &self.mean, &v, f * s, &options.exp2, |_, _| {})
+                        {
                             Ok(p) => p.frames,
                             Err(GeodesicError::Exp2NotConverged { frames, .. }) => frames,
                             Err(e) => return Err(e.into()),
                         };
                     for j in 1..=f {
                         let idx = if sign > 0.0 { f + j } else { f - j };
-                        if let Some(x) = path.get(j) {
+                        if let Some(x) = path.get(j * s) {
                             frames_shot[idx] = x.clone();
                             ok[idx] = true;
                         } else {
-                            // Not reached: keep the last frame that was.
+                            // Not reached: keep the last stored frame that was.
+                            let last = path.len().saturating_sub(1) / s * s;
                             frames_shot[idx] =
-                                path.last().cloned().unwrap_or_else(|| self.mean.clone());
+                                path.get(last).cloned().unwrap_or_else(|| self.mean.clone());
                         }
                     }
                 }
@@ -227,6 +231,10 @@ pub struct ModePathOptions {
     pub max_sigma: f64,
     /// Frames on each side of the mean (the path has `2F + 1`).
     pub frames_per_side: usize,
+    /// `Exp2` steps per stored frame `S` (each side is shot in `F · S`
+    /// steps): the first step of `EXP` is the linear `X̂ + v/(FS)`, so
+    /// large articulations need more, smaller steps than frames.
+    pub steps_per_frame: usize,
     /// Also shoot the nonlinear paths (`EXP`).
     pub shot: bool,
     /// Settings of each `Exp2` solve.
@@ -239,6 +247,7 @@ impl Default for ModePathOptions {
             modes: 3,
             max_sigma: 3.0,
             frames_per_side: 6,
+            steps_per_frame: 1,
             shot: true,
             exp2: Exp2Options::default(),
         }
