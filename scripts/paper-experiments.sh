@@ -7,9 +7,10 @@
 #   figures 6-8 analogue  compactness, generalisation, specificity (shellpca eval)
 # Writes docs/figures/*.png|svg and target/paper/ (models, logs, times.tsv,
 # JSON of every projection); docs/results.md is written from these by hand.
-# One parameter rule for every set: mu = lambda = 1, gamma = (1e-3/3) diag^2,
-# mode paths at -2..2 sigma with 4 frames per side, K = 8 shooting steps for
-# shot reconstructions; shapes with collapsed faces or folded hinges repaired
+# One parameter rule for every set: mu = lambda = 1, gamma = (1e-5/3) diag^2
+# (the CLI's default; (1e-3/3) diag^2 before session 5), mode paths at
+# -2..2 sigma with 4 frames per side, shot in 2 Exp2 steps per frame (1/4
+# sigma each); shapes with collapsed faces or folded hinges repaired
 # (--defects repair, see `shellpca check`) for both models of every set.
 #
 # Needs: ../shared/data (or SHELLPCA_DATA), an X display or Xvfb (the viewer
@@ -53,7 +54,7 @@ timed() {
   echo "$name: $status in $(tail -1 "$work/times.tsv" | cut -f2) s"
 }
 
-paths=(--path-modes 2 --max-sigma 2 --frames-per-side 4)
+paths=(--path-modes 2 --max-sigma 2 --frames-per-side 4 --steps-per-frame 2)
 
 # modes SET INPUTS...: both models of a set and the figure of their modes.
 modes() {

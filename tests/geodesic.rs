@@ -224,8 +224,12 @@ fn issue4_geodesic_stops_at_the_gradient_round_off_floor() {
     // Demo tubes 0 → 1 with K = 4: the gradient's round-off floor
     // (1.27e-8) lies just above the relative tolerance (8.8e-9); the solve
     // used to take 95 round-off steps and report MaxIterations.
+    // The bending weight of the default rule when it was found,
+    // (1e-3/3)·diag² (the default is thinner since session 5).
     let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(4);
-    let energy = energy_for(&shapes[0], &faces);
+    let t = Topology::new(shapes[0].len() / 3, &faces).unwrap();
+    let d = diag(&shapes[0]);
+    let energy = ShellEnergy::new(t, ShellParams::with_bending_weight(1e-3 / 3.0 * d * d));
     let g = discrete_geodesic(&energy, &shapes[0], &shapes[1], &options(4), |_, _| {}).unwrap();
     assert!(
         g.report.converged_to_round_off(),

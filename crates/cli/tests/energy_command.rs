@@ -60,7 +60,7 @@ fn energy_json_has_the_documented_keys() {
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
-        text.contains("membrane") && text.contains("default: gamma = (1e-3/3) x bbox diagonal^2"),
+        text.contains("membrane") && text.contains("default: gamma = (1e-5/3) x bbox diagonal^2"),
         "{text}"
     );
 }

@@ -33,7 +33,7 @@ fn mean_of_demo_tubes_converges_and_writes_the_mesh() {
         stderr.contains("iter    1") && stderr.contains("|grad F|"),
         "{stderr}"
     );
-    assert!(stderr.contains("default: gamma = (1e-3/3)"), "{stderr}");
+    assert!(stderr.contains("default: gamma = (1e-5/3)"), "{stderr}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["converged"], true, "{v}");
     assert!(v["final_gradient_norm"].as_f64().unwrap() <= v["tolerance"].as_f64().unwrap());

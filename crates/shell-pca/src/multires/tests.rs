@@ -178,7 +178,20 @@ fn multiresolution_mean_reaches_the_single_level_minimum() {
     .unwrap();
     assert_eq!(multi.levels.len(), 2);
     assert!(multi.levels[0].vertices < multi.levels[1].vertices);
-    assert!(single.report.converged() && multi.mean.report.converged());
+    assert!(
+        single.report.converged() && multi.mean.report.converged(),
+        "{:?} {} its |g| {:e} tol {:e}; {:?} {:?}",
+        single.report.termination,
+        single.report.iterations,
+        single.report.final_gradient_norm,
+        single.report.tolerance,
+        multi
+            .levels
+            .iter()
+            .map(|l| (l.report.iterations, l.report.termination))
+            .collect::<Vec<_>>(),
+        multi.mean.report.termination
+    );
     let rel = (multi.mean.energy_sum - single.energy_sum).abs() / single.energy_sum;
     assert!(
         rel < 1e-8,
