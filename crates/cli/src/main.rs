@@ -4,6 +4,7 @@ mod defects;
 mod geodesic;
 mod model;
 mod plot;
+mod trajectories;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -46,6 +47,9 @@ enum Command {
     Sample(model::SampleArgs),
     /// Compactness, generalisation and specificity of both models of a set.
     Eval(model::EvalArgs),
+    /// Draws where vertices travel along a mode of one or two models
+    /// (shot paths curve, linear ones are straight), as PNG and SVG.
+    Trajectories(trajectories::TrajectoriesArgs),
     /// Runs on the embedded demo data set (bent tubes): writes the shapes,
     /// their elastic mean and Euclidean average, and an energy table.
     Demo(DemoArgs),
@@ -554,6 +558,7 @@ fn main() -> ExitCode {
         Command::Project(a) => model::project(a).map(|()| ExitCode::SUCCESS),
         Command::Sample(a) => model::sample(a).map(|()| ExitCode::SUCCESS),
         Command::Eval(a) => model::eval(a).map(|()| ExitCode::SUCCESS),
+        Command::Trajectories(a) => trajectories::trajectories(a).map(|()| ExitCode::SUCCESS),
         Command::Demo(a) => demo(a).map(|()| ExitCode::SUCCESS),
     };
     match result {

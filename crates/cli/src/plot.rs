@@ -27,7 +27,7 @@ pub struct Chart<'a> {
 const SIZE: (u32, u32) = (800, 520);
 
 /// The font family name the embedded font is registered under.
-const FAMILY: &str = "sans-serif";
+pub const FAMILY: &str = "sans-serif";
 
 fn register_font() -> Result<()> {
     static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
@@ -139,23 +139,39 @@ where
 
 /// The chart as a standalone SVG document.
 pub fn chart_svg(chart: &Chart) -> Result<String> {
-    register_font()?;
-    let mut out = String::new();
-    {
-        let root = SVGBackend::with_string(&mut out, SIZE).into_drawing_area();
-        draw(&root, chart)?;
-    }
-    Ok(out)
+    render_svg(SIZE, |root| draw(root, chart))
 }
 
 /// The chart as PNG bytes (RGB, 8 bit).
 pub fn chart_png(chart: &Chart) -> Result<Vec<u8>> {
+    render_png(SIZE, |root| draw(root, chart))
+}
+
+/// Whatever `draw` draws on a `size` SVG canvas, as a document.
+pub fn render_svg(
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<()>,
+) -> Result<String> {
     register_font()?;
-    let (w, h) = SIZE;
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
+        draw(&root)?;
+    }
+    Ok(out)
+}
+
+/// Whatever `draw` draws on a `size` bitmap, as PNG bytes (RGB, 8 bit).
+pub fn render_png(
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<()>,
+) -> Result<Vec<u8>> {
+    register_font()?;
+    let (w, h) = size;
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
-        draw(&root, chart)?;
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        draw(&root)?;
     }
     let mut bytes = Vec::new();
     {
