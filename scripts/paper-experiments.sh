@@ -61,11 +61,16 @@ modes() {
   local set=$1
   shift
   "$cli" check "$@" > "$work/$set-check.log" || true   # exit 1: defects found
-  timed "$set-shell" "$cli" build "$@" --kind shell --defects repair "${paths[@]}" -o "$work/$set-shell.npz"
+  timed "$set-shell" "$cli" build "$@" --kind shell --defects repair "${paths[@]}" --json -o "$work/$set-shell.npz"
   timed "$set-euclidean" "$cli" build "$@" --kind euclidean --defects repair "${paths[@]}" -o "$work/$set-euclidean.npz"
   if [ -f "$work/$set-shell.npz" ] && [ -f "$work/$set-euclidean.npz" ]; then
     timed "$set-figure" "$viewer" "$work/$set-shell.npz" "$work/$set-euclidean.npz" \
       --path shot --grid "$figs/${set}_modes.png" --size 1700x560
+    # Vertex trajectories of mode 1 (figure 3): only where a shot path exists.
+    if grep -q '"shot_frames_reached":\[[2-9]' "$work/$set-shell.log"; then
+      timed "$set-trajectories" "$cli" trajectories "$work/$set-shell.npz" "$work/$set-euclidean.npz" \
+        --vertices 30 -o "$figs/${set}_trajectories.png"
+    fi
   fi
 }
 
@@ -73,6 +78,8 @@ if [ "$what" = all ] || [ "$what" = modes ]; then
   timed demo "$cli" demo -o "$work/demo"
   timed demo-figure "$viewer" "$work/demo/models/shell.npz" "$work/demo/models/euclidean.npz" \
     --path shot --grid "$figs/demo_modes.png" --size 1700x560
+  timed demo-trajectories "$cli" trajectories "$work/demo/models/shell.npz" \
+    "$work/demo/models/euclidean.npz" --vertices 30 -o "$figs/demo_trajectories.png"
   horse=$data/sumner-horse-gallop
   modes horse10 "$horse"/00{01..10}.obj
   modes cactus "$data"/goast-cactus

@@ -347,9 +347,9 @@ pub fn trajectories(args: &TrajectoriesArgs) -> Result<()> {
                 ModelKind::Shell => RGBColor(200, 40, 40),
                 ModelKind::Euclidean => RGBColor(40, 80, 200),
             },
-            // At most ~8000 outline points (keeps the SVG small).
+            // At most ~3000 outline points (keeps the SVG small).
             outline: (0..mean.len() / 3)
-                .step_by((mean.len() / 3).div_ceil(8000).max(1))
+                .step_by((mean.len() / 3).div_ceil(3000).max(1))
                 .map(|v| project(&mean, v))
                 .collect(),
             paths: trace(&frames),
