@@ -362,6 +362,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             "iterations": r.iterations,
             "termination": format!("{:?}", r.termination),
             "converged": r.converged(),
+            "converged_to_round_off": r.converged_to_round_off(),
             "seconds": seconds,
             "energy_sum": m.energy_sum,
             "initial_energy_sum": r.initial_value,
@@ -400,6 +401,15 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
         println!("wrote {}", args.output.display());
     }
     if r.converged() {
+        Ok(ExitCode::SUCCESS)
+    } else if r.converged_to_round_off() {
+        // As `build` accepts it: the energy no longer changes and the
+        // gradient is within 1000× the tolerance, at its round-off floor.
+        eprintln!(
+            "note: the mean stopped at the gradient's round-off floor (|grad F| {:.3e}, {:.0}x the tolerance), as far as double precision goes",
+            r.final_gradient_norm,
+            r.final_gradient_norm / r.tolerance
+        );
         Ok(ExitCode::SUCCESS)
     } else {
         eprintln!(

@@ -80,3 +80,33 @@ fn mean_with_two_levels_reports_each_level() {
     assert_eq!(levels[1]["vertices"], vertices);
     assert_eq!(v["converged"], true);
 }
+
+#[test]
+fn a_mean_stopped_short_of_the_tolerance_exits_with_status_2_and_says_so() {
+    let (d, _) = tube_folder();
+    let outputs = tempfile::tempdir().unwrap();
+    let out_path = outputs.path().join("mean.ply");
+    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
+        .args([
+            "mean",
+            d.path().to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+            "--max-iterations",
+            "1",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("did not reach the tolerance (MaxIterations)"),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["converged"], false);
+    assert_eq!(v["converged_to_round_off"], false);
+    // The last iterate is still written, whole.
+    assert!(shell_pca::io::read_mesh(&out_path, &Default::default()).is_ok());
+}
