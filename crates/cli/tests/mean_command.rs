@@ -12,21 +12,31 @@ fn tube_folder() -> (tempfile::TempDir, Vec<[usize; 3]>) {
     (d, faces)
 }
 
+/// `shellpca mean <folder> -o <out> <extra...> --json`.
+fn run_mean(
+    folder: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_shellpca"))
+        .args([
+            "mean",
+            folder.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .args(extra)
+        .arg("--json")
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn mean_of_demo_tubes_converges_and_writes_the_mesh() {
     let (d, faces) = tube_folder();
     let out_path = d.path().join("out/mean.obj");
     std::fs::create_dir_all(out_path.parent().unwrap()).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
-        .args([
-            "mean",
-            d.path().to_str().unwrap(),
-            "-o",
-            out_path.to_str().unwrap(),
-            "--json",
-        ])
-        .output()
-        .unwrap();
+    let out = run_mean(d.path(), &out_path, &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(
@@ -54,18 +64,7 @@ fn mean_with_two_levels_reports_each_level() {
     let (d, faces) = tube_folder();
     let outputs = tempfile::tempdir().unwrap();
     let out_path = outputs.path().join("mean.ply");
-    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
-        .args([
-            "mean",
-            d.path().to_str().unwrap(),
-            "-o",
-            out_path.to_str().unwrap(),
-            "--levels",
-            "2",
-            "--json",
-        ])
-        .output()
-        .unwrap();
+    let out = run_mean(d.path(), &out_path, &["--levels", "2"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(
@@ -86,18 +85,7 @@ fn a_mean_stopped_short_of_the_tolerance_exits_with_status_2_and_says_so() {
     let (d, _) = tube_folder();
     let outputs = tempfile::tempdir().unwrap();
     let out_path = outputs.path().join("mean.ply");
-    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
-        .args([
-            "mean",
-            d.path().to_str().unwrap(),
-            "-o",
-            out_path.to_str().unwrap(),
-            "--max-iterations",
-            "1",
-            "--json",
-        ])
-        .output()
-        .unwrap();
+    let out = run_mean(d.path(), &out_path, &["--max-iterations", "1"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
