@@ -5,8 +5,10 @@
 # goes to target/sweep/bending.jsonl and a table to target/sweep/bending.md.
 #
 #   bash scripts/bending-sweep.sh [kappa ...]     (default: 1e-3/3 ... 1e-6/3)
+#   SETS="faces" FINGER=no bash scripts/bending-sweep.sh 3.333e-6
+#                       (some sets only; appends to the table and the JSON)
 #
-# Needs ../shared/data (or SHELLPCA_DATA). Each run is capped at 15 minutes.
+# Needs ../shared/data (or SHELLPCA_DATA). Each run is capped at 10 minutes.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 data=${SHELLPCA_DATA:-../shared/data}
@@ -17,7 +19,10 @@ cli=target/release/shellpca
 kappas=("$@")
 [ ${#kappas[@]} -gt 0 ] || kappas=(3.333e-4 3.333e-5 3.333e-6 3.333e-7)
 jsonl=$out/bending.jsonl
-: > "$jsonl"
+sets_wanted=${SETS:-cactus faust5 faust10 horse10 faces}
+fresh=yes
+[ -n "${SETS:-}" ] && fresh=no
+[ $fresh = yes ] && : > "$jsonl"
 field() { grep -o "\"$2\":[^,}]*" <<< "$1" | head -1 | cut -d: -f2-; }
 list() { grep -o "\"$2\":\[[^]]*\]" <<< "$1" | head -1 | cut -d: -f2-; }
 
@@ -30,14 +35,14 @@ declare -A sets=(
   [horse10]="$(echo "$horse"/00{01..10}.obj)"
   [faces]="$data/sumner-face-poses"
 )
-{
+[ $fresh = yes ] && {
   echo "| set | κ | γ | mean: iterations, how it stopped | the mean's defects | shot frames reached, mode 1 / mode 2 (of 9, the mean included) | compactness K=1 | time (s) |"
   echo "| --- | --- | --- | --- | --- | --- | --- | --- |"
 } > "$out/bending.md"
-for set in cactus faust5 faust10 horse10 faces; do
+for set in $sets_wanted; do
   for k in "${kappas[@]}"; do
     # shellcheck disable=SC2086 # the set is a list of paths
-    line=$(timeout 900 "$cli" build ${sets[$set]} --kind shell --defects repair --bending-factor "$k" \
+    line=$(timeout 600 "$cli" build ${sets[$set]} --kind shell --defects repair --bending-factor "$k" \
       --path-modes 2 --max-sigma 2 --frames-per-side 4 --steps-per-frame 2 --json \
       -o "$out/$set.npz" 2> "$out/$set-$k.log")
     status=$?
@@ -56,6 +61,7 @@ for set in cactus faust5 faust10 horse10 faces; do
     tail -1 "$out/bending.md"
   done
 done
+[ "${FINGER:-yes}" = yes ] || exit 0
 echo >> "$out/bending.md"
 echo "| finger pair | κ | shot steps converged (of 3) | time (s) |" >> "$out/bending.md"
 echo "| --- | --- | --- | --- |" >> "$out/bending.md"
