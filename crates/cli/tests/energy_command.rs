@@ -79,3 +79,38 @@ fn energy_of_mismatched_meshes_fails_naming_the_file() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("c.obj") && err.contains("vertices"), "{err}");
 }
+
+#[test]
+fn bending_factor_scales_with_the_squared_diagonal_and_excludes_a_bending_weight() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b) = write_pair(d.path());
+    let (pos, _) = shell_pca::synthetic::icosphere(1);
+    let diag = shell_energy::geometry::bounding_box_diagonal(&pos);
+    let run = |extra: &[&str]| {
+        shellpca()
+            .args(["energy", a.to_str().unwrap(), b.to_str().unwrap(), "--json"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = run(&["--bending-factor", "1e-4"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let g = v["bending_weight"].as_f64().unwrap();
+    assert!(
+        (g - 1e-4 * diag * diag).abs() < 1e-15,
+        "{g} vs {}",
+        1e-4 * diag * diag
+    );
+    // The default rule is the same with κ = 1e-5/3.
+    let v: serde_json::Value = serde_json::from_slice(&run(&[]).stdout).unwrap();
+    let g = v["bending_weight"].as_f64().unwrap();
+    assert!((g - 1e-5 / 3.0 * diag * diag).abs() < 1e-15);
+    let out = run(&["--bending-factor", "1e-4", "--bending-weight", "0.01"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
+}
