@@ -261,7 +261,7 @@ impl<'a> Exp2Solver<'a> {
             .map(|(r, &p)| if p { 0.0 } else { -r })
             .collect();
         let j = &self.pinned_jacobian;
-        let chol = &self.preconditioner;
+        let chol = &mut self.preconditioner;
         let report = crate::newton::gmres(
             |v, y| crate::newton::sparse_mul_into(j, v, y),
             |v| {

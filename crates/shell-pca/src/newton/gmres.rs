@@ -21,8 +21,8 @@ fn norm(v: &[f64]) -> f64 {
 /// products. `apply(v, out)` computes `out = A v`; `precondition(v)`
 /// overwrites `v` by `M⁻¹ v`.
 pub fn gmres(
-    apply: impl Fn(&[f64], &mut [f64]),
-    precondition: impl Fn(&mut [f64]),
+    mut apply: impl FnMut(&[f64], &mut [f64]),
+    mut precondition: impl FnMut(&mut [f64]),
     b: &[f64],
     x: &mut [f64],
     restart: usize,

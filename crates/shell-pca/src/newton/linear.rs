@@ -1,12 +1,13 @@
 //! Sparse Cholesky with a diagonal shift and fixed DOFs, reusing one
 //! symbolic analysis for every numeric factorisation.
 
+use std::mem::MaybeUninit;
+
+use dyn_stack::MemStack;
 use faer::linalg::cholesky::llt::factor::LltError as DenseLltError;
-use faer::prelude::Solve;
-use faer::sparse::linalg::LltError;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky, factorize_symbolic_cholesky};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{MatMut, Side};
+use faer::{Conj, MatMut, Par, Side};
 use thiserror::Error;
 
 /// A factorisation that could not be carried out.
@@ -38,13 +39,22 @@ pub enum FactorizationError {
 /// A fixed DOF `p` is removed by replacing its row and column by those of the
 /// identity (so `d_p = r_p`, and callers set `r_p = 0`); the pattern is not
 /// changed, so the symbolic analysis (AMD ordering, elimination tree,
-/// supernodes) is computed once in [`ShiftedCholesky::new`].
+/// supernodes) is computed once in [`ShiftedCholesky::new`]. The factor's
+/// values and the factorisation's workspace are allocated there too and
+/// reused by every [`ShiftedCholesky::factorize`] (faer's `Llt` allocates and
+/// zeroes both on each call: for a 20 670-DOF FAUST Hessian that was a
+/// fresh ≈ 40 MB per factorisation).
 pub struct ShiftedCholesky {
-    symbolic: SymbolicLlt<usize>,
+    symbolic: SymbolicCholesky<usize>,
     work: SparseColMat<usize, f64>,
     diagonal: Vec<usize>,
     fixed: Vec<bool>,
-    factor: Option<Llt<usize, f64>>,
+    /// Values of `L` (valid when `factored`).
+    values: Vec<f64>,
+    /// Workspace of the numeric factorisation.
+    scratch: Vec<MaybeUninit<u8>>,
+    /// Whether `values` holds the last successful factorisation.
+    factored: bool,
 }
 
 impl ShiftedCholesky {
@@ -54,22 +64,43 @@ impl ShiftedCholesky {
         fixed: &[usize],
     ) -> Result<Self, FactorizationError> {
         let n = pattern.ncols();
-        let symbolic = SymbolicLlt::try_new(pattern.as_ref(), Side::Lower).map_err(|e| {
-            FactorizationError::Solver {
-                message: format!("{e:?}"),
-            }
-        })?;
+        let solver_error = |e: &dyn std::fmt::Debug| FactorizationError::Solver {
+            message: format!("{e:?}"),
+        };
+        let symbolic = factorize_symbolic_cholesky(
+            pattern.as_ref(),
+            Side::Lower,
+            Default::default(),
+            Default::default(),
+        )
+        .map_err(|e| solver_error(&e))?;
         let diagonal = diagonal_positions(pattern)?;
         let mut mask = vec![false; n];
         for &p in fixed {
             mask[p] = true;
         }
+        let scratch_bytes = symbolic
+            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+            .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
+            .unaligned_bytes_required();
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(symbolic.len_val())
+            .map_err(|e| solver_error(&e))?;
+        values.resize(symbolic.len_val(), 0.0);
+        let mut scratch = Vec::new();
+        scratch
+            .try_reserve_exact(scratch_bytes)
+            .map_err(|e| solver_error(&e))?;
+        scratch.resize(scratch_bytes, MaybeUninit::uninit());
         Ok(Self {
             symbolic,
             work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),
             diagonal,
             fixed: mask,
-            factor: None,
+            values,
+            scratch,
+            factored: false,
         })
     }
 
@@ -79,7 +110,7 @@ impl ShiftedCholesky {
         for &p in fixed {
             self.fixed[p] = true;
         }
-        self.factor = None;
+        self.factored = false;
     }
 
     /// Mean absolute diagonal entry of the free DOFs of `h`.
@@ -111,7 +142,7 @@ impl ShiftedCholesky {
         h: &SparseColMat<usize, f64>,
         shift: f64,
     ) -> Result<(), FactorizationError> {
-        self.factor = None;
+        self.factored = false;
         let floor = 1e-8 * self.diagonal_scale(h);
         let src = h.val();
         pin_to_identity(h, self.work.val_mut(), &self.fixed, &self.diagonal);
@@ -121,17 +152,22 @@ impl ShiftedCholesky {
                 dst[k] += shift * (src[k].abs() + floor);
             }
         }
-        match Llt::try_new_with_symbolic(self.symbolic.clone(), self.work.as_ref(), Side::Lower) {
-            Ok(f) => {
-                self.factor = Some(f);
+        match self.symbolic.factorize_numeric_llt::<f64>(
+            &mut self.values,
+            self.work.as_ref(),
+            Side::Lower,
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut self.scratch),
+            Default::default(),
+        ) {
+            Ok(_) => {
+                self.factored = true;
                 Ok(())
             }
-            Err(LltError::Numeric(DenseLltError::NonPositivePivot { index })) => {
+            Err(DenseLltError::NonPositivePivot { index }) => {
                 Err(FactorizationError::NotPositiveDefinite { index })
             }
-            Err(e) => Err(FactorizationError::Solver {
-                message: format!("{e:?}"),
-            }),
         }
     }
 
@@ -139,13 +175,18 @@ impl ShiftedCholesky {
     ///
     /// # Panics
     /// If no factorisation succeeded yet.
-    pub fn solve_in_place(&self, rhs: &mut [f64]) {
-        let f = self
-            .factor
-            .as_ref()
-            .expect("solve_in_place needs a successful factorize first");
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        assert!(
+            self.factored,
+            "solve_in_place needs a successful factorize first"
+        );
         let n = rhs.len();
-        f.solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, 1));
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.scratch),
+        );
     }
 
     /// Whether DOF `p` is fixed.

@@ -177,3 +177,57 @@ fn infeasible_start_and_bad_dimensions_are_errors() {
         Err(NewtonError::Dimension(_))
     ));
 }
+
+/// `A = tridiag(off, diag, off)` on `tridiagonal(n)`.
+fn tridiagonal_matrix(n: usize, diag: f64, off: f64) -> SparseColMat<usize, f64> {
+    let p = tridiagonal(n);
+    let mut a = SparseColMat::new(p.clone(), vec![0.0; p.row_idx().len()]);
+    for c in 0..n {
+        set(&mut a, c, c, diag + c as f64 * 0.1);
+        if c + 1 < n {
+            set(&mut a, c + 1, c, off);
+            set(&mut a, c, c + 1, off);
+        }
+    }
+    a
+}
+
+#[test]
+fn shifted_cholesky_reuses_its_storage_across_factorizations() {
+    let n = 40;
+    let mut chol = ShiftedCholesky::new(&tridiagonal(n), &[3]).unwrap();
+    let rhs: Vec<f64> = (0..n)
+        .map(|i| if i == 3 { 0.0 } else { (i as f64).sin() })
+        .collect();
+    // Two positive definite matrices, an indefinite one between them: each
+    // solve must use its own matrix, not what the storage held before.
+    let mut indefinite = 0;
+    for (diag, off) in [(4.0, 1.0), (1.0, 3.0), (2.5, -1.2)] {
+        let a = tridiagonal_matrix(n, diag, off);
+        match chol.factorize(&a, 0.0) {
+            Err(FactorizationError::NotPositiveDefinite { .. }) => {
+                assert_eq!(diag, 1.0, "only tridiag(3, 1, 3) is indefinite");
+                indefinite += 1;
+                continue;
+            }
+            r => r.unwrap(),
+        }
+        let mut x = rhs.clone();
+        chol.solve_in_place(&mut x);
+        assert_eq!(x[3], 0.0);
+        // Residual on the free rows of A with row/column 3 removed.
+        let mut ax = vec![0.0; n];
+        let mut pinned = x.clone();
+        pinned[3] = 0.0;
+        sparse_mul_into(&a, &pinned, &mut ax);
+        for i in (0..n).filter(|&i| i != 3) {
+            assert!(
+                (ax[i] - rhs[i]).abs() < 1e-12,
+                "row {i}: {} vs {}",
+                ax[i],
+                rhs[i]
+            );
+        }
+    }
+    assert_eq!(indefinite, 1);
+}
