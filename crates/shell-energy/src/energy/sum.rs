@@ -15,6 +15,7 @@ use crate::error::EnergyError;
 use crate::geometry::gather;
 use crate::kernels::FaceMetric;
 use crate::kernels::bending::angle_difference;
+use crate::kernels::membrane::metric_hessian_is_psd;
 use crate::kernels::psd::project_psd_9;
 
 /// Whether element Hessians are used as they are or projected to PSD.
@@ -149,6 +150,9 @@ impl ShellEnergy {
             let local = mem.hessian_deformed_from_metric_derivatives(&m, &g, &h);
             match projection {
                 Projection::Exact => local,
+                // Already PSD by the cheap test: the projection would return
+                // it unchanged, so its eigendecomposition is skipped.
+                Projection::PerElementPsd if metric_hessian_is_psd(&g, &h) => local,
                 Projection::PerElementPsd => project_psd_9(&local),
             }
         });

@@ -145,6 +145,17 @@ fn metric_chain(
     (grad, hess)
 }
 
+/// Whether the edge-space Hessian `Jᵀ w2 J + Σ_k w_k ∇²g_k` of
+/// [`metric_chain`] is positive semi-definite by a sufficient test that needs
+/// no eigenvalues: `w2` positive definite (3x3 Cholesky) and the constant
+/// part `Σ_k w_k ∇²g_k = [[2w₀, w₁], [w₁, 2w₂]] ⊗ I₃` positive definite
+/// (`w₀ > 0`, `4 w₀ w₂ > w₁²`). The sum of two PSD terms is PSD, and so is
+/// the 9x9 Hessian spread from it; `false` says nothing.
+#[inline]
+pub(crate) fn metric_hessian_is_psd(w: &Vector3<f64>, w2: &Matrix3<f64>) -> bool {
+    w[0] > 0.0 && 4.0 * w[0] * w[2] > w[1] * w[1] && w2.cholesky().is_some()
+}
+
 /// Derivatives of the membrane density in the metric entries `(ḡ, g)`.
 #[derive(Debug, Clone, Copy)]
 struct MetricDerivatives {
@@ -398,4 +409,38 @@ pub struct ElementDerivatives<const N: usize> {
     pub hess_reference: SMatrix<f64, N, N>,
     /// `∂₁∂₂W`, rows reference, columns deformed.
     pub hess_mixed: SMatrix<f64, N, N>,
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Matrix3, Vector3};
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    use super::{FaceMetric, metric_chain, metric_hessian_is_psd};
+    use crate::kernels::local::spread_hessian;
+
+    /// The eigenvalue-free PSD test never accepts an indefinite Hessian, and
+    /// accepts a fair share of random cases (so it is tested at all).
+    #[test]
+    fn metric_hessian_psd_test_accepts_only_psd_hessians() {
+        let mut rng = StdRng::seed_from_u64(7);
+        let mut accepted = 0;
+        for _ in 0..2000 {
+            let q = [(); 3].map(|_| Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)));
+            let m = FaceMetric::new(&q);
+            let w = Vector3::from_fn(|_, _| rng.random_range(-0.3..1.0));
+            let a = Matrix3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let w2 =
+                a * a.transpose() + Matrix3::from_diagonal_element(rng.random_range(-0.5..0.5));
+            if !metric_hessian_is_psd(&w, &w2) {
+                continue;
+            }
+            accepted += 1;
+            let h: nalgebra::SMatrix<f64, 9, 9> = spread_hessian(&metric_chain(&m, &w, &w2).1);
+            let min = h.symmetric_eigen().eigenvalues.min();
+            assert!(min >= -1e-12 * h.norm(), "accepted, min eigenvalue {min}");
+        }
+        assert!(accepted > 200, "accepted only {accepted} of 2000");
+    }
 }
