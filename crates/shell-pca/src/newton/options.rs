@@ -24,6 +24,14 @@ pub struct NewtonOptions {
     /// Factor by which a failing shift grows (and a succeeding one shrinks
     /// at the next iteration).
     pub shift_factor: f64,
+    /// Longest run of iterations that go straight to the objective's
+    /// [`super::Objective::convex_hessian`] without first trying to factorise
+    /// the exact Hessian. After the `k`-th failed exact factorisation in a
+    /// row, the next `min(2^(k−1) − 1, max_exact_skip)` iterations skip the
+    /// attempt (0 = try the exact Hessian every iteration). Far from a
+    /// minimum the exact Hessian stays indefinite for many iterations, and
+    /// each failed attempt costs an assembly and a partial factorisation.
+    pub max_exact_skip: usize,
 }
 
 impl Default for NewtonOptions {
@@ -37,6 +45,7 @@ impl Default for NewtonOptions {
             min_step: 1e-10,
             initial_shift: 1e-4,
             shift_factor: 10.0,
+            max_exact_skip: 2,
         }
     }
 }

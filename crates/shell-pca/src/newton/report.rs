@@ -65,6 +65,9 @@ pub struct NewtonReport {
     pub shifted_iterations: usize,
     /// Iterations that used the projected (convex) Hessian.
     pub projected_iterations: usize,
+    /// Of those, iterations that went straight to the projected Hessian
+    /// without trying the exact one (see `NewtonOptions::max_exact_skip`).
+    pub skipped_exact: usize,
     /// The largest shift used.
     pub max_shift: f64,
     /// Numeric factorisations performed (including failed attempts).
@@ -87,6 +90,7 @@ impl NewtonReport {
             tolerance: 0.0,
             shifted_iterations: 0,
             projected_iterations: 0,
+            skipped_exact: 0,
             max_shift: 0.0,
             factorizations: 0,
             history: Vec::new(),

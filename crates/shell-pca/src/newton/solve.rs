@@ -39,7 +39,10 @@ fn norm(v: &[f64]) -> f64 {
 /// otherwise shifted to `H + τD` (`D` the absolute diagonal, see
 /// [`ShiftedCholesky::factorize`]) with the smallest tried `τ` (from
 /// `initial_shift` or a tenth of the previous iteration's shift, growing by
-/// `shift_factor`) for which the factorisation succeeds; then Armijo backtracking from `α = 1`, where a trial point with
+/// `shift_factor`) for which the factorisation succeeds. After repeated
+/// failures of the exact factorisation, up to
+/// [`NewtonOptions::max_exact_skip`] iterations go straight to the convex
+/// stand-in. Then Armijo backtracking from `α = 1`, where a trial point with
 /// a NaN or `+∞` value counts as no decrease. Convergence is tested on the
 /// *full* gradient norm (fixed DOFs included), so an objective invariant
 /// under motions that the fixed DOFs gauge away converges to a true
@@ -91,6 +94,7 @@ pub fn minimize<O: Objective>(
         tolerance,
         shifted_iterations: 0,
         projected_iterations: 0,
+        skipped_exact: 0,
         max_shift: 0.0,
         factorizations: 0,
         history: Vec::new(),
@@ -103,33 +107,57 @@ pub fn minimize<O: Objective>(
     let mut last_shift = 0.0f64;
     let mut flat_steps = 0;
     let mut gnorm = g0;
+    // Consecutive failed exact factorisations, and how many iterations are
+    // still to go straight to the convex stand-in (see `max_exact_skip`).
+    let (mut exact_failures, mut skip_exact) = (0u32, 0usize);
     for it in 1..=options.max_iterations {
-        objective
-            .hessian(x, &mut hess)
-            .map_err(NewtonError::Objective)?;
         // Plain Newton when H is positive definite. Otherwise the objective's
         // convex stand-in if it has one, else H itself, shifted by the
         // smallest working τ in H + τD (from a tenth of the last shift, or
         // `initial_shift`, growing by `shift_factor`).
-        report.factorizations += 1;
         let mut hessian = HessianUsed::Exact;
         let mut shift = 0.0;
-        if let Err(e) = chol.factorize(&hess, 0.0) {
-            if !matches!(e, FactorizationError::NotPositiveDefinite { .. }) {
-                return Err(NewtonError::Factorization(e));
-            }
+        // Whether `hess` holds a matrix still to be factorised (with shifts
+        // if need be): the convex stand-in, or an indefinite exact Hessian.
+        let mut unfactored = false;
+        if skip_exact > 0 {
+            skip_exact -= 1;
             if objective
                 .convex_hessian(x, &mut hess)
                 .map_err(NewtonError::Objective)?
             {
                 hessian = HessianUsed::Projected;
                 report.projected_iterations += 1;
+                report.skipped_exact += 1;
+                unfactored = true;
             }
-            shift = if hessian == HessianUsed::Projected {
-                0.0
-            } else {
-                (last_shift / options.shift_factor).max(options.initial_shift)
-            };
+        }
+        if hessian == HessianUsed::Exact {
+            objective
+                .hessian(x, &mut hess)
+                .map_err(NewtonError::Objective)?;
+            report.factorizations += 1;
+            match chol.factorize(&hess, 0.0) {
+                Ok(()) => exact_failures = 0,
+                Err(FactorizationError::NotPositiveDefinite { .. }) => {
+                    exact_failures += 1;
+                    skip_exact =
+                        ((1usize << (exact_failures - 1).min(16)) - 1).min(options.max_exact_skip);
+                    unfactored = true;
+                    if objective
+                        .convex_hessian(x, &mut hess)
+                        .map_err(NewtonError::Objective)?
+                    {
+                        hessian = HessianUsed::Projected;
+                        report.projected_iterations += 1;
+                    } else {
+                        shift = (last_shift / options.shift_factor).max(options.initial_shift);
+                    }
+                }
+                Err(e) => return Err(NewtonError::Factorization(e)),
+            }
+        }
+        if unfactored {
             let mut attempts = 0;
             loop {
                 report.factorizations += 1;

@@ -73,6 +73,39 @@ impl Objective for Rosenbrock {
     }
 }
 
+/// [`Rosenbrock`] with its Gauss–Newton Hessian as the convex stand-in.
+struct GaussNewtonRosenbrock(Rosenbrock);
+
+impl Objective for GaussNewtonRosenbrock {
+    type Error = NoError;
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        self.0.hessian_pattern()
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
+        self.0.value(x)
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
+        self.0.gradient(x, g)
+    }
+    fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
+        self.0.hessian(x, h)
+    }
+    fn convex_hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<bool, NoError> {
+        // 2 ∇r∇rᵀ for r = 10 (x_{i+1} − x_i²) and r = 1 − x_i.
+        h.val_mut().fill(0.0);
+        for i in 0..x.len() - 1 {
+            set(h, i, i, 800.0 * x[i] * x[i] + 2.0);
+            set(h, i, i + 1, -400.0 * x[i]);
+            set(h, i + 1, i, -400.0 * x[i]);
+            set(h, i + 1, i + 1, 200.0);
+        }
+        Ok(true)
+    }
+}
+
 /// `Σ x_i − log x_i` (minimiser all ones), `+∞` for any `x_i ≤ 0`.
 struct Barrier(SymbolicSparseColMat<usize>);
 
@@ -130,6 +163,46 @@ fn rosenbrock_from_an_indefinite_start() {
     assert!(r.final_gradient_norm <= r.tolerance);
     // Shifts shrink again: the last iterations are plain Newton steps.
     assert_eq!(r.history.last().unwrap().shift, 0.0);
+}
+
+#[test]
+fn repeated_indefinite_hessians_skip_the_exact_attempt_up_to_max_exact_skip() {
+    let f = GaussNewtonRosenbrock(Rosenbrock(tridiagonal(3)));
+    let solve = |max_exact_skip| {
+        let mut x = vec![-0.3, 1.5, 4.0];
+        let opts = NewtonOptions {
+            relative_tolerance: 1e-14,
+            absolute_tolerance: 1e-12,
+            max_exact_skip,
+            ..Default::default()
+        };
+        let r = minimize(&f, &mut x, &[], &opts, |_| {}).unwrap();
+        assert!(r.converged(), "{r:?}");
+        for v in &x {
+            assert!((v - 1.0).abs() < 1e-8, "{x:?}");
+        }
+        // Exact Newton again at the end: a skip never lasts.
+        assert_eq!(r.history.last().unwrap().hessian, HessianUsed::Exact);
+        r
+    };
+    let every = solve(0);
+    assert_eq!(every.skipped_exact, 0);
+    assert!(
+        every.projected_iterations >= 3,
+        "the start must stay indefinite for a while: {every:?}"
+    );
+    // Each projected iteration there also paid a failed exact attempt.
+    assert_eq!(
+        every.factorizations,
+        every.iterations + every.projected_iterations
+    );
+    let skipping = solve(2);
+    assert!(skipping.skipped_exact > 0, "{skipping:?}");
+    assert!(skipping.skipped_exact <= skipping.projected_iterations);
+    assert_eq!(
+        skipping.factorizations,
+        skipping.iterations + skipping.projected_iterations - skipping.skipped_exact
+    );
 }
 
 #[test]
