@@ -304,3 +304,100 @@ fn gmres_and_sparse_lu_give_the_same_exp2_step() {
     assert!(aligned_rms_distance(&z1, &z2) < 1e-8 * diag(&a));
     assert!(r2.chord_steps > 0 || r2.iterations <= 3, "{r2:?}");
 }
+
+/// Single-level and multiresolution geodesics between `a` and `b`; asserts
+/// the same path energy (relative `tol`) and the fine Euler–Lagrange
+/// equation, returns (single, multires).
+fn compare_multires_geodesic(
+    energy: &ShellEnergy,
+    a: &[f64],
+    b: &[f64],
+    segments: usize,
+    multires: shell_pca::multires::MultiresOptions,
+    tol: f64,
+) -> (shell_pca::geodesic::Geodesic, shell_pca::geodesic::Geodesic) {
+    let single = discrete_geodesic(energy, a, b, &options(segments), |_, _| {}).unwrap();
+    let opts = GeodesicOptions {
+        multires: Some(multires),
+        ..options(segments)
+    };
+    let multi = discrete_geodesic(energy, a, b, &opts, |_, _| {}).unwrap();
+    assert_eq!(multi.mesh_levels.len(), multires.levels - 1);
+    assert!(multi.mesh_levels[0].vertices < a.len() / 3 / 2);
+    assert_eq!(multi.path.len(), segments + 1);
+    assert!(
+        (multi.energy - single.energy).abs() <= tol * single.energy,
+        "multires E = {} vs single-level {}",
+        multi.energy,
+        single.energy
+    );
+    // The fine interior shapes solve the fine Euler–Lagrange equation.
+    let end = align_to(b, a);
+    let objective = GeodesicObjective::new(energy, a, &end, segments);
+    let x: Vec<f64> = multi.path[1..segments].concat();
+    let mut grad = vec![0.0; x.len()];
+    objective.gradient(&x, &mut grad).unwrap();
+    assert!(
+        norm(&grad) <= multi.report.tolerance * 1.0001,
+        "{}",
+        norm(&grad)
+    );
+    // Paths agree shape by shape, not only in energy.
+    for (s, m) in single.path.iter().zip(&multi.path) {
+        let d = aligned_rms_distance(s, m) / diag(s);
+        assert!(d < 1e-4, "frames differ by {d:e} of the diagonal");
+    }
+    (single, multi)
+}
+
+#[test]
+fn issue8_multiresolution_geodesic_reaches_the_single_level_path() {
+    let (a, faces) = bent_tube(24, 16, 4.0, 0.4, 0.6, 0.1, 0.0);
+    let (b, _) = bent_tube(24, 16, 4.0, 0.4, 0.6, 1.2, 0.8);
+    let energy = energy_for(&a, &faces);
+    let multires = shell_pca::multires::MultiresOptions {
+        coarsest_fraction: 0.25,
+        ..shell_pca::multires::MultiresOptions::with_levels(2)
+    };
+    let (single, multi) = compare_multires_geodesic(&energy, &a, &b, 4, multires, 1e-9);
+    // The prolongated start is close: fewer fine iterations.
+    assert!(
+        multi.report.iterations < single.report.iterations,
+        "fine iterations {} vs {}",
+        multi.report.iterations,
+        single.report.iterations
+    );
+}
+
+#[test]
+fn issue8_multiresolution_geodesic_on_a_cactus_pair() {
+    let Some(root) = common::data_dir("issue8_multiresolution_geodesic_on_a_cactus_pair") else {
+        return;
+    };
+    let dir = root.join("goast-cactus");
+    let set = shell_pca::io::load_mesh_set(
+        &[dir.join("cactus0.ply"), dir.join("cactus1.ply")],
+        &Default::default(),
+    )
+    .unwrap();
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(&set.shapes[0]));
+    let t = std::time::Instant::now();
+    let (single, multi) = compare_multires_geodesic(
+        &energy,
+        &set.shapes[0],
+        &set.shapes[1],
+        4,
+        shell_pca::multires::MultiresOptions::with_levels(2),
+        1e-8,
+    );
+    eprintln!(
+        "cactus0 -> cactus1, K = 4: single level E = {:.10} ({} fine iterations), two levels E = {:.10} ({} coarse on {} vertices, {} fine), {:.1} s for both",
+        single.energy,
+        single.report.iterations,
+        multi.energy,
+        multi.mesh_levels[0].report.iterations,
+        multi.mesh_levels[0].vertices,
+        multi.report.iterations,
+        t.elapsed().as_secs_f64()
+    );
+}

@@ -25,8 +25,8 @@ use crate::newton::{FactorizationError, NewtonError, NewtonReport};
 
 pub use exp2::{Exp2Iteration, Exp2Options, Exp2Report, Exp2Solver, Exp2Termination};
 pub use path::{
-    Geodesic, GeodesicInit, GeodesicObjective, GeodesicOptions, discrete_geodesic, discrete_log,
-    path_energy,
+    Geodesic, GeodesicInit, GeodesicMeshLevel, GeodesicObjective, GeodesicOptions,
+    discrete_geodesic, discrete_log, path_energy,
 };
 pub use shoot::{ShootPath, discrete_exp, shoot};
 
@@ -55,6 +55,9 @@ pub enum GeodesicError {
     /// A sparse factorisation failed.
     #[error("factorisation: {0}")]
     Factorization(#[from] FactorizationError),
+    /// The coarse levels of a multiresolution geodesic could not be built.
+    #[error("multiresolution: {0}")]
+    Multires(Box<crate::multires::MultiresError>),
     /// Shooting step `step` (1-based) did not reach its residual tolerance.
     #[error(
         "shooting step {step} did not converge: {:?} after {} iterations, residual {:.3e} > {:.3e} (force {:.3e})",

@@ -16,12 +16,13 @@
 //! shape satisfies its Euler–Lagrange equation to the tolerance.
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use shell_energy::{EnergyError, ShellEnergy};
+use shell_energy::{EnergyError, ShellEnergy, Topology};
 
 use super::GeodesicError;
 use super::blocks::BlockTridiagonal;
 use crate::align::{align_to, rigid_alignment};
 use crate::mean::frame::PinnedFrame;
+use crate::multires::{Hierarchy, MultiresError, MultiresOptions, Prolongation};
 use crate::newton::{Iteration, NewtonOptions, NewtonReport, Objective, minimize};
 
 /// How the interior shapes of a geodesic are initialised.
@@ -44,8 +45,16 @@ pub struct GeodesicOptions {
     pub segments: usize,
     /// Newton tolerances and constants (stop on the full gradient of `E`).
     pub newton: NewtonOptions,
-    /// The initialisation.
+    /// The initialisation (on the coarsest mesh when `multires` is set).
     pub init: GeodesicInit,
+    /// Spatial coarse to fine (paper §5): the two ends are simplified
+    /// together ([`crate::multires::Hierarchy`]), the geodesic is solved on
+    /// the coarsest mesh, and each level's interior shapes are prolongated
+    /// to the next finer mesh as its start (the displacement from the
+    /// level's linear blend, interpolated). Coarse levels are solved to a
+    /// relative tolerance of `max(1e-6, tol)`, the input mesh to `tol`.
+    /// `None` or one level: the input mesh only.
+    pub multires: Option<MultiresOptions>,
 }
 
 impl Default for GeodesicOptions {
@@ -54,6 +63,7 @@ impl Default for GeodesicOptions {
             segments: 8,
             newton: NewtonOptions::default(),
             init: GeodesicInit::default(),
+            multires: None,
         }
     }
 }
@@ -74,9 +84,26 @@ pub struct Geodesic {
     /// The Newton report of the finest level (empty for `K = 1`: nothing
     /// to solve).
     pub report: NewtonReport,
-    /// `(K, report)` of every coarser level solved first (coarsest first;
-    /// empty for [`GeodesicInit::LinearBlend`]).
+    /// `(K, report)` of every coarser level in `K` solved first (coarsest
+    /// first; empty for [`GeodesicInit::LinearBlend`]); on the coarsest mesh
+    /// when `multires` is set.
     pub levels: Vec<(usize, NewtonReport)>,
+    /// Every coarse mesh level of a multiresolution solve (coarsest first;
+    /// the input mesh's solve is `report`); empty for one level.
+    pub mesh_levels: Vec<GeodesicMeshLevel>,
+}
+
+/// One coarse mesh level of a multiresolution geodesic.
+#[derive(Debug, Clone)]
+pub struct GeodesicMeshLevel {
+    /// Vertices of the level.
+    pub vertices: usize,
+    /// Faces of the level.
+    pub faces: usize,
+    /// Path energy `E` on that level.
+    pub energy: f64,
+    /// Its Newton report (at `K` segments).
+    pub report: NewtonReport,
 }
 
 /// `E = K Σ_k W[y_{k−1}, y_k]` of a path of `K + 1` shapes, with the
@@ -256,6 +283,18 @@ pub fn discrete_geodesic(
     options: &GeodesicOptions,
     mut progress: impl FnMut(usize, &Iteration),
 ) -> Result<Geodesic, GeodesicError> {
+    geodesic_with(energy, start, end, options, &mut progress)
+}
+
+/// [`discrete_geodesic`] with a trait-object callback (it recurses into the
+/// coarse mesh level).
+fn geodesic_with(
+    energy: &ShellEnergy,
+    start: &[f64],
+    end: &[f64],
+    options: &GeodesicOptions,
+    progress: &mut dyn FnMut(usize, &Iteration),
+) -> Result<Geodesic, GeodesicError> {
     let k = options.segments;
     if k == 0 {
         return Err(GeodesicError::NoSegments);
@@ -276,6 +315,9 @@ pub fn discrete_geodesic(
         .collect();
     let linear_refs: Vec<&[f64]> = linear.iter().map(Vec::as_slice).collect();
     let (linear_energy, _) = path_energy(energy, &linear_refs)?;
+    if let Some(mr) = options.multires.filter(|m| m.levels > 1) {
+        return multires_geodesic(energy, start, &end, options, &mr, linear_energy, progress);
+    }
 
     // Levels K_0 < K_1 < … < K (halving while even), coarsest first.
     let mut counts = vec![k];
@@ -309,6 +351,101 @@ pub fn discrete_geodesic(
         segment_energies,
         report,
         levels,
+        mesh_levels: Vec::new(),
+    })
+}
+
+/// [`discrete_geodesic`] coarse to fine in space (`end` already aligned to
+/// `start`; see [`GeodesicOptions::multires`]).
+fn multires_geodesic(
+    energy: &ShellEnergy,
+    start: &[f64],
+    end: &[f64],
+    options: &GeodesicOptions,
+    multires: &MultiresOptions,
+    linear_energy: f64,
+    progress: &mut dyn FnMut(usize, &Iteration),
+) -> Result<Geodesic, GeodesicError> {
+    let k = options.segments;
+    let faces: Vec<[usize; 3]> = energy
+        .topology()
+        .faces()
+        .iter()
+        .map(|t| t.map(|v| v as usize))
+        .collect();
+    let multires_error = |e| GeodesicError::Multires(Box::new(e));
+    let hierarchy = Hierarchy::build(&faces, &[start, end], multires).map_err(multires_error)?;
+    let starts = hierarchy.restrict_all(start);
+    let ends = hierarchy.restrict_all(end);
+    let l = hierarchy.levels.len() + 1;
+    let coarse_newton = NewtonOptions {
+        relative_tolerance: options.newton.relative_tolerance.max(1e-6),
+        ..options.newton
+    };
+    let mut mesh_levels = Vec::with_capacity(l - 1);
+    let mut path: Vec<Vec<f64>> = Vec::new();
+    let mut levels = Vec::new();
+    let mut report = NewtonReport::nothing_to_solve(linear_energy);
+    for level in 0..l {
+        let level_energy = if level + 1 == l {
+            None
+        } else {
+            let simplified = &hierarchy.levels[level];
+            let topology =
+                Topology::new(simplified.kept.len(), &simplified.faces).map_err(|source| {
+                    multires_error(MultiresError::CoarseTopology { level, source })
+                })?;
+            Some(ShellEnergy::new(topology, *energy.params()))
+        };
+        let e = level_energy.as_ref().unwrap_or(energy);
+        let newton = if level + 1 < l {
+            coarse_newton
+        } else {
+            options.newton
+        };
+        if level == 0 {
+            let coarse = GeodesicOptions {
+                newton,
+                multires: None,
+                ..options.clone()
+            };
+            let g = geodesic_with(e, &starts[0], &ends[0], &coarse, progress)?;
+            path = g.path;
+            levels = g.levels;
+            report = g.report;
+        } else {
+            // Each interior shape: the level's linear blend moved by the
+            // interpolated coarse displacement from the coarse blend.
+            let coarser = &hierarchy.levels[level - 1];
+            let mut next = Vec::with_capacity(k + 1);
+            next.push(starts[level].clone());
+            for (i, coarse) in path.iter().enumerate().take(k).skip(1) {
+                let reference = blend(&starts[level], &ends[level], i as f64 / k as f64);
+                next.push(Prolongation::new(coarser, &reference).apply_displacement(coarse));
+            }
+            next.push(ends[level].clone());
+            path = next;
+            report = solve_level(e, &mut path, &newton, |it| progress(k, it))?;
+        }
+        if level + 1 < l {
+            mesh_levels.push(GeodesicMeshLevel {
+                vertices: e.topology().vertex_count(),
+                faces: e.topology().faces().len(),
+                energy: report.final_value,
+                report: report.clone(),
+            });
+        }
+    }
+    let refs: Vec<&[f64]> = path.iter().map(Vec::as_slice).collect();
+    let (e, segment_energies) = path_energy(energy, &refs)?;
+    Ok(Geodesic {
+        path,
+        energy: e,
+        linear_energy,
+        segment_energies,
+        report,
+        levels,
+        mesh_levels,
     })
 }
 
