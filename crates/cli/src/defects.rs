@@ -65,8 +65,9 @@ impl DefectThresholds {
 #[derive(Debug, Default, Args)]
 pub struct DefectArgs {
     /// Shapes in which a face collapses or a hinge folds back (see `shellpca
-    /// check`): stop, warn and keep them, or leave them out. Default: error,
-    /// except for a Euclidean model (warn), which they do not dominate.
+    /// check`): stop, warn and keep them, leave them out, or repair them
+    /// by local smoothing. Default: error, except for a Euclidean model and
+    /// the ends of a geodesic or a shooting step (warn).
     #[arg(long, value_enum)]
     pub defects: Option<DefectPolicy>,
     #[command(flatten)]
@@ -90,7 +91,7 @@ impl DefectArgs {
     pub fn policy(&self, usage: SetUse) -> DefectPolicy {
         self.defects.unwrap_or(match usage {
             SetUse::Shell => DefectPolicy::Error,
-            SetUse::Euclidean => DefectPolicy::Warn,
+            SetUse::Euclidean | SetUse::Path => DefectPolicy::Warn,
         })
     }
 
@@ -133,6 +134,9 @@ pub enum SetUse {
     Shell,
     /// A Euclidean model only.
     Euclidean,
+    /// The two ends of a geodesic or a shooting step: defects there make
+    /// the solve hard but leave it well posed.
+    Path,
 }
 
 /// Applies `args`' policy to a loaded set: returns it unchanged (no

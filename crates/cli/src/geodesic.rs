@@ -63,6 +63,10 @@ pub struct GeodesicArgs {
     /// Start from the linear blend directly instead of coarse to fine in K.
     #[arg(long)]
     linear_start: bool,
+    #[command(flatten)]
+    levels: crate::LevelArgs,
+    #[command(flatten)]
+    defects: crate::defects::DefectArgs,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -92,16 +96,23 @@ pub struct ShootArgs {
     /// the library's default.
     #[arg(long, default_value_t = shell_pca::geodesic::Exp2Options::default().max_iterations)]
     max_iterations: usize,
+    #[command(flatten)]
+    defects: crate::defects::DefectArgs,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
 }
 
-fn load_pair(a: &Path, b: &Path) -> Result<(shell_pca::io::MeshSet, Vec<f64>, Vec<f64>)> {
+fn load_pair(
+    a: &Path,
+    b: &Path,
+    defects: &crate::defects::DefectArgs,
+) -> Result<(shell_pca::io::MeshSet, Vec<f64>, Vec<f64>)> {
     let set = load_mesh_set(&[a.to_path_buf(), b.to_path_buf()], &LoadOptions::default())?;
     for w in &set.warnings {
         eprintln!("warning: {w}");
     }
+    let set = crate::defects::apply_policy(set, defects, crate::defects::SetUse::Path, 2)?;
     let (x, y) = (set.shapes[0].clone(), set.shapes[1].clone());
     Ok((set, x, y))
 }
@@ -129,7 +140,7 @@ pub(crate) fn write_frames(
 pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
     let t = Instant::now();
     anyhow::ensure!(args.steps >= 1, "--steps must be at least 1");
-    let (set, a, b) = load_pair(&args.start, &args.end)?;
+    let (set, a, b) = load_pair(&args.start, &args.end, &args.defects)?;
     let params = args.material.params(&a);
     eprintln!(
         "geodesic with K = {} segments, {} vertices; mu = {}, lambda = {}, gamma = {:.4e}{}",
@@ -153,6 +164,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         } else {
             GeodesicInit::CoarseToFine
         },
+        multires: args.levels.options(),
     };
     let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {
         eprintln!(
@@ -188,6 +200,13 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             "segment_energies": g.segment_energies,
             "iterations": g.report.iterations,
             "levels": g.levels.iter().map(|(k, r)| serde_json::json!({"segments": k, "iterations": r.iterations})).collect::<Vec<_>>(),
+            "mesh_levels": g.mesh_levels.iter().map(|l| serde_json::json!({
+                "vertices": l.vertices,
+                "faces": l.faces,
+                "path_energy": l.energy,
+                "iterations": l.report.iterations,
+                "final_gradient_norm": l.report.final_gradient_norm,
+            })).collect::<Vec<_>>(),
             "final_gradient_norm": g.report.final_gradient_norm,
             "tolerance": g.report.tolerance,
             "seconds": seconds,
@@ -199,6 +218,12 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
     } else {
         for (k, r) in &g.levels {
             println!("level K = {k}: {} iterations", r.iterations);
+        }
+        for l in &g.mesh_levels {
+            println!(
+                "mesh level {} vertices: E = {:.10e} after {} iterations (|grad E| {:.3e})",
+                l.vertices, l.energy, l.report.iterations, l.report.final_gradient_norm
+            );
         }
         println!(
             "path energy E = K sum W = {:.10e} (aligned linear blend {:.10e}) after {} iterations in {:.2} s",
@@ -215,7 +240,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
 
 pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
     let t = Instant::now();
-    let (set, a, b) = load_pair(&args.start, &args.next)?;
+    let (set, a, b) = load_pair(&args.start, &args.next, &args.defects)?;
     let params = args.material.params(&a);
     eprintln!(
         "shooting {} steps from {} -> {}, {} vertices; mu = {}, lambda = {}, gamma = {:.4e}{}",

@@ -95,12 +95,12 @@ struct MeanArgs {
     json: bool,
 }
 
-/// Multiresolution settings shared by `mean` and `build`.
+/// Multiresolution settings shared by `mean`, `build` and `geodesic`.
 #[derive(Debug, Args)]
 pub struct LevelArgs {
     /// Levels of the coarse-to-fine solve (1: the input mesh only); the
-    /// shapes are simplified together, the mean solved on the coarsest
-    /// level and prolongated level by level.
+    /// shapes are simplified together, the problem (mean or geodesic)
+    /// solved on the coarsest level and prolongated level by level.
     #[arg(long, default_value_t = 1)]
     pub levels: usize,
     /// Vertex fraction of the coarsest level.

@@ -115,3 +115,87 @@ fn mismatched_shapes_name_the_file() {
     assert!(!out.status.success());
     assert!(stderr.contains("ball.ply"), "{stderr}");
 }
+
+#[test]
+fn issue8_geodesic_levels_reports_each_mesh_level_and_reaches_the_same_path() {
+    let d = tempfile::tempdir().unwrap();
+    write_tubes(d.path());
+    let solve = |levels: &str| {
+        let (out, stderr) = run(&[
+            "geodesic",
+            d.path().join("t0.ply").to_str().unwrap(),
+            d.path().join("t1.ply").to_str().unwrap(),
+            "--steps",
+            "4",
+            "--levels",
+            levels,
+            "--coarsest-fraction",
+            "0.3",
+            "-o",
+            d.path().join(format!("geo{levels}")).to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(out.status.success(), "{stderr}");
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let single = solve("1");
+    let multi = solve("2");
+    assert!(single["mesh_levels"].as_array().unwrap().is_empty());
+    let levels = multi["mesh_levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 1);
+    assert!(levels[0]["vertices"].as_u64().unwrap() < 194 / 2);
+    let (e1, e2) = (
+        single["path_energy"].as_f64().unwrap(),
+        multi["path_energy"].as_f64().unwrap(),
+    );
+    assert!((e1 - e2).abs() <= 1e-8 * e1, "{e1} vs {e2}");
+}
+
+#[test]
+fn geodesic_defects_policy_warns_by_default_and_repairs_on_request() {
+    let d = tempfile::tempdir().unwrap();
+    let (shapes, faces) = write_tubes(d.path());
+    // Nearly collapse one face of the end shape onto an edge: a defect.
+    let mut bad = shapes[1].clone();
+    let [a, b, c] = faces[7];
+    for k in 0..3 {
+        let mid = 0.5 * (bad[3 * a + k] + bad[3 * b + k]);
+        bad[3 * c + k] = mid + 1e-3 * (bad[3 * c + k] - mid);
+    }
+    let bad_path = d.path().join("bad.ply");
+    shell_pca::io::write_mesh(&bad_path, &bad, &faces).unwrap();
+    let args = |policy: Option<&str>| {
+        let mut v = vec![
+            "geodesic".to_string(),
+            d.path().join("t0.ply").to_str().unwrap().to_string(),
+            bad_path.to_str().unwrap().to_string(),
+            "--steps".into(),
+            "2".into(),
+            "-o".into(),
+            d.path().join("g").to_str().unwrap().to_string(),
+        ];
+        if let Some(p) = policy {
+            v.extend(["--defects".to_string(), p.to_string()]);
+        }
+        v
+    };
+    let (_, stderr) = run(&args(None).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        stderr.contains("warning:") && stderr.contains("bad.ply"),
+        "{stderr}"
+    );
+    let (out, stderr) = run(&args(Some("error"))
+        .iter()
+        .map(String::as_str)
+        .collect::<Vec<_>>());
+    assert!(!out.status.success());
+    assert!(stderr.contains("bad.ply"), "{stderr}");
+    let (_, stderr) = run(&args(Some("repair"))
+        .iter()
+        .map(String::as_str)
+        .collect::<Vec<_>>());
+    assert!(
+        stderr.contains("repaired:") && stderr.contains("bad.ply"),
+        "{stderr}"
+    );
+}
