@@ -30,10 +30,12 @@
 //! GMRES preconditioned with the Cholesky factor of `∂₂²W[y_k, y_k]`
 //! (pinned the same way; exact at `z = y_k`, where `J = −∂₂²W[y_k, y_k]`),
 //! falling back to the sparse LU when GMRES does not converge; a Cholesky
-//! costs a fifth of the LU here. Measured per step (a tenth of a real
-//! pair): cactus (5261 vertices) 171 ms with GMRES, 374 ms with the LU;
-//! finger (2046 vertices) 109 ms vs 83 ms. `gmres_iterations = 0` selects
-//! the LU alone.
+//! costs a fifth of the LU here. GMRES solves only as accurately as the
+//! Newton iteration needs (inexact Newton, [`Exp2Options::gmres_max_forcing`]).
+//! Measured per step (a tenth of a real pair, thin default γ, criterion):
+//! cactus (5261 vertices) 183 ms with GMRES, 422 ms with the LU; finger
+//! (2046 vertices) 56 ms vs 63 ms (with a fixed GMRES tolerance of 1e-8:
+//! 284 and 88 ms). `gmres_iterations = 0` selects the LU alone.
 //!
 //! **Large steps.** Far from the solution (a large rotation of a limb, say)
 //! the Newton direction is dominated by soft bending modes and no step along
@@ -81,8 +83,17 @@ pub struct Exp2Options {
     pub gmres_iterations: usize,
     /// GMRES restart length.
     pub gmres_restart: usize,
-    /// Relative residual of each GMRES solve (an inexact Newton step).
+    /// Smallest relative residual of a GMRES solve.
     pub gmres_tolerance: f64,
+    /// Largest relative residual `η` of a GMRES solve (inexact Newton):
+    /// each Newton step solves `J d = −F` to `η_k = 0.9 (|F_k|/|F_{k−1}|)²`
+    /// (Eisenstat–Walker's second choice; `η_max` on the first step),
+    /// clamped to `[gmres_tolerance, gmres_max_forcing]` and never tighter
+    /// than `½ tol / |F_k|`, which already meets the stopping test. A
+    /// linear model solved to `η < 1` keeps `d` a descent direction of
+    /// `½|F|²`; `η_k → 0` keeps the convergence superlinear. Set it to
+    /// `gmres_tolerance` for a fixed tolerance.
+    pub gmres_max_forcing: f64,
 }
 
 impl Default for Exp2Options {
@@ -100,6 +111,7 @@ impl Default for Exp2Options {
             gmres_iterations: 60,
             gmres_restart: 60,
             gmres_tolerance: 1e-8,
+            gmres_max_forcing: 0.1,
         }
     }
 }
@@ -192,10 +204,20 @@ pub struct Exp2Solver<'a> {
     /// Whether the LU holds the Jacobian of the current iterate (chord
     /// steps reuse it).
     lu_current: bool,
+    /// Relative tolerance of the next GMRES solve (inexact Newton).
+    gmres_forcing: f64,
 }
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// The GMRES tolerance of a Newton step at residual `r` after `previous`
+/// (see [`Exp2Options::gmres_max_forcing`]).
+fn forcing(o: &Exp2Options, r: f64, previous: Option<f64>, tolerance: f64) -> f64 {
+    let max = o.gmres_max_forcing.max(o.gmres_tolerance);
+    let eta = previous.map_or(max, |p| 0.9 * (r / p) * (r / p));
+    eta.max(0.5 * tolerance / r).clamp(o.gmres_tolerance, max)
 }
 
 impl<'a> Exp2Solver<'a> {
@@ -213,6 +235,7 @@ impl<'a> Exp2Solver<'a> {
             pinned: vec![false; pattern.ncols()],
             diagonal: crate::newton::diagonal_positions(pattern)?,
             lu_current: false,
+            gmres_forcing: options.gmres_tolerance,
         })
     }
 
@@ -272,7 +295,7 @@ impl<'a> Exp2Solver<'a> {
             out,
             self.options.gmres_restart,
             self.options.gmres_iterations,
-            self.options.gmres_tolerance,
+            self.gmres_forcing,
         );
         self.lu_current = false;
         report.converged
@@ -337,6 +360,7 @@ impl<'a> Exp2Solver<'a> {
         let mut trial = vec![0.0; d];
         let mut f_trial = vec![0.0; d];
         let mut reuse = false;
+        let mut previous_r = None;
         for _ in 0..max_iterations {
             if r <= tolerance {
                 return Ok(Exp2Termination::Converged);
@@ -356,7 +380,10 @@ impl<'a> Exp2Solver<'a> {
                     continue;
                 }
             }
+            self.gmres_forcing = forcing(&o, r, previous_r, tolerance);
             self.direction(current, z, &f, &mut dir)?;
+            self.gmres_forcing = o.gmres_tolerance;
+            previous_r = Some(r);
             let mut alpha = 1.0;
             let accepted = loop {
                 for p in 0..d {
@@ -544,5 +571,36 @@ impl<'a> Exp2Solver<'a> {
         let z = into.inverse().apply(&z);
         let z = rigid_alignment(&z, &predictor).apply(&z);
         Ok((z, report))
+    }
+}
+
+#[cfg(test)]
+mod forcing_tests {
+    use super::{Exp2Options, forcing};
+
+    #[test]
+    fn inexact_newton_forcing_follows_the_residual_and_stays_in_its_bounds() {
+        let o = Exp2Options::default();
+        let max = o.gmres_max_forcing;
+        // First step: the loosest solve.
+        assert_eq!(forcing(&o, 1.0, None, 1e-8), max);
+        // Quadratic decrease of |F| tightens η quadratically …
+        let eta = forcing(&o, 1e-2, Some(1.0), 1e-12);
+        assert!((eta - 0.9e-4).abs() < 1e-12, "{eta}");
+        // … down to the floor, …
+        assert_eq!(forcing(&o, 1e-6, Some(1.0), 1e-20), o.gmres_tolerance);
+        // … but never tighter than what meets the stopping test …
+        let eta = forcing(&o, 1e-6, Some(1.0), 1e-9);
+        assert!((eta - 5e-4).abs() < 1e-15, "{eta}");
+        // … and never looser than the cap, even when |F| grew.
+        assert_eq!(forcing(&o, 2.0, Some(1.0), 1e-8), max);
+        // A cap at the floor restores a fixed tolerance.
+        let fixed = Exp2Options {
+            gmres_max_forcing: o.gmres_tolerance,
+            ..o
+        };
+        for (r, p) in [(1.0, None), (1e-3, Some(1.0)), (2.0, Some(1.0))] {
+            assert_eq!(forcing(&fixed, r, p, 1e-12), o.gmres_tolerance);
+        }
     }
 }
