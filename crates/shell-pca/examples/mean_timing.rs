@@ -2,9 +2,12 @@
 //! poses (γ = 1e-3/3, μ = λ = 1, as the GOAST reference run), the first 5
 //! and all 10 FAUST registrations, and the first 10 horse-gallop frames
 //! (default γ rule), from the medoid (and with `--all-starts` also from the
-//! Euclidean average); at most 400 Newton iterations.
+//! Euclidean average); at most 400 Newton iterations. With `--repair` the
+//! inputs are first repaired as `shellpca mean --defects repair` does; with
+//! `--runs N` every mean is timed N times (min and median printed). Only
+//! `elastic_mean` is timed (not loading or repairing).
 //!
-//! `cargo run --release -p shell-pca --example mean_timing [--all-starts]`
+//! `cargo run --release -p shell-pca --example mean_timing [--all-starts] [--repair] [--runs 3]`
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -13,10 +16,20 @@ use shell_energy::{ShellEnergy, ShellParams};
 use shell_pca::io::{LoadOptions, load_mesh_set, resolve_inputs};
 use shell_pca::mean::{MeanInit, MeanOptions, elastic_mean};
 
+/// Smoothing rounds, as the command line's `--defects repair`.
+const REPAIR_ROUNDS: usize = 10;
+
 fn main() {
     let root = shell_pca::data::shared_data_dir("../shared/data")
         .expect("the data sets: ../shared/data or SHELLPCA_DATA");
-    let all_starts = std::env::args().any(|a| a == "--all-starts");
+    let args: Vec<String> = std::env::args().collect();
+    let all_starts = args.iter().any(|a| a == "--all-starts");
+    let repair = args.iter().any(|a| a == "--repair");
+    let runs: usize = args
+        .iter()
+        .position(|a| a == "--runs")
+        .and_then(|i| args.get(i + 1))
+        .map_or(1, |n| n.parse().expect("--runs N"));
     let sets: [(&str, &str, usize, Option<f64>); 4] = [
         ("cactus (19)", "goast-cactus", 19, Some(1e-3 / 3.0)),
         ("faust (5)", "faust-registrations-subset", 5, None),
@@ -26,7 +39,15 @@ fn main() {
     for (name, dir, count, gamma) in sets {
         let files = resolve_inputs(&[root.join(dir)]).expect("data");
         let files: Vec<PathBuf> = files.into_iter().take(count).collect();
-        let set = load_mesh_set(&files, &LoadOptions::default()).expect("set");
+        let mut set = load_mesh_set(&files, &LoadOptions::default()).expect("set");
+        if repair {
+            shell_pca::defects::repair_defects(
+                &set.topology,
+                &mut set.shapes,
+                &shell_pca::defects::DefectOptions::default(),
+                REPAIR_ROUNDS,
+            );
+        }
         let shapes = set.shape_slices();
         let params = match gamma {
             Some(g) => ShellParams::with_bending_weight(g),
@@ -39,7 +60,6 @@ fn main() {
             vec![MeanInit::Medoid]
         };
         for init in starts {
-            let t = Instant::now();
             let label = format!("{init:?}");
             let opts = MeanOptions {
                 init,
@@ -49,11 +69,19 @@ fn main() {
                 },
                 ..Default::default()
             };
-            match elastic_mean(&energy, &shapes, &opts, |_| {}) {
+            let mut times = Vec::with_capacity(runs);
+            let mut result = None;
+            for _ in 0..runs.max(1) {
+                let t = Instant::now();
+                result = Some(elastic_mean(&energy, &shapes, &opts, |_| {}));
+                times.push(t.elapsed().as_secs_f64());
+            }
+            times.sort_by(f64::total_cmp);
+            let (min, median) = (times[0], times[times.len() / 2]);
+            match result.expect("at least one run") {
                 Ok(m) => println!(
-                    "{name:12} {label:16} γ={:.3e}: {:6.2} s, {:3} iterations ({} projected), energy sum {:.7}, |∇F| {:.2e} -> {:.2e}, {:?}",
+                    "{name:12} {label:16} γ={:.3e}: min {min:6.2} s, median {median:6.2} s, {:3} iterations ({} projected), energy sum {:.7}, |∇F| {:.2e} -> {:.2e}, {:?}",
                     params.bending_weight,
-                    t.elapsed().as_secs_f64(),
                     m.report.iterations,
                     m.report.projected_iterations,
                     m.energy_sum,

@@ -16,7 +16,7 @@ use crate::geometry::gather;
 use crate::kernels::FaceMetric;
 use crate::kernels::bending::angle_difference;
 use crate::kernels::membrane::metric_hessian_is_psd;
-use crate::kernels::psd::project_psd_9;
+use crate::kernels::psd::project_psd_9_translation_free;
 
 /// Whether element Hessians are used as they are or projected to PSD.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -153,7 +153,7 @@ impl ShellEnergy {
                 // Already PSD by the cheap test: the projection would return
                 // it unchanged, so its eigendecomposition is skipped.
                 Projection::PerElementPsd if metric_hessian_is_psd(&g, &h) => local,
-                Projection::PerElementPsd => project_psd_9(&local),
+                Projection::PerElementPsd => project_psd_9_translation_free(&local),
             }
         });
         self.assemble_hinges(values, self.params.bending_weight, |k| {
