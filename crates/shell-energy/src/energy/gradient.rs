@@ -97,15 +97,4 @@ impl ShellEnergy {
             scatter_gradient(out, &h.vertices, g, scale * gamma);
         }
     }
-
-    /// `Σ_i w_i ∂₂W[X_i, X]` (checked inputs), added to `out`.
-    pub(crate) fn add_gradient_deformed(
-        &self,
-        reference: &[f64],
-        deformed: &[f64],
-        scale: f64,
-        out: &mut [f64],
-    ) {
-        self.add_gradient(Argument::Deformed, reference, deformed, scale, out);
-    }
 }

@@ -11,12 +11,14 @@ use faer::sparse::SparseColMat;
 use nalgebra::{Matrix3, Vector3};
 
 use super::{EnergyParts, ShellEnergy};
+use crate::energy::gradient::scatter_gradient;
 use crate::error::EnergyError;
 use crate::geometry::gather;
 use crate::kernels::FaceMetric;
 use crate::kernels::bending::angle_difference;
 use crate::kernels::membrane::metric_hessian_is_psd;
 use crate::kernels::psd::project_psd_9_translation_free;
+use crate::par;
 
 /// Whether element Hessians are used as they are or projected to PSD.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -54,18 +56,39 @@ impl ShellEnergy {
         deformed: &[f64],
     ) -> Result<EnergyParts, EnergyError> {
         let w = self.check_sum(references, weights, deformed)?;
-        let mut acc = EnergyParts {
-            membrane: 0.0,
-            bending: 0.0,
-            total: 0.0,
-        };
-        for (r, wi) in references.iter().zip(&w) {
-            let e = self.energy_unchecked(r, deformed);
-            acc.membrane += wi * e.membrane;
-            acc.bending += wi * e.bending;
-            acc.total += wi * e.total;
-        }
-        Ok(acc)
+        // Per element, the deformed metric (or angle) once for all
+        // references.
+        let t = &self.topology;
+        let mem = self.membrane();
+        let bend = self.bending();
+        let membrane = par::sum(t.faces().len(), |k| {
+            let f = &t.faces()[k];
+            let g = FaceMetric::new(&gather(deformed, f)).g;
+            references
+                .iter()
+                .zip(&w)
+                .map(|(r, wi)| wi * mem.energy_from_metrics(&FaceMetric::new(&gather(r, f)).g, &g))
+                .sum()
+        });
+        let bending = par::sum(t.hinges().len(), |k| {
+            let v = &t.hinges()[k].vertices;
+            bend.energy_from_coefficients(&gather(deformed, v), |xy| {
+                references
+                    .iter()
+                    .zip(&w)
+                    .map(|(r, wi)| {
+                        let (xy_ref, wbar) = bend.reference_xy_and_weight(&gather(r, v));
+                        let delta = angle_difference(xy_ref, xy);
+                        wi * delta * delta * wbar
+                    })
+                    .sum()
+            })
+        });
+        Ok(EnergyParts {
+            membrane,
+            bending,
+            total: membrane + self.params.bending_weight * bending,
+        })
     }
 
     /// `Σ_i w_i ∂₂W[X_i, X]` into `out` (length `3n`, overwritten).
@@ -79,8 +102,39 @@ impl ShellEnergy {
         let w = self.check_sum(references, weights, deformed)?;
         self.check_deformed(deformed)?;
         out.fill(0.0);
-        for (r, wi) in references.iter().zip(&w) {
-            self.add_gradient_deformed(r, deformed, *wi, out);
+        // Per element, the deformed geometry once and the reference-dependent
+        // coefficients summed (as the Hessian sum does).
+        let t = &self.topology;
+        let mem = self.membrane();
+        let bend = self.bending();
+        let faces = par::map(t.faces().len(), |k| {
+            let f = &t.faces()[k];
+            let m = FaceMetric::new(&gather(deformed, f));
+            let mut g = Vector3::zeros();
+            for (r, wi) in references.iter().zip(&w) {
+                let gbar = FaceMetric::new(&gather(r, f)).g;
+                g += mem.deformed_metric_gradient_only(&gbar, &m.g) * *wi;
+            }
+            mem.gradient_deformed_from_metric_gradient(&m, &g)
+        });
+        for (f, g) in t.faces().iter().zip(&faces) {
+            scatter_gradient(out, f, g, 1.0);
+        }
+        let hinges = par::map(t.hinges().len(), |k| {
+            let v = &t.hinges()[k].vertices;
+            bend.gradient_deformed_from_coefficient(&gather(deformed, v), |xy| {
+                references
+                    .iter()
+                    .zip(&w)
+                    .map(|(r, wi)| {
+                        let (xy_ref, wbar) = bend.reference_xy_and_weight(&gather(r, v));
+                        wi * angle_difference(xy_ref, xy) * wbar
+                    })
+                    .sum()
+            })
+        });
+        for (h, g) in t.hinges().iter().zip(&hinges) {
+            scatter_gradient(out, &h.vertices, g, self.params.bending_weight);
         }
         Ok(())
     }

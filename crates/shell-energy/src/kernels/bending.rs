@@ -325,6 +325,19 @@ impl BendingKernel {
         delta * delta * weight(&e, &a, &b)
     }
 
+    /// `Σ_i (θ̄_i − θ)² w̄_i` for several references sharing the deformed
+    /// hinge: the deformed angle's `(X, Y)` pair is computed once and
+    /// passed to `sum`, which adds the reference terms.
+    #[inline]
+    pub(crate) fn energy_from_coefficients(
+        &self,
+        deformed: &[Vector3<f64>; 4],
+        sum: impl FnOnce(Xy) -> f64,
+    ) -> f64 {
+        let (e, a, b) = hinge_vectors(deformed);
+        sum(angle_xy(&e, &a, &b))
+    }
+
     /// The reference quantities `(θ̄, w̄)` of a hinge.
     #[inline]
     pub fn reference_angle_and_weight(&self, reference: &[Vector3<f64>; 4]) -> (f64, f64) {
@@ -370,6 +383,21 @@ impl BendingKernel {
         let (ed, ad, bd) = hinge_vectors(deformed);
         let delta = angle_difference(xy_ref, angle_xy(&ed, &ad, &bd));
         spread_gradient(&(g_tb * (2.0 * delta * w) + g_w * (delta * delta)))
+    }
+
+    /// `∂W/∂x` (deformed) from the reference-dependent coefficient: for
+    /// `W = Σ_i (θ̄_i − θ)² w̄_i` pass `sum_delta_w = Σ (θ̄_i − θ) w̄_i`; the
+    /// gradient is `−2 sum_delta_w ∇θ`, with `∇θ` computed once for all
+    /// references. `coefficient` receives the deformed angle as its `(X, Y)`
+    /// pair (see [`angle_difference`]).
+    pub(crate) fn gradient_deformed_from_coefficient(
+        &self,
+        deformed: &[Vector3<f64>; 4],
+        coefficient: impl FnOnce(Xy) -> f64,
+    ) -> SVector<f64, 12> {
+        let (e, a, b) = hinge_vectors(deformed);
+        let (xy, g) = angle_gradient(&e, &a, &b);
+        spread_gradient(&(g * (-2.0 * coefficient(xy))))
     }
 
     /// `∂²W/∂x²` from the two reference-dependent coefficients: for

@@ -313,6 +313,27 @@ impl MembraneKernel {
         spread_gradient(&m.pull_back(&self.deformed_metric_gradient(&v, &mb.g, &m.g)))
     }
 
+    /// `∂W/∂g` alone (the multi-reference gradient sum adds these up).
+    #[inline]
+    pub(crate) fn deformed_metric_gradient_only(
+        &self,
+        gbar: &Vector3<f64>,
+        g: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        self.deformed_metric_gradient(&Invariants::new(gbar, g), gbar, g)
+    }
+
+    /// `∂W/∂q` (deformed) from a given metric gradient `w = ∂W/∂g`
+    /// (possibly summed over several reference shapes).
+    #[inline]
+    pub(crate) fn gradient_deformed_from_metric_gradient(
+        &self,
+        m: &FaceMetric,
+        w: &Vector3<f64>,
+    ) -> SVector<f64, 9> {
+        spread_gradient(&m.pull_back(w))
+    }
+
     /// `∂W/∂q̄` (reference), 9 entries in local DOF order.
     pub fn gradient_reference(
         &self,
