@@ -54,6 +54,22 @@ pub(crate) fn fill<T: Send>(out: &mut [T], f: impl Fn(usize) -> T + Sync + Send)
     }
 }
 
+/// `(a(), b())`, run in parallel on native targets (sequentially on
+/// wasm32); each result is what it would be alone.
+pub(crate) fn join<A: Send, B: Send>(
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        rayon::join(a, b)
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        (a(), b())
+    }
+}
+
 /// `Σ f(i)`, summed in fixed chunks of [`SUM_CHUNK`] and then over chunks in
 /// order: deterministic regardless of scheduling.
 pub(crate) fn sum(n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {

@@ -213,6 +213,42 @@ fn results_are_bitwise_identical_for_any_thread_count() {
     }
 }
 
+/// More elements than one assembly batch (4096), so the pipelined
+/// scatter (one batch scattered while the next is evaluated) is exercised
+/// without the shared data sets.
+#[test]
+fn pipelined_assembly_is_bitwise_identical_for_any_thread_count() {
+    let (x, faces) = shell_pca::synthetic::icosphere(5);
+    assert!(faces.len() > 3 * 4096, "{} faces", faces.len());
+    let topology = shell_energy::Topology::new(x.len() / 3, &faces).unwrap();
+    let e = ShellEnergy::new(topology, params(&x));
+    let refs: Vec<Vec<f64>> = (0..3).map(|k| deform(&x, &faces, 40 + k)).collect();
+    let refs: Vec<&[f64]> = refs.iter().map(Vec::as_slice).collect();
+    let at = deform(&x, &faces, 50);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut h = e.pattern().zeros();
+            e.hessian_deformed_sum(&refs, None, &at, &mut h).unwrap();
+            let mut p = e.pattern().zeros();
+            e.hessian_deformed_sum_projected(&refs, None, &at, &mut p)
+                .unwrap();
+            let mut g = vec![0.0; at.len()];
+            e.gradient_deformed_sum(&refs, None, &at, &mut g).unwrap();
+            let w = e.energy_sum(&refs, None, &at).unwrap();
+            (h.val().to_vec(), p.val().to_vec(), g, w)
+        })
+    };
+    let one = run(1);
+    assert!(one.0.iter().any(|v| *v != 0.0));
+    for t in [2, 3] {
+        assert!(one == run(t), "results differ between 1 and {t} threads");
+    }
+}
+
 #[test]
 fn sums_over_references_equal_the_sum_of_their_terms() {
     for case in all_cases() {

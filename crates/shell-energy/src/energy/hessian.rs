@@ -14,6 +14,32 @@ use crate::par;
 /// scatter; bounds the scratch memory.
 const BATCH: usize = 4096;
 
+/// Evaluates `local` for `count` elements in batches of [`BATCH`] (in
+/// parallel) and hands each batch to `scatter` in element order; the
+/// sequential scatter of one batch runs alongside the evaluation of the
+/// next, so the scatter's core is not idle. The result does not depend on
+/// the number of threads (one scatter order).
+fn pipelined<M: Send + Sync>(
+    count: usize,
+    local: &(impl Fn(usize) -> M + Sync + Send),
+    values: &mut [f64],
+    scatter: impl Fn(&mut [f64], usize, &[M]) + Sync + Send,
+) {
+    let batch = |start: usize| par::map((start + BATCH).min(count) - start, |i| local(start + i));
+    if count == 0 {
+        return;
+    }
+    let mut start = 0;
+    let mut current = batch(0);
+    while start + BATCH < count {
+        let next_start = start + BATCH;
+        let ((), next) = par::join(|| scatter(values, start, &current), || batch(next_start));
+        current = next;
+        start = next_start;
+    }
+    scatter(values, start, &current);
+}
+
 /// Which second derivative to assemble.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HessianKind {
@@ -103,15 +129,14 @@ impl ShellEnergy {
         local: impl Fn(usize) -> SMatrix<f64, 9, 9> + Sync + Send,
     ) {
         let faces = self.topology.faces();
-        for start in (0..faces.len()).step_by(BATCH) {
-            let end = (start + BATCH).min(faces.len());
-            let mats = par::map(end - start, |i| local(start + i));
+        let scatter = |values: &mut [f64], start: usize, mats: &[SMatrix<f64, 9, 9>]| {
             for (i, m) in mats.iter().enumerate() {
                 let k = start + i;
                 self.pattern
                     .scatter(values, &faces[k], self.pattern.face_blocks(k), m, scale);
             }
-        }
+        };
+        pipelined(faces.len(), &local, values, scatter);
     }
 
     /// As [`Self::assemble_faces`], for hinges.
@@ -122,9 +147,7 @@ impl ShellEnergy {
         local: impl Fn(usize) -> SMatrix<f64, 12, 12> + Sync + Send,
     ) {
         let hinges = self.topology.hinges();
-        for start in (0..hinges.len()).step_by(BATCH) {
-            let end = (start + BATCH).min(hinges.len());
-            let mats = par::map(end - start, |i| local(start + i));
+        let scatter = |values: &mut [f64], start: usize, mats: &[SMatrix<f64, 12, 12>]| {
             for (i, m) in mats.iter().enumerate() {
                 let k = start + i;
                 self.pattern.scatter(
@@ -135,6 +158,7 @@ impl ShellEnergy {
                     scale,
                 );
             }
-        }
+        };
+        pipelined(hinges.len(), &local, values, scatter);
     }
 }
