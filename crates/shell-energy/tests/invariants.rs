@@ -180,6 +180,15 @@ fn membrane_scales_with_area_and_bending_is_scale_free() {
     }
 }
 
+/// `f()` run in a rayon pool of `threads` threads.
+fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
 #[test]
 fn results_are_bitwise_identical_for_any_thread_count() {
     for case in all_cases() {
@@ -187,11 +196,7 @@ fn results_are_bitwise_identical_for_any_thread_count() {
         let d = deform(r, &case.faces, 17);
         let e = case.energy(params(r));
         let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
+            on_threads(threads, || {
                 let w = e.energy(r, &d).unwrap();
                 let mut g = vec![0.0; r.len()];
                 e.gradient_deformed(r, &d, &mut g).unwrap();
@@ -226,11 +231,7 @@ fn pipelined_assembly_is_bitwise_identical_for_any_thread_count() {
     let refs: Vec<&[f64]> = refs.iter().map(Vec::as_slice).collect();
     let at = deform(&x, &faces, 50);
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        on_threads(threads, || {
             let mut h = e.pattern().zeros();
             e.hessian_deformed_sum(&refs, None, &at, &mut h).unwrap();
             let mut p = e.pattern().zeros();

@@ -16,13 +16,13 @@
 //! shape satisfies its Euler–Lagrange equation to the tolerance.
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use shell_energy::{EnergyError, ShellEnergy, Topology};
+use shell_energy::{EnergyError, ShellEnergy};
 
 use super::GeodesicError;
 use super::blocks::BlockTridiagonal;
 use crate::align::{align_to, rigid_alignment};
 use crate::mean::frame::PinnedFrame;
-use crate::multires::{Hierarchy, MultiresError, MultiresOptions, Prolongation};
+use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{Iteration, NewtonOptions, NewtonReport, Objective, minimize};
 
 /// How the interior shapes of a geodesic are initialised.
@@ -342,17 +342,7 @@ fn geodesic_with(
             levels.push((segments, report.clone()));
         }
     }
-    let refs: Vec<&[f64]> = path.iter().map(Vec::as_slice).collect();
-    let (e, segment_energies) = path_energy(energy, &refs)?;
-    Ok(Geodesic {
-        path,
-        energy: e,
-        linear_energy,
-        segment_energies,
-        report,
-        levels,
-        mesh_levels: Vec::new(),
-    })
+    finish(energy, path, linear_energy, report, levels, Vec::new())
 }
 
 /// [`discrete_geodesic`] coarse to fine in space (`end` already aligned to
@@ -367,14 +357,9 @@ fn multires_geodesic(
     progress: &mut dyn FnMut(usize, &Iteration),
 ) -> Result<Geodesic, GeodesicError> {
     let k = options.segments;
-    let faces: Vec<[usize; 3]> = energy
-        .topology()
-        .faces()
-        .iter()
-        .map(|t| t.map(|v| v as usize))
-        .collect();
     let multires_error = |e| GeodesicError::Multires(Box::new(e));
-    let hierarchy = Hierarchy::build(&faces, &[start, end], multires).map_err(multires_error)?;
+    let hierarchy =
+        Hierarchy::for_energy(energy, &[start, end], multires).map_err(multires_error)?;
     let starts = hierarchy.restrict_all(start);
     let ends = hierarchy.restrict_all(end);
     let l = hierarchy.levels.len() + 1;
@@ -387,16 +372,9 @@ fn multires_geodesic(
     let mut levels = Vec::new();
     let mut report = NewtonReport::nothing_to_solve(linear_energy);
     for level in 0..l {
-        let level_energy = if level + 1 == l {
-            None
-        } else {
-            let simplified = &hierarchy.levels[level];
-            let topology =
-                Topology::new(simplified.kept.len(), &simplified.faces).map_err(|source| {
-                    multires_error(MultiresError::CoarseTopology { level, source })
-                })?;
-            Some(ShellEnergy::new(topology, *energy.params()))
-        };
+        let level_energy = hierarchy
+            .level_energy(level, energy)
+            .map_err(multires_error)?;
         let e = level_energy.as_ref().unwrap_or(energy);
         let newton = if level + 1 < l {
             coarse_newton
@@ -436,6 +414,18 @@ fn multires_geodesic(
             });
         }
     }
+    finish(energy, path, linear_energy, report, levels, mesh_levels)
+}
+
+/// The [`Geodesic`] of a solved `path` (its energy and segment energies).
+fn finish(
+    energy: &ShellEnergy,
+    path: Vec<Vec<f64>>,
+    linear_energy: f64,
+    report: NewtonReport,
+    levels: Vec<(usize, NewtonReport)>,
+    mesh_levels: Vec<GeodesicMeshLevel>,
+) -> Result<Geodesic, GeodesicError> {
     let refs: Vec<&[f64]> = path.iter().map(Vec::as_slice).collect();
     let (e, segment_energies) = path_energy(energy, &refs)?;
     Ok(Geodesic {

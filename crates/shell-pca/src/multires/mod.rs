@@ -139,6 +139,36 @@ impl Hierarchy {
         Ok(Self { levels })
     }
 
+    /// [`Self::build`] for the faces of `energy`'s mesh.
+    pub fn for_energy(
+        energy: &ShellEnergy,
+        shapes: &[&[f64]],
+        options: &MultiresOptions,
+    ) -> Result<Self, MultiresError> {
+        let faces: Vec<[usize; 3]> = energy
+            .topology()
+            .faces()
+            .iter()
+            .map(|t| t.map(|v| v as usize))
+            .collect();
+        Self::build(&faces, shapes, options)
+    }
+
+    /// The energy of level `k` (same `μ, λ, γ` as `fine`), `None` for the
+    /// input mesh itself (`k` = the number of coarse levels).
+    pub fn level_energy(
+        &self,
+        k: usize,
+        fine: &ShellEnergy,
+    ) -> Result<Option<ShellEnergy>, MultiresError> {
+        let Some(level) = self.levels.get(k) else {
+            return Ok(None);
+        };
+        let topology = Topology::new(level.kept.len(), &level.faces)
+            .map_err(|source| MultiresError::CoarseTopology { level: k, source })?;
+        Ok(Some(ShellEnergy::new(topology, *fine.params())))
+    }
+
     /// A fine shape restricted to every level, coarsest first, the input
     /// itself last.
     pub fn restrict_all(&self, fine: &[f64]) -> Vec<Vec<f64>> {
@@ -190,13 +220,7 @@ pub fn multires_mean(
     if shapes.is_empty() {
         return Err(MultiresError::NoShapes);
     }
-    let faces: Vec<[usize; 3]> = energy
-        .topology()
-        .faces()
-        .iter()
-        .map(|t| t.map(|v| v as usize))
-        .collect();
-    let hierarchy = Hierarchy::build(&faces, shapes, multires)?;
+    let hierarchy = Hierarchy::for_energy(energy, shapes, multires)?;
     let per_shape: Vec<Vec<Vec<f64>>> = shapes.iter().map(|s| hierarchy.restrict_all(s)).collect();
     let l = hierarchy.levels.len() + 1;
     // A given start on every level.
@@ -210,14 +234,7 @@ pub fn multires_mean(
     let mut result = None;
     for k in 0..l {
         let level_shapes: Vec<&[f64]> = per_shape.iter().map(|s| s[k].as_slice()).collect();
-        let level_energy = if k + 1 == l {
-            None
-        } else {
-            let level = &hierarchy.levels[k];
-            let topology = Topology::new(level.kept.len(), &level.faces)
-                .map_err(|source| MultiresError::CoarseTopology { level: k, source })?;
-            Some(ShellEnergy::new(topology, *energy.params()))
-        };
+        let level_energy = hierarchy.level_energy(k, energy)?;
         let e = level_energy.as_ref().unwrap_or(energy);
         let mut level_options = options.clone();
         if k + 1 < l {
