@@ -225,3 +225,46 @@ fn issue_3_mean_of_the_first_10_horse_gallop_frames() {
     assert!(m.energy_sum < m.report.initial_value);
     assert!(full_gradient_norm(&energy, &shapes, &m.positions) <= m.report.tolerance);
 }
+
+/// All 10 FAUST registrations. As they come, several have collapsed faces
+/// and folded hinges (`shellpca check`), which the command line refuses by
+/// default; repaired as `--defects repair` does (one hinge stays folded),
+/// the mean converges to the full-gradient tolerance with no defect of its
+/// own.
+#[test]
+fn issue_3_mean_of_the_10_faust_registrations_repaired() {
+    let Some(dir) = common::data_dir("issue_3_mean_of_the_10_faust_registrations_repaired") else {
+        return;
+    };
+    let mut set = load_mesh_set(
+        &[dir.join("faust-registrations-subset")],
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(set.len(), 10);
+    let options = shell_pca::defects::DefectOptions::default();
+    let repair = shell_pca::defects::repair_defects(&set.topology, &mut set.shapes, &options, 10);
+    // One hinge of tr_reg_025 stays folded after 10 rounds (the command line
+    // warns about it); the mean must cope with it.
+    eprintln!("left after repair: {:?}", repair.remaining);
+    let shapes = set.shape_slices();
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(shapes[0]));
+    let t = std::time::Instant::now();
+    let m = elastic_mean(&energy, &shapes, &MeanOptions::default(), |_| {}).unwrap();
+    eprintln!(
+        "faust (10, repaired): {:?} after {} iterations ({} projected, {} without an exact attempt), energy sum {:.7}, |∇F| {:.2e} (tolerance {:.2e}), {:.1} s",
+        m.report.termination,
+        m.report.iterations,
+        m.report.projected_iterations,
+        m.report.skipped_exact,
+        m.energy_sum,
+        m.report.final_gradient_norm,
+        m.report.tolerance,
+        t.elapsed().as_secs_f64()
+    );
+    assert!(m.report.converged());
+    assert!(full_gradient_norm(&energy, &shapes, &m.positions) <= m.report.tolerance);
+    let mean_defects =
+        shell_pca::defects::defects_relative_to(&set.topology, &shapes, &m.positions, &options);
+    assert!(mean_defects.is_empty(), "{mean_defects:?}");
+}
