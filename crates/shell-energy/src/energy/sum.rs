@@ -15,10 +15,34 @@ use crate::energy::gradient::scatter_gradient;
 use crate::error::EnergyError;
 use crate::geometry::gather;
 use crate::kernels::FaceMetric;
-use crate::kernels::bending::angle_difference;
+use crate::kernels::bending::{BendingKernel, Xy, angle_difference};
 use crate::kernels::membrane::metric_hessian_is_psd;
 use crate::kernels::psd::project_psd_9_translation_free;
 use crate::par;
+
+/// The reference-dependent sums of one hinge at the deformed angle `xy`:
+/// `Σ w_i w̄_i`, `Σ w_i (θ̄_i − θ) w̄_i` and `Σ w_i (θ̄_i − θ)² w̄_i`.
+#[derive(Debug, Clone, Copy, Default)]
+struct HingeSums {
+    weight: f64,
+    delta_weight: f64,
+    delta2_weight: f64,
+}
+
+impl HingeSums {
+    /// The sums over `references` (weights `w`) of hinge `v`.
+    fn new(bend: &BendingKernel, references: &[&[f64]], w: &[f64], v: &[u32; 4], xy: Xy) -> Self {
+        let mut sums = Self::default();
+        for (r, wi) in references.iter().zip(w) {
+            let (xy_ref, wbar) = bend.reference_xy_and_weight(&gather(r, v));
+            let delta = angle_difference(xy_ref, xy);
+            sums.weight += wi * wbar;
+            sums.delta_weight += wi * delta * wbar;
+            sums.delta2_weight += wi * delta * delta * wbar;
+        }
+        sums
+    }
+}
 
 /// Whether element Hessians are used as they are or projected to PSD.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -73,15 +97,7 @@ impl ShellEnergy {
         let bending = par::sum(t.hinges().len(), |k| {
             let v = &t.hinges()[k].vertices;
             bend.energy_from_coefficients(&gather(deformed, v), |xy| {
-                references
-                    .iter()
-                    .zip(&w)
-                    .map(|(r, wi)| {
-                        let (xy_ref, wbar) = bend.reference_xy_and_weight(&gather(r, v));
-                        let delta = angle_difference(xy_ref, xy);
-                        wi * delta * delta * wbar
-                    })
-                    .sum()
+                HingeSums::new(&bend, references, &w, v, xy).delta2_weight
             })
         });
         Ok(EnergyParts {
@@ -123,14 +139,7 @@ impl ShellEnergy {
         let hinges = par::map(t.hinges().len(), |k| {
             let v = &t.hinges()[k].vertices;
             bend.gradient_deformed_from_coefficient(&gather(deformed, v), |xy| {
-                references
-                    .iter()
-                    .zip(&w)
-                    .map(|(r, wi)| {
-                        let (xy_ref, wbar) = bend.reference_xy_and_weight(&gather(r, v));
-                        wi * angle_difference(xy_ref, xy) * wbar
-                    })
-                    .sum()
+                HingeSums::new(&bend, references, &w, v, xy).delta_weight
             })
         });
         for (h, g) in t.hinges().iter().zip(&hinges) {
@@ -215,13 +224,8 @@ impl ShellEnergy {
             match projection {
                 Projection::Exact => {
                     bend.hessian_deformed_from_coefficients(&gather(deformed, v), |xy| {
-                        let (mut sum_w, mut sum_dw) = (0.0, 0.0);
-                        for (r, wi) in references.iter().zip(&w) {
-                            let (xy_ref, wbar) = bend.reference_xy_and_weight(&gather(r, v));
-                            sum_w += wi * wbar;
-                            sum_dw += wi * angle_difference(xy_ref, xy) * wbar;
-                        }
-                        (sum_w, sum_dw)
+                        let sums = HingeSums::new(&bend, references, &w, v, xy);
+                        (sums.weight, sums.delta_weight)
                     })
                 }
                 // Gauss–Newton: keep 2 Σw̄ ∇θ∇θᵀ (PSD), drop the curvature

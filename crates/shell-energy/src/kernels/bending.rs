@@ -43,7 +43,7 @@ use super::membrane::ElementDerivatives;
 
 type V9 = SVector<f64, 9>;
 /// An angle as the `(X, Y)` pair of its `atan2(Y, X)`.
-type Xy = (f64, f64);
+pub(crate) type Xy = (f64, f64);
 type M9 = SMatrix<f64, 9, 9>;
 
 /// `[v]×`, the matrix with `[v]× w = v × w`.
