@@ -204,8 +204,6 @@ pub struct Exp2Solver<'a> {
     /// Whether the LU holds the Jacobian of the current iterate (chord
     /// steps reuse it).
     lu_current: bool,
-    /// Relative tolerance of the next GMRES solve (inexact Newton).
-    gmres_forcing: f64,
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -235,7 +233,6 @@ impl<'a> Exp2Solver<'a> {
             pinned: vec![false; pattern.ncols()],
             diagonal: crate::newton::diagonal_positions(pattern)?,
             lu_current: false,
-            gmres_forcing: options.gmres_tolerance,
         })
     }
 
@@ -269,9 +266,10 @@ impl<'a> Exp2Solver<'a> {
     }
 
     /// `J d = −rhs` by GMRES preconditioned with `−∂₂²W[y_k, y_k]⁻¹`, for
-    /// the Jacobian already in `self.jacobian`; `false` if it did not reach
-    /// its tolerance (the caller then uses the LU).
-    fn gmres_direction(&mut self, rhs: &[f64], out: &mut [f64]) -> bool {
+    /// the Jacobian already in `self.jacobian`, to the relative residual
+    /// `tolerance`; `false` if it did not reach it (the caller then uses
+    /// the LU).
+    fn gmres_direction(&mut self, rhs: &[f64], out: &mut [f64], tolerance: f64) -> bool {
         crate::newton::pin_to_identity(
             &self.jacobian,
             self.pinned_jacobian.val_mut(),
@@ -295,7 +293,7 @@ impl<'a> Exp2Solver<'a> {
             out,
             self.options.gmres_restart,
             self.options.gmres_iterations,
-            self.gmres_forcing,
+            tolerance,
         );
         self.lu_current = false;
         report.converged
@@ -309,18 +307,20 @@ impl<'a> Exp2Solver<'a> {
         self.lu.solve_in_place(out);
     }
 
-    /// Factorises `J(z)` and solves `J d = −rhs` on the free DOFs.
+    /// Factorises `J(z)` and solves `J d = −rhs` on the free DOFs (by
+    /// GMRES to the relative residual `gmres_tolerance` when it can).
     fn direction(
         &mut self,
         current: &[f64],
         z: &[f64],
         rhs: &[f64],
         out: &mut [f64],
+        gmres_tolerance: f64,
     ) -> Result<(), GeodesicError> {
         self.energy.hessian_mixed(current, z, &mut self.jacobian)?;
         if self.options.gmres_iterations > 0
             && self.preconditioner_ready
-            && self.gmres_direction(rhs, out)
+            && self.gmres_direction(rhs, out, gmres_tolerance)
         {
             return Ok(());
         }
@@ -380,9 +380,8 @@ impl<'a> Exp2Solver<'a> {
                     continue;
                 }
             }
-            self.gmres_forcing = forcing(&o, r, previous_r, tolerance);
-            self.direction(current, z, &f, &mut dir)?;
-            self.gmres_forcing = o.gmres_tolerance;
+            let eta = forcing(&o, r, previous_r, tolerance);
+            self.direction(current, z, &f, &mut dir, eta)?;
             previous_r = Some(r);
             let mut alpha = 1.0;
             let accepted = loop {
@@ -443,7 +442,7 @@ impl<'a> Exp2Solver<'a> {
                 });
             }
             let target = (s + ds).min(1.0);
-            self.direction(current, &base, force, &mut tangent)?;
+            self.direction(current, &base, force, &mut tangent, o.gmres_tolerance)?;
             for p in 0..d {
                 candidate[p] = base[p] + (target - s) * tangent[p];
             }
