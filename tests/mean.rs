@@ -243,7 +243,12 @@ fn issue_3_mean_of_the_10_faust_registrations_repaired() {
     .unwrap();
     assert_eq!(set.len(), 10);
     let options = shell_pca::defects::DefectOptions::default();
-    let repair = shell_pca::defects::repair_defects(&set.topology, &mut set.shapes, &options, 10);
+    let repair = shell_pca::defects::repair_defects(
+        &set.topology,
+        &mut set.shapes,
+        &options,
+        shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
+    );
     // One hinge of tr_reg_025 stays folded after 10 rounds (the command line
     // warns about it); the mean must cope with it.
     eprintln!("left after repair: {:?}", repair.remaining);

@@ -26,7 +26,7 @@ pub enum DefectPolicy {
 }
 
 /// Smoothing rounds of `--defects repair`.
-const REPAIR_ROUNDS: usize = 10;
+const REPAIR_ROUNDS: usize = shell_pca::defects::DEFAULT_REPAIR_ROUNDS;
 
 /// The thresholds of `shellpca check` and `--defects`.
 #[derive(Debug, Args)]

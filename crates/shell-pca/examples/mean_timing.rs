@@ -16,9 +16,6 @@ use shell_energy::{ShellEnergy, ShellParams};
 use shell_pca::io::{LoadOptions, load_mesh_set, resolve_inputs};
 use shell_pca::mean::{MeanInit, MeanOptions, elastic_mean};
 
-/// Smoothing rounds, as the command line's `--defects repair`.
-const REPAIR_ROUNDS: usize = 10;
-
 fn main() {
     let root = shell_pca::data::shared_data_dir("../shared/data")
         .expect("the data sets: ../shared/data or SHELLPCA_DATA");
@@ -45,7 +42,7 @@ fn main() {
                 &set.topology,
                 &mut set.shapes,
                 &shell_pca::defects::DefectOptions::default(),
-                REPAIR_ROUNDS,
+                shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
             );
         }
         let shapes = set.shape_slices();

@@ -279,6 +279,10 @@ pub struct RepairReport {
     pub remaining: Vec<Defect>,
 }
 
+/// Smoothing rounds the command line's `--defects repair` gives
+/// [`repair_defects`].
+pub const DEFAULT_REPAIR_ROUNDS: usize = 10;
+
 /// Repairs defects in place by local smoothing: every vertex of a defective
 /// element (and, in later rounds, its 1-ring) is moved to the average of
 /// its neighbours in that shape, then the set is checked again, for at most
