@@ -83,16 +83,8 @@ impl ShiftedCholesky {
             .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
             .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
             .unaligned_bytes_required();
-        let mut values = Vec::new();
-        values
-            .try_reserve_exact(symbolic.len_val())
-            .map_err(|e| solver_error(&e))?;
-        values.resize(symbolic.len_val(), 0.0);
-        let mut scratch = Vec::new();
-        scratch
-            .try_reserve_exact(scratch_bytes)
-            .map_err(|e| solver_error(&e))?;
-        scratch.resize(scratch_bytes, MaybeUninit::uninit());
+        let values = filled(symbolic.len_val(), 0.0).map_err(|e| solver_error(&e))?;
+        let scratch = filled(scratch_bytes, MaybeUninit::uninit()).map_err(|e| solver_error(&e))?;
         Ok(Self {
             symbolic,
             work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),
@@ -193,6 +185,14 @@ impl ShiftedCholesky {
     pub fn is_fixed(&self, p: usize) -> bool {
         self.fixed[p]
     }
+}
+
+/// `vec![value; len]`, or the allocation error instead of an abort.
+fn filled<T: Clone>(len: usize, value: T) -> Result<Vec<T>, std::collections::TryReserveError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len)?;
+    v.resize(len, value);
+    Ok(v)
 }
 
 /// The value index of every diagonal entry of `pattern` (rows sorted).
