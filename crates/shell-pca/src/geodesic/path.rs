@@ -363,10 +363,7 @@ fn multires_geodesic(
     let starts = hierarchy.restrict_all(start);
     let ends = hierarchy.restrict_all(end);
     let l = hierarchy.levels.len() + 1;
-    let coarse_newton = NewtonOptions {
-        relative_tolerance: options.newton.relative_tolerance.max(1e-6),
-        ..options.newton
-    };
+    let coarse_newton = Hierarchy::coarse_newton(&options.newton);
     let mut mesh_levels = Vec::with_capacity(l - 1);
     let mut path: Vec<Vec<f64>> = Vec::new();
     let mut levels = Vec::new();

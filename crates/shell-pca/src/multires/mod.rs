@@ -22,7 +22,7 @@ use thiserror::Error;
 use crate::mean::{
     ElasticMean, MeanError, MeanInit, MeanOptions, StartUsed, euclidean_average, single_level_mean,
 };
-use crate::newton::{Iteration, NewtonReport};
+use crate::newton::{Iteration, NewtonOptions, NewtonReport};
 pub use prolong::Prolongation;
 pub use simplify::{Simplified, SimplifyOptions, simplify_groupwise};
 
@@ -169,6 +169,16 @@ impl Hierarchy {
         Ok(Some(ShellEnergy::new(topology, *fine.params())))
     }
 
+    /// The Newton settings of a coarse level: `fine`'s, with the relative
+    /// tolerance loosened to `max(1e-6, tol)` (a coarse solution is only a
+    /// start for the next level).
+    pub fn coarse_newton(fine: &NewtonOptions) -> NewtonOptions {
+        NewtonOptions {
+            relative_tolerance: fine.relative_tolerance.max(1e-6),
+            ..*fine
+        }
+    }
+
     /// A fine shape restricted to every level, coarsest first, the input
     /// itself last.
     pub fn restrict_all(&self, fine: &[f64]) -> Vec<Vec<f64>> {
@@ -238,7 +248,7 @@ pub fn multires_mean(
         let e = level_energy.as_ref().unwrap_or(energy);
         let mut level_options = options.clone();
         if k + 1 < l {
-            level_options.newton.relative_tolerance = options.newton.relative_tolerance.max(1e-6);
+            level_options.newton = Hierarchy::coarse_newton(&options.newton);
         }
         level_options.init = match (&start, &given) {
             (Some(x), _) => MeanInit::Given(x.clone()),
