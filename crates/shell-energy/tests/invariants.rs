@@ -433,3 +433,58 @@ fn per_element_energies_sum_to_the_energy_parts() {
         );
     }
 }
+
+/// The assembled joint stand-in of the geodesic's projected Newton steps:
+/// the `6n x 6n` matrix `[[reference, mixed], [mixedᵀ, deformed]]` is
+/// symmetric PSD for a strongly deformed pair and equals the exact joint
+/// Hessian (`∂₁²W`, `∂₂²W`, `∂₁∂₂W`) where the two shapes coincide.
+#[test]
+fn joint_hessian_stand_in_is_psd_and_exact_at_identity() {
+    for case in synthetic_cases() {
+        let x = &case.positions;
+        let n = x.len();
+        let e = case.energy(params(x));
+        let dense = |h: &faer::sparse::SparseColMat<usize, f64>| {
+            DMatrix::from_fn(n, n, |i, j| h.get(i, j).copied().unwrap_or(0.0))
+        };
+        let joint = |r: &DMatrix<f64>, d: &DMatrix<f64>, m: &DMatrix<f64>| {
+            let mut j = DMatrix::zeros(2 * n, 2 * n);
+            j.view_mut((0, 0), (n, n)).copy_from(r);
+            j.view_mut((0, n), (n, n)).copy_from(m);
+            j.view_mut((n, 0), (n, n)).copy_from(&m.transpose());
+            j.view_mut((n, n), (n, n)).copy_from(d);
+            j
+        };
+        let mut blocks = e.joint_hessian_zeros();
+        let y = deform(x, &case.faces, 50);
+        e.hessian_joint_projected(x, &y, &mut blocks).unwrap();
+        let p = joint(
+            &dense(&blocks.reference),
+            &dense(&blocks.deformed),
+            &dense(&blocks.mixed),
+        );
+        assert!(
+            (&p - p.transpose()).norm() < 1e-12 * p.norm(),
+            "{}",
+            case.name
+        );
+        let min = p.clone().symmetric_eigen().eigenvalues.min();
+        assert!(
+            min > -1e-10 * p.norm(),
+            "{}: smallest eigenvalue {min:e}",
+            case.name
+        );
+
+        e.hessian_joint_projected(x, x, &mut blocks).unwrap();
+        let mut exact = e.pattern().zeros();
+        for (kind, block) in [
+            (shell_energy::HessianKind::Reference, &blocks.reference),
+            (shell_energy::HessianKind::Deformed, &blocks.deformed),
+            (shell_energy::HessianKind::Mixed, &blocks.mixed),
+        ] {
+            e.hessian(kind, x, x, &mut exact).unwrap();
+            let (a, b) = (dense(block), dense(&exact));
+            assert!((&a - &b).norm() < 1e-9 * b.norm(), "{} {kind:?}", case.name);
+        }
+    }
+}

@@ -213,3 +213,115 @@ fn dihedral_angle_sign_and_range() {
         }
     }
 }
+
+/// The `2N x 2N` joint matrix `[[reference, mixed], [mixedᵀ, deformed]]`.
+fn joint<const N: usize>(j: &shell_energy::kernels::JointHessian<N>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(2 * N, 2 * N);
+    m.view_mut((0, 0), (N, N)).copy_from(&dm(&j.reference));
+    m.view_mut((0, N), (N, N)).copy_from(&dm(&j.mixed));
+    m.view_mut((N, 0), (N, N))
+        .copy_from(&dm(&j.mixed).transpose());
+    m.view_mut((N, N), (N, N)).copy_from(&dm(&j.deformed));
+    m
+}
+
+/// The exact joint Hessian from `evaluate_all`.
+fn exact_joint<const N: usize>(d: &shell_energy::kernels::ElementDerivatives<N>) -> DMatrix<f64> {
+    joint(&shell_energy::kernels::JointHessian {
+        reference: d.hess_reference,
+        deformed: d.hess_deformed,
+        mixed: d.hess_mixed,
+    })
+}
+
+fn min_eigenvalue(m: &DMatrix<f64>) -> f64 {
+    m.clone().symmetric_eigen().eigenvalues.min()
+}
+
+/// `q` moved by a random rotation and translation.
+fn rigidly_moved<const V: usize>(rng: &mut StdRng, q: &[Vector3<f64>; V]) -> [Vector3<f64>; V] {
+    let axis = nalgebra::Unit::new_normalize(random_point(rng, 1.0));
+    let rotation = nalgebra::Rotation3::from_axis_angle(&axis, rng.random_range(-3.0..3.0));
+    let shift = random_point(rng, 2.0);
+    q.map(|p| rotation * p + shift)
+}
+
+/// The membrane's joint stand-in (geodesic projected Newton) is PSD, only
+/// adds to the exact joint Hessian (stand-in − exact is PSD: it clamps
+/// negative parts and drops nothing), and equals it where the deformed
+/// face is a rigid motion of the reference.
+#[test]
+fn membrane_joint_stand_in_is_psd_above_the_exact_hessian_and_exact_at_rest() {
+    let mut rng = StdRng::seed_from_u64(31);
+    let k = MembraneKernel {
+        mu: 1.0,
+        lambda: 1.0,
+    };
+    let mut indefinite = 0;
+    for _ in 0..300 {
+        let (r, d) = random_face(&mut rng);
+        let stand_in = joint(&k.hessian_joint_projected(&r, &d));
+        let exact = exact_joint(&k.evaluate_all(&r, &d));
+        let scale = exact.norm();
+        assert!((&stand_in - stand_in.transpose()).norm() < 1e-12 * scale);
+        assert!(min_eigenvalue(&stand_in) > -1e-10 * scale);
+        assert!(min_eigenvalue(&(&stand_in - &exact)) > -1e-10 * scale);
+        if min_eigenvalue(&exact) < -1e-6 * scale {
+            indefinite += 1;
+        }
+        let moved = rigidly_moved(&mut rng, &r);
+        let at_rest = joint(&k.hessian_joint_projected(&r, &moved));
+        let exact_at_rest = exact_joint(&k.evaluate_all(&r, &moved));
+        assert!(
+            (&at_rest - &exact_at_rest).norm() < 1e-9 * exact_at_rest.norm(),
+            "at rest: {:e}",
+            (&at_rest - &exact_at_rest).norm() / exact_at_rest.norm()
+        );
+    }
+    assert!(
+        indefinite > 30,
+        "only {indefinite} of 300 exact Hessians indefinite"
+    );
+}
+
+/// The bending joint stand-in is `2 w̄ ∇(θ̄ − θ)∇(θ̄ − θ)ᵀ` with the gradient
+/// taken by central differences of the two dihedral angles, PSD of rank
+/// one, and the exact joint Hessian where the hinge keeps its angle.
+#[test]
+fn bending_joint_stand_in_is_the_gauss_newton_part_and_exact_at_rest() {
+    use shell_energy::kernels::hinge_dihedral_angle;
+    let mut rng = StdRng::seed_from_u64(32);
+    let k = BendingKernel;
+    for _ in 0..100 {
+        let (r, d) = random_hinge(&mut rng);
+        let stand_in = joint(&k.hessian_joint_gauss_newton(&r, &d));
+        let (_, w) = k.reference_angle_and_weight(&r);
+        let x = DVector::from_iterator(24, to_vec(&r).iter().chain(to_vec(&d).iter()).copied());
+        let delta = |x: &DVector<f64>| {
+            let r: [Vector3<f64>; 4] = from_vec(&x.rows(0, 12).into_owned());
+            let d: [Vector3<f64>; 4] = from_vec(&x.rows(12, 12).into_owned());
+            hinge_dihedral_angle(&r) - hinge_dihedral_angle(&d)
+        };
+        let h = 1e-6;
+        let g = DVector::from_fn(24, |i, _| {
+            let (mut p, mut m) = (x.clone(), x.clone());
+            p[i] += h;
+            m[i] -= h;
+            (delta(&p) - delta(&m)) / (2.0 * h)
+        });
+        let expected = &g * g.transpose() * (2.0 * w);
+        assert!(
+            (&stand_in - &expected).norm() < 1e-6 * expected.norm(),
+            "{:e}",
+            (&stand_in - &expected).norm() / expected.norm()
+        );
+        let eig = stand_in.clone().symmetric_eigen().eigenvalues;
+        let scale = stand_in.norm();
+        assert!(eig.iter().all(|&l| l > -1e-10 * scale));
+        assert_eq!(eig.iter().filter(|&&l| l > 1e-10 * scale).count(), 1);
+        let moved = rigidly_moved(&mut rng, &r);
+        let at_rest = joint(&k.hessian_joint_gauss_newton(&r, &moved));
+        let exact = exact_joint(&k.evaluate_all(&r, &moved));
+        assert!((&at_rest - &exact).norm() < 1e-8 * exact.norm());
+    }
+}

@@ -19,11 +19,11 @@ const BATCH: usize = 4096;
 /// sequential scatter of one batch runs alongside the evaluation of the
 /// next, so the scatter's core is not idle. The result does not depend on
 /// the number of threads (one scatter order).
-fn pipelined<M: Send + Sync>(
+pub(crate) fn pipelined<M: Send + Sync, T: Send + ?Sized>(
     count: usize,
     local: &(impl Fn(usize) -> M + Sync + Send),
-    values: &mut [f64],
-    scatter: impl Fn(&mut [f64], usize, &[M]) + Sync + Send,
+    values: &mut T,
+    scatter: impl Fn(&mut T, usize, &[M]) + Sync + Send,
 ) {
     let batch = |start: usize| par::map((start + BATCH).min(count) - start, |i| local(start + i));
     if count == 0 {

@@ -14,14 +14,19 @@
 //! - sums over many reference shapes `Σ_i w_i W[X_i, X]` and their deformed
 //!   derivatives (what the elastic mean minimises):
 //!   [`ShellEnergy::energy_sum`], [`ShellEnergy::gradient_deformed_sum`],
-//!   [`ShellEnergy::hessian_deformed_sum`].
+//!   [`ShellEnergy::hessian_deformed_sum`];
+//! - a positive semi-definite stand-in for the joint Hessian in both
+//!   arguments (projected Newton steps of discrete geodesics):
+//!   [`ShellEnergy::hessian_joint_projected`].
 
 mod densities;
 mod gradient;
 pub mod hessian;
+mod joint;
 mod sum;
 mod value;
 
+pub use joint::JointHessianBlocks;
 pub use value::EnergyParts;
 
 use crate::error::EnergyError;

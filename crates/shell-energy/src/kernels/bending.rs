@@ -39,7 +39,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::local::{spread_gradient, spread_hessian};
-use super::membrane::ElementDerivatives;
+use super::membrane::{ElementDerivatives, JointHessian};
 
 type V9 = SVector<f64, 9>;
 /// An angle as the `(X, Y)` pair of its `atan2(Y, X)`.
@@ -427,6 +427,28 @@ impl BendingKernel {
         let (e, a, b) = hinge_vectors(deformed);
         let (_, g) = angle_gradient(&e, &a, &b);
         spread_hessian(&(g * g.transpose() * (2.0 * sum_w)))
+    }
+
+    /// The Gauss–Newton part of the joint Hessian of `(θ̄ − θ)² w̄` in
+    /// `(x̄, x)`: `2 w̄ ∇(θ̄ − θ) ∇(θ̄ − θ)ᵀ` with `∇(θ̄ − θ) = [∇θ̄; −∇θ]`
+    /// (rank one, positive semi-definite). It drops the curvature terms in
+    /// `θ̄ − θ` and the derivatives of `w̄`, so it is exact where the
+    /// deformed angle equals the reference one.
+    pub fn hessian_joint_gauss_newton(
+        &self,
+        reference: &[Vector3<f64>; 4],
+        deformed: &[Vector3<f64>; 4],
+    ) -> JointHessian<12> {
+        let (e, a, b) = hinge_vectors(reference);
+        let (_, g_ref) = angle_gradient(&e, &a, &b);
+        let w = weight(&e, &a, &b);
+        let (ed, ad, bd) = hinge_vectors(deformed);
+        let (_, g) = angle_gradient(&ed, &ad, &bd);
+        JointHessian {
+            reference: spread_hessian(&(g_ref * g_ref.transpose() * (2.0 * w))),
+            deformed: spread_hessian(&(g * g.transpose() * (2.0 * w))),
+            mixed: spread_hessian(&(g_ref * g.transpose() * (-2.0 * w))),
+        }
     }
 
     /// `∂²W/∂x²` (deformed, symmetric 12x12).

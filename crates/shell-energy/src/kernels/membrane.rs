@@ -48,9 +48,10 @@
 //! `[2e1ᵀ 0], [e2ᵀ e1ᵀ], [0 2e2ᵀ]` and `Σ_k w_k ∇²g_k = [[2w1 I, w2 I], [w2 I, 2w3 I]]`;
 //! edge vectors are spread to vertices by the (private) `kernels::local` helpers.
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector3};
 
 use super::local::{spread_gradient, spread_hessian};
+use super::psd::project_psd_6;
 
 /// 3x6 Jacobian of `g = (e1·e1, e1·e2, e2·e2)` with respect to `[e1, e2]`.
 type MetricJacobian = SMatrix<f64, 3, 6>;
@@ -136,13 +137,37 @@ fn metric_chain(
     let j = m.jacobian();
     let grad = m.pull_back(w);
     let mut hess = j.transpose() * w2 * j;
-    for c in 0..3 {
-        hess[(c, c)] += 2.0 * w[0];
-        hess[(c + 3, c + 3)] += 2.0 * w[2];
-        hess[(c, c + 3)] += w[1];
-        hess[(c + 3, c)] += w[1];
-    }
+    add_metric_constant(&mut hess, &metric_constant(w));
     (grad, hess)
+}
+
+/// The 2x2 factor `C = [[2w₀, w₁], [w₁, 2w₂]]` of the constant part
+/// `Σ_k w_k ∇²g_k = C ⊗ I₃` of a metric function's edge-space Hessian.
+#[inline]
+fn metric_constant(w: &Vector3<f64>) -> Matrix2<f64> {
+    Matrix2::new(2.0 * w[0], w[1], w[1], 2.0 * w[2])
+}
+
+/// Adds `C ⊗ I₃` to an edge-space Hessian in `[e1, e2]`.
+#[inline]
+fn add_metric_constant(hess: &mut SMatrix<f64, 6, 6>, c: &Matrix2<f64>) {
+    for i in 0..3 {
+        hess[(i, i)] += c[(0, 0)];
+        hess[(i + 3, i + 3)] += c[(1, 1)];
+        hess[(i, i + 3)] += c[(0, 1)];
+        hess[(i + 3, i)] += c[(1, 0)];
+    }
+}
+
+/// The nearest positive semi-definite matrix to a symmetric 2x2 matrix.
+#[inline]
+fn project_psd_2(c: &Matrix2<f64>) -> Matrix2<f64> {
+    let eig = c.symmetric_eigen();
+    if eig.eigenvalues.iter().all(|&l| l >= 0.0) {
+        return *c;
+    }
+    let clamped = eig.eigenvalues.map(|l| l.max(0.0));
+    eig.eigenvectors * Matrix2::from_diagonal(&clamped) * eig.eigenvectors.transpose()
 }
 
 /// Whether the edge-space Hessian `Jᵀ w2 J + Σ_k w_k ∇²g_k` of
@@ -393,6 +418,51 @@ impl MembraneKernel {
         spread_hessian(&h)
     }
 
+    /// A positive semi-definite stand-in for the joint Hessian of `W_T` in
+    /// `(q̄, q)` (18x18, returned as its three 9x9 blocks), for projected
+    /// Newton steps on problems where both shapes move (discrete
+    /// geodesics).
+    ///
+    /// The exact joint Hessian in edge vectors is `Jᵀ M J + diag(C̄, C) ⊗ I₃`
+    /// with `J = diag(J̄, J)` the metric Jacobians, `M` the 6x6 Hessian of
+    /// `W` in `(ḡ, g)` and `C̄`, `C` the 2x2 constant-part factors of
+    /// `∂W/∂ḡ`, `∂W/∂g` ([`metric_constant`]). The stand-in projects `M`
+    /// (6x6 eigenvalues) and `C̄`, `C` (2x2) onto the PSD cone separately:
+    /// a sum of PSD terms, so PSD, and exact wherever the three are PSD
+    /// already — in particular for `q = q̄` up to a rigid motion, where
+    /// `W` has its minimum in `(ḡ, g)` and both metric gradients vanish.
+    pub fn hessian_joint_projected(
+        &self,
+        reference: &[Vector3<f64>; 3],
+        deformed: &[Vector3<f64>; 3],
+    ) -> JointHessian<9> {
+        let (mb, m) = (FaceMetric::new(reference), FaceMetric::new(deformed));
+        let md = self.metric_derivatives(&mb.g, &m.g);
+        let mut joint = SMatrix::<f64, 6, 6>::zeros();
+        joint.fixed_view_mut::<3, 3>(0, 0).copy_from(&md.gbar_gbar);
+        joint.fixed_view_mut::<3, 3>(0, 3).copy_from(&md.gbar_g);
+        joint
+            .fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&md.gbar_g.transpose());
+        joint.fixed_view_mut::<3, 3>(3, 3).copy_from(&md.gg);
+        let p = if joint.cholesky().is_some() {
+            joint
+        } else {
+            project_psd_6(&(0.5 * (joint + joint.transpose())))
+        };
+        let (jb, j) = (mb.jacobian(), m.jacobian());
+        let mut rr = jb.transpose() * p.fixed_view::<3, 3>(0, 0) * jb;
+        add_metric_constant(&mut rr, &project_psd_2(&metric_constant(&md.gbar)));
+        let mut dd = j.transpose() * p.fixed_view::<3, 3>(3, 3) * j;
+        add_metric_constant(&mut dd, &project_psd_2(&metric_constant(&md.g)));
+        let rd = jb.transpose() * p.fixed_view::<3, 3>(0, 3) * j;
+        JointHessian {
+            reference: spread_hessian(&rr),
+            deformed: spread_hessian(&dd),
+            mixed: spread_hessian(&rd),
+        }
+    }
+
     /// Everything at once: value, both gradients and all three Hessians.
     pub fn evaluate_all(
         &self,
@@ -413,6 +483,19 @@ impl MembraneKernel {
             hess_mixed: spread_hessian(&hm),
         }
     }
+}
+
+/// The three blocks of a symmetric `2N x 2N` Hessian in `(reference,
+/// deformed)` of one element with `N` local DOFs per shape: `[[reference,
+/// mixed], [mixedᵀ, deformed]]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointHessian<const N: usize> {
+    /// The reference–reference block.
+    pub reference: SMatrix<f64, N, N>,
+    /// The deformed–deformed block.
+    pub deformed: SMatrix<f64, N, N>,
+    /// The reference–deformed block: rows reference, columns deformed.
+    pub mixed: SMatrix<f64, N, N>,
 }
 
 /// Value and all derivatives of one element with `N` local DOFs.

@@ -9,4 +9,4 @@ pub mod membrane;
 pub mod psd;
 
 pub use bending::{BendingKernel, hinge_dihedral_angle};
-pub use membrane::{ElementDerivatives, FaceMetric, MembraneKernel};
+pub use membrane::{ElementDerivatives, FaceMetric, JointHessian, MembraneKernel};

@@ -1,0 +1,111 @@
+//! A positive semi-definite stand-in for the joint Hessian of `W[X̄, X]` in
+//! both arguments, for projected Newton steps on problems where the
+//! reference moves too (discrete geodesics, where every interior shape is
+//! the deformed argument of one segment and the reference of the next).
+
+use faer::sparse::SparseColMat;
+
+use super::ShellEnergy;
+use super::hessian::pipelined;
+use crate::error::EnergyError;
+use crate::geometry::gather;
+use crate::kernels::JointHessian;
+
+/// The three blocks of a joint Hessian in `(X̄, X)`, each with the
+/// energy's [`crate::HessianPattern`]: the `6n x 6n` matrix
+/// `[[reference, mixed], [mixedᵀ, deformed]]`.
+#[derive(Debug, Clone)]
+pub struct JointHessianBlocks {
+    /// Reference–reference (symmetric).
+    pub reference: SparseColMat<usize, f64>,
+    /// Deformed–deformed (symmetric).
+    pub deformed: SparseColMat<usize, f64>,
+    /// Reference rows, deformed columns.
+    pub mixed: SparseColMat<usize, f64>,
+}
+
+/// The three value arrays one element's blocks are scattered into.
+struct Targets<'a> {
+    reference: &'a mut [f64],
+    deformed: &'a mut [f64],
+    mixed: &'a mut [f64],
+}
+
+impl ShellEnergy {
+    /// Zeroed blocks with this energy's pattern.
+    pub fn joint_hessian_zeros(&self) -> JointHessianBlocks {
+        JointHessianBlocks {
+            reference: self.pattern.zeros(),
+            deformed: self.pattern.zeros(),
+            mixed: self.pattern.zeros(),
+        }
+    }
+
+    /// A positive semi-definite stand-in for the joint Hessian of
+    /// `W[reference, deformed]` in both arguments, into `out`: per face the
+    /// membrane stand-in of
+    /// [`crate::kernels::MembraneKernel::hessian_joint_projected`] (metric
+    /// Hessian and constant parts projected apart), per hinge the
+    /// Gauss–Newton part `2 γ w̄ ∇(θ̄ − θ)∇(θ̄ − θ)ᵀ`
+    /// ([`crate::kernels::BendingKernel::hessian_joint_gauss_newton`]). A
+    /// sum of PSD element matrices, so the assembled `6n x 6n` matrix is
+    /// PSD; it equals the exact joint Hessian where the two shapes coincide
+    /// up to a rigid motion.
+    pub fn hessian_joint_projected(
+        &self,
+        reference: &[f64],
+        deformed: &[f64],
+        out: &mut JointHessianBlocks,
+    ) -> Result<(), EnergyError> {
+        self.check_pair(reference, deformed)?;
+        for m in [&out.reference, &out.deformed, &out.mixed] {
+            self.pattern.check(m)?;
+        }
+        let mut targets = Targets {
+            reference: out.reference.val_mut(),
+            deformed: out.deformed.val_mut(),
+            mixed: out.mixed.val_mut(),
+        };
+        targets.reference.fill(0.0);
+        targets.deformed.fill(0.0);
+        targets.mixed.fill(0.0);
+        let t = &self.topology;
+        let mem = self.membrane();
+        let bend = self.bending();
+        let faces = t.faces();
+        let face_local = |k: usize| {
+            let f = &faces[k];
+            mem.hessian_joint_projected(&gather(reference, f), &gather(deformed, f))
+        };
+        let face_scatter = |out: &mut Targets, start: usize, mats: &[JointHessian<9>]| {
+            for (i, m) in mats.iter().enumerate() {
+                let (f, blocks) = (&faces[start + i], self.pattern.face_blocks(start + i));
+                self.pattern
+                    .scatter(out.reference, f, blocks, &m.reference, 1.0);
+                self.pattern
+                    .scatter(out.deformed, f, blocks, &m.deformed, 1.0);
+                self.pattern.scatter(out.mixed, f, blocks, &m.mixed, 1.0);
+            }
+        };
+        pipelined(faces.len(), &face_local, &mut targets, face_scatter);
+        let gamma = self.params.bending_weight;
+        let hinges = t.hinges();
+        let hinge_local = |k: usize| {
+            let v = &hinges[k].vertices;
+            bend.hessian_joint_gauss_newton(&gather(reference, v), &gather(deformed, v))
+        };
+        let hinge_scatter = |out: &mut Targets, start: usize, mats: &[JointHessian<12>]| {
+            for (i, m) in mats.iter().enumerate() {
+                let k = start + i;
+                let (v, blocks) = (&hinges[k].vertices, self.pattern.hinge_blocks(k));
+                self.pattern
+                    .scatter(out.reference, v, blocks, &m.reference, gamma);
+                self.pattern
+                    .scatter(out.deformed, v, blocks, &m.deformed, gamma);
+                self.pattern.scatter(out.mixed, v, blocks, &m.mixed, gamma);
+            }
+        };
+        pipelined(hinges.len(), &hinge_local, &mut targets, hinge_scatter);
+        Ok(())
+    }
+}
