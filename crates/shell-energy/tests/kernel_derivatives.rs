@@ -325,3 +325,43 @@ fn bending_joint_stand_in_is_the_gauss_newton_part_and_exact_at_rest() {
         assert!((&at_rest - &exact).norm() < 1e-8 * exact.norm());
     }
 }
+
+/// Folding one wing of a hinge all the way round: the dihedral angle's
+/// principal value jumps by 2π where the hinge lies folded flat, the
+/// bending energy (with `θ̄ − θ` reduced to `(−π, π]`) does not.
+#[test]
+fn bending_energy_is_continuous_through_a_flat_fold() {
+    use shell_energy::kernels::hinge_dihedral_angle;
+    let wing = |phi: f64| Vector3::new(0.5, -phi.cos(), phi.sin());
+    let base = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(0.5, 1.0, 0.0),
+    ];
+    let hinge = |phi: f64| [base[0], base[1], base[2], wing(phi)];
+    let reference = hinge(2.8);
+    let steps = 4000;
+    let (mut jumps, mut largest_step, mut largest) = (0, 0.0f64, 0.0f64);
+    let mut last: Option<(f64, f64)> = None;
+    for k in 0..steps {
+        let phi = 0.05 + (std::f64::consts::TAU - 0.1) * k as f64 / steps as f64;
+        let x = hinge(phi);
+        let (theta, w) = (
+            hinge_dihedral_angle(&x),
+            BendingKernel.energy(&reference, &x),
+        );
+        if let Some((t0, w0)) = last {
+            if (theta - t0).abs() > 3.0 {
+                jumps += 1;
+            }
+            largest_step = largest_step.max((w - w0).abs());
+        }
+        largest = largest.max(w);
+        last = Some((theta, w));
+    }
+    assert_eq!(jumps, 1, "the sweep passes the flat fold once");
+    assert!(
+        largest_step < 1e-2 * largest,
+        "energy jumps by {largest_step:e} of at most {largest:e}"
+    );
+}

@@ -9,7 +9,11 @@
 //! ```
 //!
 //! `θ` the signed dihedral angle of the deformed hinge, `θ̄`, `|ē|`, `D̄`
-//! from the reference. Dimensionless; multiply by `γ` (length²) in the total.
+//! from the reference, and `θ̄ − θ` reduced to `(−π, π]` (an angle: the
+//! energy is then continuous through a hinge folded flat, see
+//! [`angle_difference`]; its derivatives are those of `θ̄ − θ` except where
+//! the reduced difference is exactly `±π`, the term's maximum, where it has
+//! a cusp). Dimensionless; multiply by `γ` (length²) in the total.
 //!
 //! # Dihedral angle
 //! In edge vectors `e = x1 − x0`, `a = x2 − x0`, `b = x3 − x0` the face normals
@@ -98,39 +102,20 @@ fn angle_xy(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, f64) 
     (x, -l * det)
 }
 
-/// The angle of `(x, y)` to within `π/4`: the centre of its quadrant, with
-/// the quadrant taken from the sign bits as `atan2` does (so `−0.0` counts
-/// as negative).
-#[inline]
-fn quadrant_centre(x: f64, y: f64) -> f64 {
-    use std::f64::consts::FRAC_PI_4;
-    match (x.is_sign_negative(), y.is_sign_negative()) {
-        (false, false) => FRAC_PI_4,
-        (true, false) => 3.0 * FRAC_PI_4,
-        (true, true) => -3.0 * FRAC_PI_4,
-        (false, true) => -FRAC_PI_4,
-    }
-}
-
-/// `atan2(y1, x1) − atan2(y2, x2)` (a value in `(−2π, 2π)`, not reduced
-/// modulo 2π) with one `atan2`: the difference modulo 2π is the angle of
-/// `(x1 x2 + y1 y2, y1 x2 − x1 y2)`, and the multiple of 2π is the one that
-/// brings it nearest the difference of the quadrant centres (which is within
-/// `π/2` of the true difference, while other candidates are `3π/2` away).
+/// `atan2(y1, x1) − atan2(y2, x2)` reduced to `(−π, π]` (the difference
+/// of two angles as an angle), with one `atan2`: it is the angle of
+/// `(x1 x2 + y1 y2, y1 x2 − x1 y2)`.
+///
+/// Reduced, the bending energy is continuous in the positions everywhere:
+/// when a hinge folds flat (`θ = ±π`) the principal value of `θ` jumps by
+/// `2π` and an unreduced `θ̄ − θ` with it, a wall that a line search cannot
+/// cross. Measured on FAUST `tr_reg_000 → tr_reg_003` (session 7): the
+/// interior shape of the `K = 2` geodesic buckles a compressed hinge
+/// towards the flat fold and, unreduced, stopped there (line search failed
+/// at |∇E| 0.36); reduced, it converges in 14 iterations.
 #[inline]
 pub(crate) fn angle_difference((x1, y1): Xy, (x2, y2): Xy) -> f64 {
-    use std::f64::consts::TAU;
-    let d = (y1 * x2 - x1 * y2).atan2(x1 * x2 + y1 * y2);
-    let estimate = quadrant_centre(x1, y1) - quadrant_centre(x2, y2);
-    // The multiple is −1, 0 or 1 (comparisons: `f64::round` is a libm call).
-    let r = (estimate - d) / TAU;
-    if r > 0.5 {
-        d + TAU
-    } else if r < -0.5 {
-        d - TAU
-    } else {
-        d
-    }
+    (y1 * x2 - x1 * y2).atan2(x1 * x2 + y1 * y2)
 }
 
 /// The signed dihedral angle `θ ∈ (−π, π]` of the hinge `[x0, x1, x2, x3]`.
@@ -525,14 +510,10 @@ mod tests {
     use super::angle_difference;
 
     #[test]
-    fn one_atan2_difference_equals_the_difference_of_two() {
+    fn one_atan2_difference_equals_the_reduced_difference_of_two() {
+        use std::f64::consts::{PI, TAU};
         let mut angles: Vec<f64> = (0..200).map(|k| -3.1 + k as f64 * 0.031).collect();
-        angles.extend([
-            std::f64::consts::PI,
-            -std::f64::consts::PI + 1e-15,
-            0.0,
-            1e-300,
-        ]);
+        angles.extend([PI, -PI + 1e-15, 0.0, 1e-300]);
         let points: Vec<(f64, f64)> = angles
             .iter()
             .flat_map(|&a| [(a.cos(), a.sin()), (3.7 * a.cos(), 3.7 * a.sin())])
@@ -546,12 +527,13 @@ mod tests {
             .collect();
         for &p in &points {
             for &q in &points {
-                let exact = p.1.atan2(p.0) - q.1.atan2(q.0);
                 let fast = angle_difference(p, q);
-                assert!(
-                    (exact - fast).abs() < 1e-12,
-                    "{p:?} {q:?}: {exact} vs {fast}"
-                );
+                assert!((-PI..=PI).contains(&fast), "{p:?} {q:?}: {fast}");
+                // Equal to the plain difference modulo 2π (compared on the
+                // circle, so ±π agree).
+                let exact = p.1.atan2(p.0) - q.1.atan2(q.0);
+                let off = (exact - fast).rem_euclid(TAU);
+                assert!(off.min(TAU - off) < 1e-12, "{p:?} {q:?}: {exact} vs {fast}");
             }
         }
     }
