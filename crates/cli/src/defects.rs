@@ -35,7 +35,7 @@ pub struct DefectThresholds {
     #[arg(long, default_value_t = DefectOptions::default().area_ratio)]
     pub collapse_ratio: f64,
     /// A hinge is folded beyond this dihedral angle (degrees), when it is
-    /// more than 90° from its median over the set.
+    /// more than 90° from its median over the other shapes.
     #[arg(long, default_value_t = DefectOptions::default().fold_angle.to_degrees().round())]
     pub fold_degrees: f64,
 }

@@ -17,7 +17,8 @@
 //! (or with them repaired) mode 1 is the articulation and shooting it to 2σ
 //! takes 3 Newton iterations per step.
 //!
-//! **Criteria** (both scale-free, compared per element across the set):
+//! **Criteria** (both scale-free, compared per element with the median over
+//! the *other* shapes, `median_{j≠i}`, written `median_j` below):
 //! - *collapsed face*: in shape `i`, `a_i(f) < area_ratio · median_j a_j(f)`
 //!   where `a_i(f) = |T_f| / Σ_g |T_g|` is the face's share of the shape's
 //!   surface area;
@@ -34,6 +35,15 @@
 //!   the other way round in the fifth; the bending term `(θ̄ − θ)²` then sees
 //!   a 4.8 rad difference, the elastic mean unfolds the crease to 1°, and
 //!   mode 1 was that crease snapping back, so shooting it failed at once.
+//!
+//! The median leaves shape `i` out so that pairs work (the geodesic and
+//! shooting commands check two shapes): the median of two values is their
+//! midpoint, never more than half their difference from either, so a hinge
+//! creased to 163° in one FAUST pose and flat in the other (`tr_reg_000` →
+//! `tr_reg_003`, hinge 16518) was not flagged, and the geodesic between
+//! them had to pass that crease through the flat fold. For larger sets the
+//! two medians differ little, and the one without the outlier is the better
+//! reference.
 
 use shell_energy::Topology;
 use shell_energy::geometry::{face_areas, hinge_dihedral_angles};
@@ -42,7 +52,7 @@ use shell_energy::geometry::{face_areas, hinge_dihedral_angles};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DefectOptions {
     /// A face is collapsed in a shape when its share of the surface area is
-    /// below this fraction of its median share over the set.
+    /// below this fraction of its median share over the other shapes.
     pub area_ratio: f64,
     /// A hinge is folded in a shape when its dihedral angle exceeds this
     /// (radians) in absolute value and is more than π/2 from its median
@@ -72,11 +82,12 @@ pub enum Defect {
         face: usize,
         /// Its vertices.
         vertices: [usize; 3],
-        /// Area share relative to the median over the set.
+        /// Area share relative to its median over the other shapes.
         area_ratio: f64,
     },
     /// The hinge on edge `vertices` of shape `shape` has dihedral angle
-    /// `angle` while its median over the set is `median_angle` (radians).
+    /// `angle` while its median over the other shapes is `median_angle`
+    /// (radians).
     FoldedHinge {
         /// Index of the shape in the set.
         shape: usize,
@@ -135,7 +146,7 @@ impl std::fmt::Display for Defect {
                 ..
             } => write!(
                 f,
-                "hinge on edge {edge} (vertices {} {}) folded to {:.0}° (median over the set {:.0}°)",
+                "hinge on edge {edge} (vertices {} {}) folded to {:.0}° (median over the other shapes {:.0}°)",
                 vertices[0],
                 vertices[1],
                 angle.to_degrees(),
@@ -145,19 +156,55 @@ impl std::fmt::Display for Defect {
     }
 }
 
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
+/// One element's values over the set, sorted once, with the median of
+/// every shape's *others* (the leave-one-out median) in O(1) each.
+struct LeaveOneOut {
+    values: Vec<f64>,
+    /// Shape indices in ascending order of their values.
+    order: Vec<usize>,
+    /// `rank[shape]`: its position in `order`.
+    rank: Vec<usize>,
+    sorted: Vec<f64>,
+}
+
+impl LeaveOneOut {
+    fn new(m: usize) -> Self {
+        Self {
+            values: vec![0.0; m],
+            order: (0..m).collect(),
+            rank: vec![0; m],
+            sorted: vec![0.0; m],
+        }
+    }
+
+    fn set(&mut self, values: impl Iterator<Item = f64>) {
+        for (v, x) in self.values.iter_mut().zip(values) {
+            *v = x;
+        }
+        let values = &self.values;
+        self.order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+        for (r, &shape) in self.order.iter().enumerate() {
+            self.rank[shape] = r;
+            self.sorted[r] = values[shape];
+        }
+    }
+
+    /// The median of every value but `shape`'s (at least two values).
+    fn median_without(&self, shape: usize) -> f64 {
+        let skip = self.rank[shape];
+        let at = |i: usize| self.sorted[if i < skip { i } else { i + 1 }];
+        let n = self.sorted.len() - 1;
+        if n % 2 == 1 {
+            at(n / 2)
+        } else {
+            0.5 * (at(n / 2 - 1) + at(n / 2))
+        }
     }
 }
 
 /// Every defect of `shapes` (positions of `topology`'s vertices), worst
-/// first. Empty for a clean set; a set of one shape has only collapsed
-/// faces relative to itself, so none.
+/// first. Empty for a clean set; a set of one shape has nothing to be
+/// compared with, so none.
 pub fn find_defects(
     topology: &Topology,
     shapes: &[&[f64]],
@@ -180,14 +227,14 @@ pub fn find_defects(
         .iter()
         .map(|s| hinge_dihedral_angles(topology, s))
         .collect();
-    let mut column = vec![0.0; m];
+    if m < 2 {
+        return out;
+    }
+    let mut column = LeaveOneOut::new(m);
     for (face, tri) in topology.faces().iter().enumerate() {
-        for (c, s) in column.iter_mut().zip(&shares) {
-            *c = s[face];
-        }
-        let med = median(&mut column);
+        column.set(shares.iter().map(|s| s[face]));
         for (shape, s) in shares.iter().enumerate() {
-            let ratio = s[face] / med;
+            let ratio = s[face] / column.median_without(shape);
             if ratio < options.area_ratio {
                 out.push(Defect::CollapsedFace {
                     shape,
@@ -200,12 +247,10 @@ pub fn find_defects(
     }
     let half_pi = std::f64::consts::FRAC_PI_2;
     for (k, hinge) in topology.hinges().iter().enumerate() {
-        for (c, a) in column.iter_mut().zip(&angles) {
-            *c = a[k];
-        }
-        let med = median(&mut column);
+        column.set(angles.iter().map(|a| a[k]));
         for (shape, a) in angles.iter().enumerate() {
             let angle = a[k];
+            let med = column.median_without(shape);
             let beyond = angle.abs() > options.fold_angle && (angle - med).abs() > half_pi;
             let through_the_cut = angle * med < 0.0 && angle.abs() > half_pi && med.abs() > half_pi;
             if beyond || through_the_cut {
@@ -452,6 +497,54 @@ mod tests {
         ] {
             let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
             assert!(find_defects(&topo, &refs, &DefectOptions::default()).is_empty());
+        }
+    }
+
+    /// A pair: the median of the other shape, not the midpoint of both
+    /// (FAUST `tr_reg_000` → `tr_reg_003`: one hinge creased to 163° in the
+    /// first, nearly flat in the second, was missed by the midpoint).
+    #[test]
+    fn a_hinge_folded_in_one_shape_of_a_pair_is_named() {
+        let (topo, x) = grid();
+        let fold = |angle: f64| -> Vec<f64> {
+            x.chunks(3)
+                .flat_map(|p| {
+                    let r = p[0] - 0.5;
+                    if r <= 1e-12 {
+                        [p[0], p[1], 0.0]
+                    } else {
+                        [0.5 + r * angle.cos(), p[1], r * angle.sin()]
+                    }
+                })
+                .collect()
+        };
+        let shapes = [fold(0.16), fold(2.84)];
+        let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+        let defects = find_defects(&topo, &refs, &DefectOptions::default());
+        assert_eq!(defective_shapes(&defects), vec![1]);
+        assert!(defects.iter().all(
+            |d| matches!(d, Defect::FoldedHinge { median_angle, .. } if (median_angle.abs() - 0.16).abs() < 1e-9)
+        ));
+    }
+
+    #[test]
+    fn leave_one_out_medians_equal_the_median_of_the_others() {
+        let values = [3.0, -1.0, 4.0, 1.0, 5.0, 9.0, 2.0, 6.0];
+        for m in 2..=values.len() {
+            let mut l = LeaveOneOut::new(m);
+            l.set(values[..m].iter().copied());
+            for skip in 0..m {
+                let mut others: Vec<f64> =
+                    (0..m).filter(|&i| i != skip).map(|i| values[i]).collect();
+                others.sort_by(f64::total_cmp);
+                let k = others.len();
+                let expected = if k % 2 == 1 {
+                    others[k / 2]
+                } else {
+                    0.5 * (others[k / 2 - 1] + others[k / 2])
+                };
+                assert_eq!(l.median_without(skip), expected, "m = {m}, without {skip}");
+            }
         }
     }
 
