@@ -230,7 +230,10 @@ fn issue_3_mean_of_the_first_10_horse_gallop_frames() {
 /// and folded hinges (`shellpca check`), which the command line refuses by
 /// default; repaired as `--defects repair` does (one hinge stays folded),
 /// the mean converges to the full-gradient tolerance with no defect of its
-/// own.
+/// own. It may share the one fold the repair leaves: since the bending term
+/// reduces `θ̄ − θ` to `(−π, π]` (session 7) nothing walls a hinge off from
+/// the flat fold, and the mean folds hinge 15571 as tr_reg_025 does
+/// (2.97 rad against its −2.98; energy sum 1.58669).
 #[test]
 fn issue_3_mean_of_the_10_faust_registrations_repaired() {
     let Some(dir) = common::data_dir("issue_3_mean_of_the_10_faust_registrations_repaired") else {
@@ -271,5 +274,19 @@ fn issue_3_mean_of_the_10_faust_registrations_repaired() {
     assert!(full_gradient_norm(&energy, &shapes, &m.positions) <= m.report.tolerance);
     let mean_defects =
         shell_pca::defects::defects_relative_to(&set.topology, &shapes, &m.positions, &options);
-    assert!(mean_defects.is_empty(), "{mean_defects:?}");
+    let left: Vec<usize> = repair
+        .remaining
+        .iter()
+        .filter_map(|d| match d {
+            shell_pca::defects::Defect::FoldedHinge { hinge, .. } => Some(*hinge),
+            shell_pca::defects::Defect::CollapsedFace { .. } => None,
+        })
+        .collect();
+    assert!(
+        mean_defects.iter().all(|d| matches!(
+            d,
+            shell_pca::defects::Defect::FoldedHinge { hinge, .. } if left.contains(hinge)
+        )),
+        "defects of the mean's own: {mean_defects:?}"
+    );
 }
