@@ -16,6 +16,29 @@ use shell_pca::newton::NewtonOptions;
 
 use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
 
+/// How the interior shapes start (`--init`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum InitArg {
+    /// Coarse to fine in K, each new shape the elastic average of its
+    /// neighbours (robust for articulated poses far apart).
+    ElasticAverages,
+    /// Coarse to fine in K, each new shape the midpoint of its neighbours
+    /// (cheaper for nearby shapes).
+    LinearMidpoints,
+    /// The aligned linear blend directly.
+    LinearBlend,
+}
+
+impl From<InitArg> for GeodesicInit {
+    fn from(a: InitArg) -> Self {
+        match a {
+            InitArg::ElasticAverages => Self::ElasticAverages,
+            InitArg::LinearMidpoints => Self::LinearMidpoints,
+            InitArg::LinearBlend => Self::LinearBlend,
+        }
+    }
+}
+
 /// Mesh format of written frames.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum FrameFormat {
@@ -60,9 +83,9 @@ pub struct GeodesicArgs {
     /// Newton iteration limit per level.
     #[arg(long, default_value_t = 200)]
     max_iterations: usize,
-    /// Start from the linear blend directly instead of coarse to fine in K.
-    #[arg(long)]
-    linear_start: bool,
+    /// How the interior shapes start.
+    #[arg(long, value_enum, default_value_t = InitArg::ElasticAverages)]
+    init: InitArg,
     #[command(flatten)]
     levels: crate::LevelArgs,
     #[command(flatten)]
@@ -159,11 +182,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             max_iterations: args.max_iterations,
             ..NewtonOptions::default()
         },
-        init: if args.linear_start {
-            GeodesicInit::LinearBlend
-        } else {
-            GeodesicInit::CoarseToFine
-        },
+        init: args.init.into(),
         multires: args.levels.options(),
     };
     let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {
@@ -199,6 +218,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             "linear_blend_energy": g.linear_energy,
             "segment_energies": g.segment_energies,
             "iterations": g.report.iterations,
+            "start_averages": g.averages.iter().map(|r| r.iterations).collect::<Vec<_>>(),
             "levels": g.levels.iter().map(|(k, r)| serde_json::json!({"segments": k, "iterations": r.iterations})).collect::<Vec<_>>(),
             "mesh_levels": g.mesh_levels.iter().map(|l| serde_json::json!({
                 "vertices": l.vertices,
@@ -216,6 +236,13 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         });
         println!("{v}");
     } else {
+        if !g.averages.is_empty() {
+            println!(
+                "start: {} elastic averages, {} iterations in all",
+                g.averages.len(),
+                g.averages.iter().map(|r| r.iterations).sum::<usize>()
+            );
+        }
         for (k, r) in &g.levels {
             println!("level K = {k}: {} iterations", r.iterations);
         }

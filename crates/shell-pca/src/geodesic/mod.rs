@@ -55,6 +55,10 @@ pub enum GeodesicError {
     /// A sparse factorisation failed.
     #[error("factorisation: {0}")]
     Factorization(#[from] FactorizationError),
+    /// An elastic average that starts an interior shape could not be
+    /// computed.
+    #[error("start of an interior shape (elastic average): {0}")]
+    Average(Box<crate::mean::MeanError>),
     /// The coarse levels of a multiresolution geodesic could not be built.
     #[error("multiresolution: {0}")]
     Multires(Box<crate::multires::MultiresError>),

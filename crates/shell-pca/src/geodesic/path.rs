@@ -22,18 +22,35 @@ use super::GeodesicError;
 use super::blocks::BlockTridiagonal;
 use crate::align::{align_to, rigid_alignment};
 use crate::mean::frame::PinnedFrame;
+use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{Iteration, NewtonOptions, NewtonReport, Objective, minimize};
 
 /// How the interior shapes of a geodesic are initialised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum GeodesicInit {
-    /// Coarse to fine: while `K` is even, solve with `K/2` segments first
-    /// and insert the midpoints of consecutive shapes; the coarsest level
-    /// starts from the linear blend. Each level starts much closer to its
-    /// solution than the linear blend does on articulated motions.
+    /// Coarse to fine in `K` (while `K` is even, solve with `K/2` segments
+    /// first), every new interior shape an *elastic average* of its two
+    /// neighbours: `argmin_y (1 − t) W[y_a, y] + t W[y_b, y]`
+    /// ([`crate::mean::elastic_mean`] with weights, started from the
+    /// neighbour of lower weighted energy, to a relative tolerance of
+    /// `max(1e-6, tol)`); the coarsest
+    /// level's shapes are averages of the two ends at `t = k/K`, inserted
+    /// shapes averages of consecutive shapes at `t = ½`. Unlike a linear
+    /// blend, an average of two articulated poses keeps its limbs and hands
+    /// intact: measured on FAUST `tr_reg_000 → tr_reg_003` (repaired), the
+    /// `K = 2` level converges in 29 iterations from the average and not at
+    /// all from the blend (its hands crumple into folded triangles). The
+    /// start matters: the average of that pair started from `tr_reg_000`
+    /// is another local minimum (energy sum 0.0552 against 0.0457 from
+    /// `tr_reg_003`, the medoid) where the geodesic's line search fails.
     #[default]
-    CoarseToFine,
+    ElasticAverages,
+    /// Coarse to fine in `K` as above, each inserted shape the midpoint of
+    /// its neighbours (the second rigidly aligned to the first), the
+    /// coarsest level from the linear blend: cheaper where consecutive
+    /// shapes differ little.
+    LinearMidpoints,
     /// The aligned linear blend `(1 − k/K) y_0 + (k/K) y_K` directly.
     LinearBlend,
 }
@@ -91,6 +108,9 @@ pub struct Geodesic {
     /// Every coarse mesh level of a multiresolution solve (coarsest first;
     /// the input mesh's solve is `report`); empty for one level.
     pub mesh_levels: Vec<GeodesicMeshLevel>,
+    /// The Newton reports of the elastic averages that started interior
+    /// shapes ([`GeodesicInit::ElasticAverages`]; in the order computed).
+    pub averages: Vec<NewtonReport>,
 }
 
 /// One coarse mesh level of a multiresolution geodesic.
@@ -220,35 +240,40 @@ impl Objective for GeodesicObjective<'_> {
         Ok(())
     }
 
-    /// The Hessian of the quadratic path model `Σ_k ½ (y_k − y_{k−1})ᵀ H_k
-    /// (y_k − y_{k−1})` with `H_k` the PSD-projected `∂₂²W[y_{k−1}, y_k]`:
-    /// diagonal blocks `K (H_k + H_{k+1})`, off-diagonal `−K H_{k+1}`. It
-    /// is positive semi-definite (a sum of PSD forms in differences), exact
-    /// where consecutive shapes coincide (there `∂₁²W = −∂₁∂₂W = ∂₂²W`), and
-    /// needs one projected Hessian per segment instead of three.
+    /// A positive semi-definite stand-in for the Hessian: every segment's
+    /// joint Hessian in `(y_{k−1}, y_k)` replaced by the PSD stand-in of
+    /// [`ShellEnergy::hessian_joint_projected`] and assembled like the
+    /// exact one (reference block on `y_{k−1}`, deformed block on `y_k`,
+    /// mixed blocks between them). A sum of PSD segment forms, so PSD; exact
+    /// where consecutive shapes coincide up to rigid motions, and where
+    /// they do not it still models each segment in both of its shapes.
+    ///
+    /// (Measured on FAUST `tr_reg_000 → tr_reg_003`: the earlier quadratic
+    /// path model `Σ ½ (y_k − y_{k−1})ᵀ H_k (y_k − y_{k−1})` with the
+    /// deformed Hessian `H_k` stood in for `∂₁²W` by `∂₂²W` evaluated at the
+    /// other shape, and crawled far from coincidence.)
     fn convex_hessian(
         &self,
         x: &[f64],
         out: &mut SparseColMat<usize, f64>,
     ) -> Result<bool, EnergyError> {
         let scale = self.segments as f64;
-        let mut block = self.energy.pattern().zeros();
+        let mut joint = self.energy.joint_hessian_zeros();
         let values = out.val_mut();
         values.fill(0.0);
         let p = &self.pattern;
         for s in 1..=self.segments {
             let (a, b) = (self.shape(x, s - 1), self.shape(x, s));
-            self.energy
-                .hessian_deformed_sum_projected(&[a], None, b, &mut block)?;
+            self.energy.hessian_joint_projected(a, b, &mut joint)?;
             if s >= 2 {
-                p.add(values, (s - 2, s - 2), &block, scale, false);
+                p.add(values, (s - 2, s - 2), &joint.reference, scale, false);
             }
             if s < self.segments {
-                p.add(values, (s - 1, s - 1), &block, scale, false);
+                p.add(values, (s - 1, s - 1), &joint.deformed, scale, false);
             }
             if s >= 2 && s < self.segments {
-                p.add(values, (s - 2, s - 1), &block, -scale, false);
-                p.add(values, (s - 1, s - 2), &block, -scale, false);
+                p.add(values, (s - 2, s - 1), &joint.mixed, scale, false);
+                p.add(values, (s - 1, s - 2), &joint.mixed, scale, true);
             }
         }
         Ok(true)
@@ -321,19 +346,35 @@ fn geodesic_with(
 
     // Levels K_0 < K_1 < … < K (halving while even), coarsest first.
     let mut counts = vec![k];
-    if options.init == GeodesicInit::CoarseToFine {
+    if options.init != GeodesicInit::LinearBlend {
         while counts[0] % 2 == 0 && counts[0] > 2 {
             counts.insert(0, counts[0] / 2);
         }
     }
-    let mut path: Vec<Vec<f64>> = (0..=counts[0])
-        .map(|i| blend(start, &end, i as f64 / counts[0] as f64))
-        .collect();
+    let mut averages = Vec::new();
+    let k0 = counts[0];
+    let mut path: Vec<Vec<f64>> = Vec::with_capacity(k0 + 1);
+    for i in 0..=k0 {
+        let t = i as f64 / k0 as f64;
+        path.push(
+            if options.init == GeodesicInit::ElasticAverages && 0 < i && i < k0 {
+                let (y, r) = elastic_average(energy, start, &end, t, &options.newton)?;
+                averages.push(r);
+                y
+            } else {
+                blend(start, &end, t)
+            },
+        );
+    }
     let mut levels = Vec::new();
     let mut report = NewtonReport::nothing_to_solve(linear_energy);
     for (level, &segments) in counts.iter().enumerate() {
         if level > 0 {
-            path = refine(&path);
+            path = if options.init == GeodesicInit::ElasticAverages {
+                refine_by_averages(energy, &path, &options.newton, &mut averages)?
+            } else {
+                refine(&path)
+            };
         }
         report = solve_level(energy, &mut path, &options.newton, |it| {
             progress(segments, it)
@@ -342,7 +383,9 @@ fn geodesic_with(
             levels.push((segments, report.clone()));
         }
     }
-    finish(energy, path, linear_energy, report, levels, Vec::new())
+    let mut g = finish(energy, path, linear_energy, report, levels, Vec::new())?;
+    g.averages = averages;
+    Ok(g)
 }
 
 /// [`discrete_geodesic`] coarse to fine in space (`end` already aligned to
@@ -365,6 +408,7 @@ fn multires_geodesic(
     let l = hierarchy.levels.len() + 1;
     let coarse_newton = Hierarchy::coarse_newton(&options.newton);
     let mut mesh_levels = Vec::with_capacity(l - 1);
+    let mut averages = Vec::new();
     let mut path: Vec<Vec<f64>> = Vec::new();
     let mut levels = Vec::new();
     let mut report = NewtonReport::nothing_to_solve(linear_energy);
@@ -388,6 +432,7 @@ fn multires_geodesic(
             path = g.path;
             levels = g.levels;
             report = g.report;
+            averages = g.averages;
         } else {
             // Each interior shape: the level's linear blend moved by the
             // interpolated coarse displacement from the coarse blend.
@@ -411,7 +456,9 @@ fn multires_geodesic(
             });
         }
     }
-    finish(energy, path, linear_energy, report, levels, mesh_levels)
+    let mut g = finish(energy, path, linear_energy, report, levels, mesh_levels)?;
+    g.averages = averages;
+    Ok(g)
 }
 
 /// The [`Geodesic`] of a solved `path` (its energy and segment energies).
@@ -433,6 +480,7 @@ fn finish(
         report,
         levels,
         mesh_levels,
+        averages: Vec::new(),
     })
 }
 
@@ -448,6 +496,49 @@ fn refine(path: &[Vec<f64>]) -> Vec<Vec<f64>> {
     }
     out.extend(path.last().cloned());
     out
+}
+
+/// The elastic average `argmin_y (1 − t) W[a, y] + t W[b, y]` (`b`
+/// aligned to `a`), started from the one of the two with the lower
+/// weighted energy ([`MeanInit::Medoid`]) and solved to a
+/// relative tolerance of `max(1e-6, tol)`, rigidly aligned to the linear
+/// blend at `t` (the path's gauge). Whatever the solve reached is a start;
+/// only a failed evaluation is an error.
+fn elastic_average(
+    energy: &ShellEnergy,
+    a: &[f64],
+    b: &[f64],
+    t: f64,
+    newton: &NewtonOptions,
+) -> Result<(Vec<f64>, NewtonReport), GeodesicError> {
+    let options = MeanOptions {
+        newton: Hierarchy::coarse_newton(newton),
+        init: MeanInit::Medoid,
+        weights: Some(vec![1.0 - t, t]),
+        multires: None,
+    };
+    let mean = single_level_mean(energy, &[a, b], &options, |_| {})
+        .map_err(|e| GeodesicError::Average(Box::new(e)))?;
+    Ok((align_to(&mean.positions, &blend(a, b, t)), mean.report))
+}
+
+/// [`refine`] with every inserted shape the elastic average of its two
+/// neighbours at `t = ½` (their reports appended to `reports`).
+fn refine_by_averages(
+    energy: &ShellEnergy,
+    path: &[Vec<f64>],
+    newton: &NewtonOptions,
+    reports: &mut Vec<NewtonReport>,
+) -> Result<Vec<Vec<f64>>, GeodesicError> {
+    let mut out = Vec::with_capacity(2 * path.len() - 1);
+    for w in path.windows(2) {
+        out.push(w[0].clone());
+        let (mid, report) = elastic_average(energy, &w[0], &align_to(&w[1], &w[0]), 0.5, newton)?;
+        out.push(align_to(&mid, &blend(&w[0], &w[1], 0.5)));
+        reports.push(report);
+    }
+    out.extend(path.last().cloned());
+    Ok(out)
 }
 
 /// Solves for the interior shapes of `path` (its ends fixed) in place; each
