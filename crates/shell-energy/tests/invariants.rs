@@ -345,33 +345,37 @@ fn degenerate_inputs_are_typed_errors() {
     ));
 }
 
+/// Dense copy of an `n x n` sparse matrix.
+fn dense(h: &faer::sparse::SparseColMat<usize, f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(h.nrows(), h.ncols(), |i, j| {
+        h.get(i, j).copied().unwrap_or(0.0)
+    })
+}
+
+/// Asserts `p` symmetric and positive semi-definite (to round-off);
+/// returns its smallest eigenvalue.
+fn assert_symmetric_psd(p: &DMatrix<f64>, name: &str) -> f64 {
+    assert!((p - p.transpose()).norm() < 1e-12 * p.norm(), "{name}");
+    let min = p.clone().symmetric_eigen().eigenvalues.min();
+    assert!(
+        min > -1e-10 * p.norm(),
+        "{name}: smallest eigenvalue {min:e}"
+    );
+    min
+}
+
 #[test]
 fn projected_hessian_sum_is_psd_and_exact_at_identity() {
     for case in synthetic_cases() {
         let x = &case.positions;
-        let n = x.len();
         let e = case.energy(params(x));
-        let dense = |h: &faer::sparse::SparseColMat<usize, f64>| {
-            DMatrix::from_fn(n, n, |i, j| h.get(i, j).copied().unwrap_or(0.0))
-        };
         // Far from a minimum: symmetric and positive semi-definite.
         let refs: Vec<Vec<f64>> = (0..3).map(|k| deform(x, &case.faces, 40 + k)).collect();
         let refs: Vec<&[f64]> = refs.iter().map(Vec::as_slice).collect();
         let mut h = e.pattern().zeros();
         e.hessian_deformed_sum_projected(&refs, None, x, &mut h)
             .unwrap();
-        let p = dense(&h);
-        assert!(
-            (&p - p.transpose()).norm() < 1e-12 * p.norm(),
-            "{}",
-            case.name
-        );
-        let min = p.clone().symmetric_eigen().eigenvalues.min();
-        assert!(
-            min > -1e-10 * p.norm(),
-            "{}: smallest eigenvalue {min:e}",
-            case.name
-        );
+        let min = assert_symmetric_psd(&dense(&h), &case.name);
         let mut exact = e.pattern().zeros();
         e.hessian_deformed_sum(&refs, None, x, &mut exact).unwrap();
         assert!(
@@ -444,9 +448,6 @@ fn joint_hessian_stand_in_is_psd_and_exact_at_identity() {
         let x = &case.positions;
         let n = x.len();
         let e = case.energy(params(x));
-        let dense = |h: &faer::sparse::SparseColMat<usize, f64>| {
-            DMatrix::from_fn(n, n, |i, j| h.get(i, j).copied().unwrap_or(0.0))
-        };
         let joint = |r: &DMatrix<f64>, d: &DMatrix<f64>, m: &DMatrix<f64>| {
             let mut j = DMatrix::zeros(2 * n, 2 * n);
             j.view_mut((0, 0), (n, n)).copy_from(r);
@@ -463,18 +464,7 @@ fn joint_hessian_stand_in_is_psd_and_exact_at_identity() {
             &dense(&blocks.deformed),
             &dense(&blocks.mixed),
         );
-        assert!(
-            (&p - p.transpose()).norm() < 1e-12 * p.norm(),
-            "{}",
-            case.name
-        );
-        let min = p.clone().symmetric_eigen().eigenvalues.min();
-        assert!(
-            min > -1e-10 * p.norm(),
-            "{}: smallest eigenvalue {min:e}",
-            case.name
-        );
-
+        assert_symmetric_psd(&p, &case.name);
         e.hessian_joint_projected(x, x, &mut blocks).unwrap();
         let mut exact = e.pattern().zeros();
         for (kind, block) in [

@@ -452,22 +452,24 @@ mod tests {
         assert!(defects[0].to_string().contains("collapsed"));
     }
 
+    /// The grid `x` folded along `x = 0.5` by `angle` (radians of dihedral).
+    fn folded(x: &[f64], angle: f64) -> Vec<f64> {
+        x.chunks(3)
+            .flat_map(|p| {
+                if p[0] <= 0.5 + 1e-12 {
+                    [p[0], p[1], 0.0]
+                } else {
+                    let r = p[0] - 0.5;
+                    [0.5 + r * angle.cos(), p[1], r * angle.sin()]
+                }
+            })
+            .collect()
+    }
+
     #[test]
     fn a_hinge_folded_in_one_shape_is_named_and_a_common_crease_is_not() {
         let (topo, x) = grid();
-        // Fold the grid along x = 0.5 by `angle` (radians of dihedral).
-        let fold = |angle: f64| -> Vec<f64> {
-            x.chunks(3)
-                .flat_map(|p| {
-                    if p[0] <= 0.5 + 1e-12 {
-                        [p[0], p[1], 0.0]
-                    } else {
-                        let r = p[0] - 0.5;
-                        [0.5 + r * angle.cos(), p[1], r * angle.sin()]
-                    }
-                })
-                .collect()
-        };
+        let fold = |angle: f64| folded(&x, angle);
         let shapes = [fold(0.1), fold(0.2), fold(2.9), fold(0.15)];
         let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
         let defects = find_defects(&topo, &refs, &DefectOptions::default());
@@ -506,19 +508,7 @@ mod tests {
     #[test]
     fn a_hinge_folded_in_one_shape_of_a_pair_is_named() {
         let (topo, x) = grid();
-        let fold = |angle: f64| -> Vec<f64> {
-            x.chunks(3)
-                .flat_map(|p| {
-                    let r = p[0] - 0.5;
-                    if r <= 1e-12 {
-                        [p[0], p[1], 0.0]
-                    } else {
-                        [0.5 + r * angle.cos(), p[1], r * angle.sin()]
-                    }
-                })
-                .collect()
-        };
-        let shapes = [fold(0.16), fold(2.84)];
+        let shapes = [folded(&x, 0.16), folded(&x, 2.84)];
         let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
         let defects = find_defects(&topo, &refs, &DefectOptions::default());
         assert_eq!(defective_shapes(&defects), vec![1]);
