@@ -34,13 +34,13 @@ pub enum GeodesicInit {
     /// neighbours: `argmin_y (1 − t) W[y_a, y] + t W[y_b, y]`
     /// ([`crate::mean::elastic_mean`] with weights, started from the
     /// neighbour of lower weighted energy, to a relative tolerance of
-    /// `max(1e-6, tol)`); the coarsest
-    /// level's shapes are averages of the two ends at `t = k/K`, inserted
-    /// shapes averages of consecutive shapes at `t = ½`. Unlike a linear
-    /// blend, an average of two articulated poses keeps its limbs and hands
-    /// intact: measured on FAUST `tr_reg_000 → tr_reg_003` (repaired), the
-    /// `K = 2` level converges in 29 iterations from the average and not at
-    /// all from the blend (its hands crumple into folded triangles). The
+    /// `max(1e-6, tol)`); the coarsest level's shapes are averages of the
+    /// two ends at `t = k/K`, inserted shapes averages of consecutive shapes
+    /// at `t = ½`. Unlike a linear blend, an average of two articulated
+    /// poses keeps its limbs and hands intact: measured on FAUST
+    /// `tr_reg_000 → tr_reg_003` (repaired), the `K = 2` level converges in
+    /// 14 iterations from the average and not at all from the blend (its
+    /// hands crumple into folded triangles). The
     /// start matters: the average of that pair started from `tr_reg_000`
     /// is another local minimum (energy sum 0.0552 against 0.0457 from
     /// `tr_reg_003`, the medoid) where the geodesic's line search fails.
