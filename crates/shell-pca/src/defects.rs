@@ -32,9 +32,11 @@
 //!   radians), so a sharp crease present in every shape is not a defect.
 //!   The second case was found on FAUST (session 5): two hinges at
 //!   vertices 3283–3311 are creased to 137°–162° in four registrations and
-//!   the other way round in the fifth; the bending term `(θ̄ − θ)²` then sees
-//!   a 4.8 rad difference, the elastic mean unfolds the crease to 1°, and
-//!   mode 1 was that crease snapping back, so shooting it failed at once.
+//!   the other way round in the fifth; the bending term `(θ̄ − θ)²` then saw
+//!   a 4.8 rad difference (unreduced; since session 7 the difference is
+//!   reduced to `(−π, π]`, 1.5 rad, and the flap turns through the flat fold
+//!   at no wall), the elastic mean unfolded the crease to 1°, and mode 1 was
+//!   that crease snapping back, so shooting it failed at once.
 //!
 //! The median leaves shape `i` out so that pairs work (the geodesic and
 //! shooting commands check two shapes): the median of two values is their
