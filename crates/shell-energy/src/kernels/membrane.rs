@@ -51,7 +51,7 @@
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector3};
 
 use super::local::{spread_gradient, spread_hessian};
-use super::psd::project_psd_6;
+use super::psd::{project_psd_2, project_psd_6};
 
 /// 3x6 Jacobian of `g = (e1·e1, e1·e2, e2·e2)` with respect to `[e1, e2]`.
 type MetricJacobian = SMatrix<f64, 3, 6>;
@@ -157,17 +157,6 @@ fn add_metric_constant(hess: &mut SMatrix<f64, 6, 6>, c: &Matrix2<f64>) {
         hess[(i, i + 3)] += c[(0, 1)];
         hess[(i + 3, i)] += c[(1, 0)];
     }
-}
-
-/// The nearest positive semi-definite matrix to a symmetric 2x2 matrix.
-#[inline]
-fn project_psd_2(c: &Matrix2<f64>) -> Matrix2<f64> {
-    let eig = c.symmetric_eigen();
-    if eig.eigenvalues.iter().all(|&l| l >= 0.0) {
-        return *c;
-    }
-    let clamped = eig.eigenvalues.map(|l| l.max(0.0));
-    eig.eigenvectors * Matrix2::from_diagonal(&clamped) * eig.eigenvectors.transpose()
 }
 
 /// Whether the edge-space Hessian `Jᵀ w2 J + Σ_k w_k ∇²g_k` of
@@ -426,7 +415,7 @@ impl MembraneKernel {
     /// The exact joint Hessian in edge vectors is `Jᵀ M J + diag(C̄, C) ⊗ I₃`
     /// with `J = diag(J̄, J)` the metric Jacobians, `M` the 6x6 Hessian of
     /// `W` in `(ḡ, g)` and `C̄`, `C` the 2x2 constant-part factors of
-    /// `∂W/∂ḡ`, `∂W/∂g` ([`metric_constant`]). The stand-in projects `M`
+    /// `∂W/∂ḡ`, `∂W/∂g` (`metric_constant`). The stand-in projects `M`
     /// (6x6 eigenvalues) and `C̄`, `C` (2x2) onto the PSD cone separately:
     /// a sum of PSD terms, so PSD, and exact wherever the three are PSD
     /// already — in particular for `q = q̄` up to a rigid motion, where

@@ -22,6 +22,7 @@ macro_rules! projector {
 
 projector!(project_psd_9, 9);
 projector!(project_psd_6, 6);
+projector!(project_psd_2, 2);
 
 /// Orthonormal basis (9x6) of the triangle DOFs orthogonal to the three
 /// translations, DOF order `[x0, y0, z0, x1, …, z2]`: columns `u_j ⊗ e_c`
