@@ -31,6 +31,24 @@ struct Targets<'a> {
     mixed: &'a mut [f64],
 }
 
+impl Targets<'_> {
+    /// Adds `scale ·` one element's three blocks (local DOFs of `vertices`,
+    /// pattern positions `blocks`) into the three value arrays.
+    fn scatter<const V: usize, const N: usize>(
+        &mut self,
+        energy: &ShellEnergy,
+        vertices: &[u32; V],
+        blocks: &[u32],
+        m: &JointHessian<N>,
+        scale: f64,
+    ) {
+        let p = &energy.pattern;
+        p.scatter(self.reference, vertices, blocks, &m.reference, scale);
+        p.scatter(self.deformed, vertices, blocks, &m.deformed, scale);
+        p.scatter(self.mixed, vertices, blocks, &m.mixed, scale);
+    }
+}
+
 impl ShellEnergy {
     /// Zeroed blocks with this energy's pattern.
     pub fn joint_hessian_zeros(&self) -> JointHessianBlocks {
@@ -79,12 +97,8 @@ impl ShellEnergy {
         };
         let face_scatter = |out: &mut Targets, start: usize, mats: &[JointHessian<9>]| {
             for (i, m) in mats.iter().enumerate() {
-                let (f, blocks) = (&faces[start + i], self.pattern.face_blocks(start + i));
-                self.pattern
-                    .scatter(out.reference, f, blocks, &m.reference, 1.0);
-                self.pattern
-                    .scatter(out.deformed, f, blocks, &m.deformed, 1.0);
-                self.pattern.scatter(out.mixed, f, blocks, &m.mixed, 1.0);
+                let k = start + i;
+                out.scatter(self, &faces[k], self.pattern.face_blocks(k), m, 1.0);
             }
         };
         pipelined(faces.len(), &face_local, &mut targets, face_scatter);
@@ -97,12 +111,13 @@ impl ShellEnergy {
         let hinge_scatter = |out: &mut Targets, start: usize, mats: &[JointHessian<12>]| {
             for (i, m) in mats.iter().enumerate() {
                 let k = start + i;
-                let (v, blocks) = (&hinges[k].vertices, self.pattern.hinge_blocks(k));
-                self.pattern
-                    .scatter(out.reference, v, blocks, &m.reference, gamma);
-                self.pattern
-                    .scatter(out.deformed, v, blocks, &m.deformed, gamma);
-                self.pattern.scatter(out.mixed, v, blocks, &m.mixed, gamma);
+                out.scatter(
+                    self,
+                    &hinges[k].vertices,
+                    self.pattern.hinge_blocks(k),
+                    m,
+                    gamma,
+                );
             }
         };
         pipelined(hinges.len(), &hinge_local, &mut targets, hinge_scatter);
