@@ -360,7 +360,7 @@ fn geodesic_with(
             if options.init == GeodesicInit::ElasticAverages && 0 < i && i < k0 {
                 let (y, r) = elastic_average(energy, start, &end, t, &options.newton)?;
                 averages.push(r);
-                y
+                align_to(&y, &blend(start, &end, t))
             } else {
                 blend(start, &end, t)
             },
@@ -501,9 +501,9 @@ fn refine(path: &[Vec<f64>]) -> Vec<Vec<f64>> {
 /// The elastic average `argmin_y (1 − t) W[a, y] + t W[b, y]` (`b`
 /// aligned to `a`), started from the one of the two with the lower
 /// weighted energy ([`MeanInit::Medoid`]) and solved to a
-/// relative tolerance of `max(1e-6, tol)`, rigidly aligned to the linear
-/// blend at `t` (the path's gauge). Whatever the solve reached is a start;
-/// only a failed evaluation is an error.
+/// relative tolerance of `max(1e-6, tol)`, in that start's frame (callers
+/// align it to their gauge). Whatever the solve reached is a start; only a
+/// failed evaluation is an error.
 fn elastic_average(
     energy: &ShellEnergy,
     a: &[f64],
@@ -519,7 +519,7 @@ fn elastic_average(
     };
     let mean = single_level_mean(energy, &[a, b], &options, |_| {})
         .map_err(|e| GeodesicError::Average(Box::new(e)))?;
-    Ok((align_to(&mean.positions, &blend(a, b, t)), mean.report))
+    Ok((mean.positions, mean.report))
 }
 
 /// [`refine`] with every inserted shape the elastic average of its two
