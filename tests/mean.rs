@@ -201,6 +201,93 @@ fn issue_8_multiresolution_mean_of_the_cactus_reaches_the_single_level_minimum()
     );
 }
 
+/// Multiresolution means of articulated sets (issue 8). With the rigid-blend
+/// prolongation the first ten horse frames reach the single-level minimum,
+/// and on the first five FAUST registrations (repaired) the restricted
+/// single-level mean prolongates back to that same mean (the old
+/// displacement rule led to another minimum, 0.667 against 0.596, after
+/// 176 iterations), while the coarse-to-fine mean finds a minimum no higher
+/// than the single level's (measured 0.5961071 against 0.5961271: a 4 mm
+/// buckle near vertex 5229 settles the other way).
+#[test]
+fn issue_8_multiresolution_means_of_horse_and_faust_reach_the_single_level_minimum() {
+    let Some(dir) = common::data_dir("issue_8_multiresolution_means_of_horse_and_faust") else {
+        return;
+    };
+    let horse: Vec<_> = (1..=10)
+        .map(|k| dir.join(format!("sumner-horse-gallop/{k:04}.obj")))
+        .collect();
+    let faust: Vec<_> = ["000.ply", "003.ply", "012.off", "018.off", "019.off"]
+        .iter()
+        .map(|f| dir.join(format!("faust-registrations-subset/tr_reg_{f}")))
+        .collect();
+    for (name, files) in [("horse (10)", horse), ("faust (5)", faust)] {
+        let mut set = load_mesh_set(&files, &LoadOptions::default()).unwrap();
+        shell_pca::defects::repair_defects(
+            &set.topology,
+            &mut set.shapes,
+            &shell_pca::defects::DefectOptions::default(),
+            shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
+        );
+        let shapes = set.shape_slices();
+        let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(shapes[0]));
+        let single = elastic_mean(&energy, &shapes, &MeanOptions::default(), |_| {}).unwrap();
+        let levels = shell_pca::multires::MultiresOptions::with_levels(2);
+        let multi = shell_pca::multires::multires_mean(
+            &energy,
+            &shapes,
+            &MeanOptions::default(),
+            &levels,
+            |_, _| {},
+        )
+        .unwrap();
+        eprintln!(
+            "{name}: single level {} iterations, energy sum {:.10}; two levels {:?} iterations, energy sum {:.10}",
+            single.report.iterations,
+            single.energy_sum,
+            multi
+                .levels
+                .iter()
+                .map(|l| l.report.iterations)
+                .collect::<Vec<_>>(),
+            multi.mean.energy_sum
+        );
+        assert!(single.report.converged() && multi.mean.report.converged());
+        assert!(
+            full_gradient_norm(&energy, &shapes, &multi.mean.positions)
+                <= multi.mean.report.tolerance
+        );
+        let rel = (multi.mean.energy_sum - single.energy_sum) / single.energy_sum;
+        assert!(
+            rel < 1e-9,
+            "{name}: multiresolution minimum higher by {rel:e}"
+        );
+        // The prolongation itself: the single-level mean, restricted to the
+        // coarse level and carried back, starts the fine solve in its basin.
+        let hierarchy =
+            shell_pca::multires::Hierarchy::for_energy(&energy, &shapes, &levels).unwrap();
+        let level = &hierarchy.levels[0];
+        let shell_pca::mean::StartUsed::Medoid { index, .. } = single.start else {
+            panic!("the single-level mean starts from the medoid");
+        };
+        let back = shell_pca::multires::Prolongation::new(level, shapes[index])
+            .apply_rigid_blend(&level.restrict(&single.positions));
+        let options = MeanOptions {
+            init: shell_pca::mean::MeanInit::Given(back),
+            ..MeanOptions::default()
+        };
+        let again = elastic_mean(&energy, &shapes, &options, |_| {}).unwrap();
+        let rel = (again.energy_sum - single.energy_sum).abs() / single.energy_sum;
+        assert!(
+            again.report.converged() && rel < 1e-9,
+            "{name}: from the prolongated mean {:?}, energy sum {} vs {}",
+            again.report.termination,
+            again.energy_sum,
+            single.energy_sum
+        );
+    }
+}
+
 #[test]
 fn issue_3_mean_of_the_first_10_horse_gallop_frames() {
     let Some(dir) = common::data_dir("issue_3_mean_of_the_first_10_horse_gallop_frames") else {

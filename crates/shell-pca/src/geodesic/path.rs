@@ -67,8 +67,10 @@ pub struct GeodesicOptions {
     /// Spatial coarse to fine (paper §5): the two ends are simplified
     /// together ([`crate::multires::Hierarchy`]), the geodesic is solved on
     /// the coarsest mesh, and each level's interior shapes are prolongated
-    /// to the next finer mesh as its start (the displacement from the
-    /// level's linear blend, interpolated). Coarse levels are solved to a
+    /// to the next finer mesh as its start (the detail of both ends carried
+    /// by rigid motions of the coarse one-rings,
+    /// [`Prolongation::apply_rigid_blend`], and blended by the shape's
+    /// place on the path). Coarse levels are solved to a
     /// relative tolerance of `max(1e-6, tol)`, the input mesh to `tol`.
     /// `None` or one level: the input mesh only.
     pub multires: Option<MultiresOptions>,
@@ -434,14 +436,20 @@ fn multires_geodesic(
             report = g.report;
             averages = g.averages;
         } else {
-            // Each interior shape: the level's linear blend moved by the
-            // interpolated coarse displacement from the coarse blend.
+            // Each interior shape: the coarse shape with the detail of
+            // both ends carried to it by rigid motions of the coarse
+            // one-rings, blended as the shape's place on the path.
             let coarser = &hierarchy.levels[level - 1];
+            let from_start = Prolongation::new(coarser, &starts[level]);
+            let from_end = Prolongation::new(coarser, &ends[level]);
             let mut next = Vec::with_capacity(k + 1);
             next.push(starts[level].clone());
             for (i, coarse) in path.iter().enumerate().take(k).skip(1) {
-                let reference = blend(&starts[level], &ends[level], i as f64 / k as f64);
-                next.push(Prolongation::new(coarser, &reference).apply_displacement(coarse));
+                next.push(blend(
+                    &from_start.apply_rigid_blend(coarse),
+                    &from_end.apply_rigid_blend(coarse),
+                    i as f64 / k as f64,
+                ));
             }
             next.push(ends[level].clone());
             path = next;

@@ -29,10 +29,20 @@ pub use simplify::{Simplified, SimplifyOptions, simplify_groupwise};
 /// How a coarse solution becomes the next level's start (see [`prolong`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ProlongationKind {
-    /// The reference's detail moved by the barycentric interpolation of
-    /// the coarse displacements (smooth; converged where the frames did
-    /// not: horse frames 1–10, 122 vs > 200 Newton iterations).
+    /// The reference's detail carried by a blend of per-vertex rigid
+    /// motions fitted to the coarse one-rings
+    /// ([`Prolongation::apply_rigid_blend`]). Measured on the first five
+    /// FAUST registrations (repaired, 10 % coarsest): the restricted
+    /// single-level mean prolongates to a start of energy sum 0.885 (the
+    /// displacement rule: 2.46) from which the fine solve returns to that
+    /// same mean in 7 iterations (the displacement rule: another minimum,
+    /// 0.667, after 176).
     #[default]
+    RigidBlend,
+    /// The reference's detail moved by the barycentric interpolation of
+    /// the coarse displacements (smooth, but a rotated limb shears its
+    /// detail by the rotation angle times its offset from the coarse
+    /// triangle).
     Displacement,
     /// Every removed vertex rebuilt in the frame of one coarse triangle
     /// (exact for similarity transforms, but creased along coarse edges).
@@ -286,6 +296,7 @@ pub fn multires_mean(
             };
             let prolongation = Prolongation::new(&hierarchy.levels[k], &reference);
             start = Some(match multires.prolongation {
+                ProlongationKind::RigidBlend => prolongation.apply_rigid_blend(&m.positions),
                 ProlongationKind::Displacement => prolongation.apply_displacement(&m.positions),
                 ProlongationKind::LocalFrames => prolongation.apply(&m.positions),
             });

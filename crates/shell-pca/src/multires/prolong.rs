@@ -1,6 +1,14 @@
 //! Prolongation of a coarse solution to the fine level, relative to a
 //! *reference* fine shape (the shape the fine solve will start near, e.g.
-//! the medoid), in one of two ways.
+//! the medoid), in one of three ways.
+//!
+//! [`Prolongation::apply_rigid_blend`] (the default of the multiresolution
+//! mean and geodesic): kept vertices take their coarse positions; every
+//! coarse vertex gets the rotation that best maps its coarse one-ring in
+//! the reference onto the solution's (Kabsch), and each removed vertex is
+//! the barycentric blend of its coarse triangle's three rigid motions of
+//! the reference. Exact for rigid motions; on articulated shapes a rotated
+//! limb carries its detail along instead of shearing it.
 //!
 //! [`Prolongation::apply_displacement`]: kept vertices take their coarse
 //! positions, each removed vertex moves by the barycentric average of the
@@ -25,6 +33,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::simplify::Simplified;
+use crate::align::rigid_alignment;
 
 /// How one removed vertex is rebuilt.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,6 +49,10 @@ enum Rule {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prolongation {
     reference: Vec<f64>,
+    /// `reference` restricted to the coarse level.
+    coarse_reference: Vec<f64>,
+    /// Each coarse vertex and its coarse neighbours.
+    rings: Vec<Vec<usize>>,
     kept: Vec<usize>,
     removed: Vec<(usize, Rule)>,
     fine_vertices: usize,
@@ -68,6 +81,18 @@ impl Prolongation {
         for (f, tri) in level.faces.iter().enumerate() {
             for &v in tri {
                 incident[v].push(f);
+            }
+        }
+        let mut rings: Vec<Vec<usize>> = (0..level.kept.len()).map(|c| vec![c]).collect();
+        for tri in &level.faces {
+            for j in 0..3 {
+                let (a, b) = (tri[j], tri[(j + 1) % 3]);
+                if !rings[a].contains(&b) {
+                    rings[a].push(b);
+                }
+                if !rings[b].contains(&a) {
+                    rings[b].push(a);
+                }
             }
         }
         let mut is_kept = vec![false; level.fine_vertices];
@@ -108,6 +133,8 @@ impl Prolongation {
             .collect();
         Self {
             reference: reference.to_vec(),
+            coarse_reference: coarse,
+            rings,
             kept: level.kept.clone(),
             removed,
             fine_vertices: level.fine_vertices,
@@ -142,6 +169,51 @@ impl Prolongation {
             for (dim, x) in d.iter().enumerate() {
                 fine[3 * v + dim] += x;
             }
+        }
+        fine
+    }
+
+    /// Fine positions from coarse ones as rigid motions of the reference:
+    /// every coarse vertex `c` gets the rotation `R_c` that best maps its
+    /// coarse one-ring in the reference onto the one in `coarse` (Kabsch),
+    /// and each removed vertex `x` becomes the barycentric blend
+    /// `Σ_j w_j (p_j + R_j (x − q_j))` over its coarse triangle (`q` the
+    /// reference's coarse positions, `p` the solution's). Exact for a rigid
+    /// motion of the whole shape and, unlike [`Self::apply_displacement`],
+    /// for a rigid motion of each limb away from its joints.
+    pub fn apply_rigid_blend(&self, coarse: &[f64]) -> Vec<f64> {
+        let q = &self.coarse_reference;
+        let rotations: Vec<Matrix3<f64>> = self
+            .rings
+            .iter()
+            .map(|ring| {
+                let source: Vec<f64> = ring.iter().flat_map(|&c| point(q, c).data.0[0]).collect();
+                let target: Vec<f64> = ring
+                    .iter()
+                    .flat_map(|&c| point(coarse, c).data.0[0])
+                    .collect();
+                *rigid_alignment(&source, &target).rotation.matrix()
+            })
+            .collect();
+        let moved =
+            |c: usize, x: &Vector3<f64>| point(coarse, c) + rotations[c] * (x - point(q, c));
+        let mut fine = vec![0.0; 3 * self.fine_vertices];
+        for (k, &v) in self.kept.iter().enumerate() {
+            fine[3 * v..3 * v + 3].copy_from_slice(&coarse[3 * k..3 * k + 3]);
+        }
+        for &(v, rule) in &self.removed {
+            let x = point(&self.reference, v);
+            let y = match rule {
+                Rule::Frame(tri, c) => {
+                    let w = [1.0 - c[0] - c[1], c[0], c[1]].map(|x: f64| x.max(0.0));
+                    let s: f64 = w.iter().sum();
+                    (0..3)
+                        .map(|j| moved(tri[j], &x) * (w[j] / s))
+                        .sum::<Vector3<f64>>()
+                }
+                Rule::Offset(r, _) => moved(r, &x),
+            };
+            fine[3 * v..3 * v + 3].copy_from_slice(y.as_slice());
         }
         fine
     }

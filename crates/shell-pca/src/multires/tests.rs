@@ -203,3 +203,65 @@ fn multiresolution_mean_reaches_the_single_level_minimum() {
     let d = crate::align::aligned_rms_distance(&multi.mean.positions, &single.positions);
     assert!(d < 1e-5 * diag, "means differ by {d}");
 }
+
+fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
+    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
+}
+
+#[test]
+fn rigid_blend_prolongation_is_exact_for_rigid_motions() {
+    let (shapes, level) = sphere_level(6);
+    let reference = &shapes[2];
+    let p = Prolongation::new(&level, reference);
+    let back = p.apply_rigid_blend(&level.restrict(reference));
+    assert!(max_abs_diff(&back, reference) < 1e-12);
+    // A rotation by about 1.4 rad: exact here, while the displacement rule
+    // shears the removed vertices off their coarse triangles' planes.
+    let r = Rotation3::new(Vector3::new(0.3, -1.1, 0.7));
+    let moved: Vec<f64> = reference
+        .chunks(3)
+        .flat_map(|q| {
+            let y = r * Vector3::new(q[0], q[1], q[2]) + Vector3::new(1.0, -2.0, 0.5);
+            [y.x, y.y, y.z]
+        })
+        .collect();
+    let coarse = level.restrict(&moved);
+    let err = max_abs_diff(&p.apply_rigid_blend(&coarse), &moved);
+    assert!(err < 1e-11, "rotation: {err}");
+    let displaced = max_abs_diff(&p.apply_displacement(&coarse), &moved);
+    assert!(
+        displaced > 1e-3,
+        "the displacement rule is exact too: {displaced}"
+    );
+}
+
+/// Tubes bent at a joint by different angles: carrying one tube's detail to
+/// another's coarse shape, rigid one-ring motions give about half the
+/// elastic energy (relative to that tube) of interpolated displacements,
+/// which shear the detail of the rotated half (measured 0.51–0.57; with
+/// every rotation the identity the rigid blend *is* the displacement rule).
+#[test]
+fn rigid_blend_prolongation_follows_an_articulation() {
+    let (shapes, faces, _) = synthetic::demo_tubes(5);
+    let n = shapes[0].len() / 3;
+    let level =
+        simplify_groupwise(&faces, &refs(&shapes), &SimplifyOptions::to_vertices(n / 8)).unwrap();
+    let energy = ShellEnergy::new(
+        Topology::new(n, &faces).unwrap(),
+        ShellParams::for_shape(&shapes[0]),
+    );
+    let p = Prolongation::new(&level, &shapes[0]);
+    for target in &shapes[1..] {
+        let coarse = level.restrict(target);
+        let w = |x: &[f64]| energy.energy(target, x).unwrap().total;
+        let (rigid, displaced) = (
+            w(&p.apply_rigid_blend(&coarse)),
+            w(&p.apply_displacement(&coarse)),
+        );
+        eprintln!(
+            "W: rigid blend {rigid:.3e}, displacement {displaced:.3e}, reference {:.3e}",
+            w(&shapes[0])
+        );
+        assert!(rigid < 0.7 * displaced);
+    }
+}
