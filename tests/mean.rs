@@ -161,26 +161,29 @@ fn issue_3_mean_of_the_19_cactus_poses() {
     assert!(full_gradient_norm(&energy, &shapes, &m.positions) <= m.report.tolerance);
 }
 
-#[test]
-fn issue_8_multiresolution_mean_of_the_cactus_reaches_the_single_level_minimum() {
-    let Some(dir) = common::data_dir("issue_8_multiresolution_mean_of_the_cactus") else {
-        return;
-    };
-    let set = load_mesh_set(&[dir.join("goast-cactus")], &LoadOptions::default()).unwrap();
-    let shapes = set.shape_slices();
-    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(shapes[0]));
-    let single = elastic_mean(&energy, &shapes, &MeanOptions::default(), |_| {}).unwrap();
+/// The single-level mean and the two-level one of `shapes` (both asserted
+/// converged, the latter to its full gradient, and to have reported every
+/// level), with their iterations and energy sums printed.
+fn single_and_two_level_means(
+    name: &str,
+    energy: &ShellEnergy,
+    shapes: &[&[f64]],
+) -> (
+    shell_pca::mean::ElasticMean,
+    shell_pca::multires::MultiresMean,
+) {
+    let single = elastic_mean(energy, shapes, &MeanOptions::default(), |_| {}).unwrap();
     let mut levels_seen = Vec::new();
     let multi = shell_pca::multires::multires_mean(
-        &energy,
-        &shapes,
+        energy,
+        shapes,
         &MeanOptions::default(),
         &shell_pca::multires::MultiresOptions::with_levels(2),
         |level, _| levels_seen.push(level),
     )
     .unwrap();
     eprintln!(
-        "cactus (19): single level {} iterations, energy sum {:.10}; two levels {:?} iterations, energy sum {:.10}",
+        "{name}: single level {} iterations, energy sum {:.10}; two levels {:?} iterations, energy sum {:.10}",
         single.report.iterations,
         single.energy_sum,
         multi
@@ -192,13 +195,25 @@ fn issue_8_multiresolution_mean_of_the_cactus_reaches_the_single_level_minimum()
     );
     assert!(single.report.converged() && multi.mean.report.converged());
     assert_eq!(multi.levels.len(), 2);
-    assert_eq!(multi.levels[0].vertices, 526);
     assert!(levels_seen.contains(&0) && levels_seen.contains(&1));
+    assert!(
+        full_gradient_norm(energy, shapes, &multi.mean.positions) <= multi.mean.report.tolerance
+    );
+    (single, multi)
+}
+
+#[test]
+fn issue_8_multiresolution_mean_of_the_cactus_reaches_the_single_level_minimum() {
+    let Some(dir) = common::data_dir("issue_8_multiresolution_mean_of_the_cactus") else {
+        return;
+    };
+    let set = load_mesh_set(&[dir.join("goast-cactus")], &LoadOptions::default()).unwrap();
+    let shapes = set.shape_slices();
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(shapes[0]));
+    let (single, multi) = single_and_two_level_means("cactus (19)", &energy, &shapes);
+    assert_eq!(multi.levels[0].vertices, 526);
     let rel = (multi.mean.energy_sum - single.energy_sum).abs() / single.energy_sum;
     assert!(rel < 1e-7, "energy sums differ by {rel:e}");
-    assert!(
-        full_gradient_norm(&energy, &shapes, &multi.mean.positions) <= multi.mean.report.tolerance
-    );
 }
 
 /// Multiresolution means of articulated sets (issue 8). With the rigid-blend
@@ -231,32 +246,7 @@ fn issue_8_multiresolution_means_of_horse_and_faust_reach_the_single_level_minim
         );
         let shapes = set.shape_slices();
         let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(shapes[0]));
-        let single = elastic_mean(&energy, &shapes, &MeanOptions::default(), |_| {}).unwrap();
-        let levels = shell_pca::multires::MultiresOptions::with_levels(2);
-        let multi = shell_pca::multires::multires_mean(
-            &energy,
-            &shapes,
-            &MeanOptions::default(),
-            &levels,
-            |_, _| {},
-        )
-        .unwrap();
-        eprintln!(
-            "{name}: single level {} iterations, energy sum {:.10}; two levels {:?} iterations, energy sum {:.10}",
-            single.report.iterations,
-            single.energy_sum,
-            multi
-                .levels
-                .iter()
-                .map(|l| l.report.iterations)
-                .collect::<Vec<_>>(),
-            multi.mean.energy_sum
-        );
-        assert!(single.report.converged() && multi.mean.report.converged());
-        assert!(
-            full_gradient_norm(&energy, &shapes, &multi.mean.positions)
-                <= multi.mean.report.tolerance
-        );
+        let (single, multi) = single_and_two_level_means(name, &energy, &shapes);
         let rel = (multi.mean.energy_sum - single.energy_sum) / single.energy_sum;
         assert!(
             rel < 1e-9,
@@ -264,6 +254,7 @@ fn issue_8_multiresolution_means_of_horse_and_faust_reach_the_single_level_minim
         );
         // The prolongation itself: the single-level mean, restricted to the
         // coarse level and carried back, starts the fine solve in its basin.
+        let levels = shell_pca::multires::MultiresOptions::with_levels(2);
         let hierarchy =
             shell_pca::multires::Hierarchy::for_energy(&energy, &shapes, &levels).unwrap();
         let level = &hierarchy.levels[0];
