@@ -106,7 +106,7 @@ if [ "$what" = all ] || [ "$what" = faces ]; then
     row=("$work/tile-truth.png")
     for k in 1 5 8; do
       timed "faces-$kind-k$k" "$cli" project "$work/faces-$kind.npz" "$held" -k "$k" \
-        -o "$work/faces-$kind-k$k.ply" --json
+        --defects repair -o "$work/faces-$kind-k$k.ply" --json
       "$viewer" "$work/faces-$kind-k$k.ply" --screenshot "$work/faces-$kind-k$k.png" --size 900x600 > /dev/null 2>&1
       tile "$work/faces-$kind-k$k.png" "$kind, K = $k" "$work/tile-$kind-$k.png"
       row+=("$work/tile-$kind-$k.png")

@@ -2,11 +2,12 @@
 //! on a set (see `shell_pca::defects` for why collapsed faces and folded
 //! hinges ruin a Shell model).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Result;
 use clap::Args;
+use shell_energy::Topology;
 use shell_pca::defects::{Defect, DefectOptions, defective_shapes, find_defects};
 use shell_pca::io::MeshSet;
 
@@ -67,7 +68,8 @@ pub struct DefectArgs {
     /// Shapes in which a face collapses or a hinge folds back (see `shellpca
     /// check`): stop, warn and keep them, leave them out, or repair them
     /// by local smoothing. Default: error, except for a Euclidean model and
-    /// the ends of a geodesic or a shooting step (warn).
+    /// the ends of a geodesic or a shooting step (warn). A shape projected
+    /// onto a model is judged against the model's mean.
     #[arg(long, value_enum)]
     pub defects: Option<DefectPolicy>,
     #[command(flatten)]
@@ -200,6 +202,71 @@ pub fn apply_policy(
                 eprintln!("warning: not repaired in {REPAIR_ROUNDS} rounds: {l}");
             }
             Ok(set)
+        }
+    }
+}
+
+/// Applies `args`' policy to one `shape` (read from `path`) that is to be
+/// projected onto a model with mean `mean`: its defects are judged against
+/// the mean alone ([`shell_pca::defects::defects_relative_to`]). A model
+/// built from repaired inputs sees an unrepaired shape's defects as its
+/// largest components (measured: face pose `1.obj`, a training shape,
+/// projects to 5.3σ on Shell mode 1 as it comes and to 0.73σ repaired).
+/// Returns the shape, repaired for `repair`; `exclude` is an error (there
+/// is only the one shape).
+pub fn apply_policy_to_shape(
+    mut shape: Vec<f64>,
+    path: &Path,
+    topology: &Topology,
+    mean: &[f64],
+    args: &DefectArgs,
+    usage: SetUse,
+) -> Result<Vec<f64>> {
+    let options = args.options();
+    let found = shell_pca::defects::defects_relative_to(topology, &[mean], &shape, &options);
+    let Some(worst) = found.first() else {
+        return Ok(shape);
+    };
+    let summary = format!(
+        "{}: {} defect{} relative to the model's mean, worst: {worst}",
+        path.display(),
+        found.len(),
+        if found.len() == 1 { "" } else { "s" }
+    );
+    match args.policy(usage) {
+        DefectPolicy::Error => anyhow::bail!(
+            "{summary}
+(they would dominate the projection: --defects repair smooths them as `build --defects repair` does, --defects warn keeps them)"
+        ),
+        DefectPolicy::Exclude => anyhow::bail!(
+            "{summary}
+(--defects exclude cannot leave out the only shape: use repair or warn)"
+        ),
+        DefectPolicy::Warn => {
+            eprintln!("warning: {summary}");
+            Ok(shape)
+        }
+        DefectPolicy::Repair => {
+            let report = shell_pca::defects::repair_relative_to(
+                topology,
+                &[mean],
+                &mut shape,
+                &options,
+                REPAIR_ROUNDS,
+            );
+            eprintln!(
+                "repaired: {}: {} vertices smoothed",
+                path.display(),
+                report.moved[0].len()
+            );
+            if let Some(left) = report.remaining.first() {
+                eprintln!(
+                    "warning: not repaired in {REPAIR_ROUNDS} rounds: {}: {} defects, worst: {left}",
+                    path.display(),
+                    report.remaining.len()
+                );
+            }
+            Ok(shape)
         }
     }
 }

@@ -379,6 +379,8 @@ pub struct ProjectArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    defects: crate::defects::DefectArgs,
 }
 
 fn check_faces(model: &ShapeModel, mesh: &shell_pca::io::Mesh, path: &Path) -> Result<()> {
@@ -399,9 +401,21 @@ pub fn project(args: &ProjectArgs) -> Result<()> {
     let mesh = shell_pca::io::read_mesh(&args.shape, &LoadOptions::default())?;
     check_faces(&model, &mesh, &args.shape)?;
     let energy = model.energy()?;
+    let usage = match model.kind {
+        ModelKind::Shell => crate::defects::SetUse::Shell,
+        ModelKind::Euclidean => crate::defects::SetUse::Euclidean,
+    };
+    let shape = crate::defects::apply_policy_to_shape(
+        mesh.positions,
+        &args.shape,
+        energy.topology(),
+        &model.mean,
+        &args.defects,
+        usage,
+    )?;
     let metric = model.metric(&energy)?;
     let k = args.k.unwrap_or(model.mode_count());
-    let p = model.project(&metric, &mesh.positions, k)?;
+    let p = model.project(&metric, &shape, k)?;
     let rec = model.shape_of(&energy, &p.tangent, &args.synthesis.synthesis())?;
     write_mesh(&args.output, &rec, &model.faces)?;
     let dist = mean_vertex_distance(&rec, &p.aligned);

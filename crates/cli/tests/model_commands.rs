@@ -95,6 +95,47 @@ fn build_then_use_a_shell_model_end_to_end() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // All modes: a training shape comes back (linear reconstruction).
     assert!(v["mean_vertex_distance"].as_f64().unwrap() < 1e-8, "{v}");
+    let clean = v["coefficients_sigma"].as_array().unwrap().clone();
+
+    // The same shape with a collapsed face: refused against the model's
+    // mean by default (it would dominate the projection), projected as the
+    // clean shape nearly is once repaired.
+    let mut damaged = shapes[2].clone();
+    let [a, b, c] = faces[40];
+    for j in 0..3 {
+        damaged[3 * a + j] = 0.5 * (shapes[2][3 * b + j] + shapes[2][3 * c + j]);
+    }
+    let damaged_path = d.path().join("t2_damaged.ply");
+    shell_pca::io::write_mesh(&damaged_path, &damaged, &faces).unwrap();
+    let (out, stderr) = run(&["project", s(&model), s(&damaged_path), "-o", s(&rec)]);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("t2_damaged.ply") && stderr.contains("relative to the model's mean"),
+        "{stderr}"
+    );
+    let (out, stderr) = run(&[
+        "project",
+        s(&model),
+        s(&damaged_path),
+        "-o",
+        s(&rec),
+        "--json",
+        "--defects",
+        "repair",
+    ]);
+    assert!(
+        out.status.success() && stderr.contains("repaired:"),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let repaired = v["coefficients_sigma"].as_array().unwrap();
+    eprintln!("clean {clean:?}, repaired {repaired:?}");
+    for (x, y) in clean.iter().zip(repaired) {
+        assert!(
+            (x.as_f64().unwrap() - y.as_f64().unwrap()).abs() < 0.1,
+            "{clean:?} vs {repaired:?}"
+        );
+    }
 
     let samples = d.path().join("samples");
     let (out, stderr) = run(&[

@@ -330,6 +330,54 @@ pub struct RepairReport {
 /// [`repair_defects`].
 pub const DEFAULT_REPAIR_ROUNDS: usize = 10;
 
+/// The 1-ring neighbours of every vertex (from the edges).
+fn vertex_neighbours(topology: &Topology) -> Vec<Vec<usize>> {
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); topology.vertex_count()];
+    for e in topology.edges() {
+        let (a, b) = (e[0] as usize, e[1] as usize);
+        neighbours[a].push(b);
+        neighbours[b].push(a);
+    }
+    neighbours
+}
+
+/// One round of repair of shape `x`: the vertices of its `defects` (in
+/// round 2 and later with their 1-ring, twice from round 3: the neighbours
+/// may hold a fold in place) moved to the average of their neighbours, a
+/// few Jacobi sweeps over those vertices only. Returns them (ascending).
+fn smooth_round<'a>(
+    topology: &Topology,
+    neighbours: &[Vec<usize>],
+    x: &mut [f64],
+    defects: impl Iterator<Item = &'a Defect>,
+    round: usize,
+) -> Vec<usize> {
+    let mut verts: Vec<usize> = defects.flat_map(|d| d.element_vertices(topology)).collect();
+    for _ in 1..round.min(3) {
+        let ring: Vec<usize> = verts.iter().flat_map(|&v| neighbours[v].clone()).collect();
+        verts.extend(ring);
+    }
+    verts.sort_unstable();
+    verts.dedup();
+    for _ in 0..3 {
+        let old = x.to_vec();
+        for &v in &verts {
+            let k = neighbours[v].len() as f64;
+            for d in 0..3 {
+                x[3 * v + d] = neighbours[v].iter().map(|&u| old[3 * u + d]).sum::<f64>() / k;
+            }
+        }
+    }
+    verts
+}
+
+/// Adds `verts` to the ascending, duplicate-free list `moved`.
+fn merge_moved(moved: &mut Vec<usize>, verts: Vec<usize>) {
+    moved.extend(verts);
+    moved.sort_unstable();
+    moved.dedup();
+}
+
 /// Repairs defects in place by local smoothing: every vertex of a defective
 /// element (and, in later rounds, its 1-ring) is moved to the average of
 /// its neighbours in that shape, then the set is checked again, for at most
@@ -341,13 +389,7 @@ pub fn repair_defects(
     options: &DefectOptions,
     max_rounds: usize,
 ) -> RepairReport {
-    let n = topology.vertex_count();
-    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for e in topology.edges() {
-        let (a, b) = (e[0] as usize, e[1] as usize);
-        neighbours[a].push(b);
-        neighbours[b].push(a);
-    }
+    let neighbours = vertex_neighbours(topology);
     let mut moved: Vec<Vec<usize>> = vec![Vec::new(); shapes.len()];
     let mut rounds = 0;
     let find = |shapes: &[Vec<f64>]| {
@@ -358,39 +400,44 @@ pub fn repair_defects(
     while !defects.is_empty() && rounds < max_rounds {
         rounds += 1;
         for shape in defective_shapes(&defects) {
-            let mut verts: Vec<usize> = defects
-                .iter()
-                .filter(|d| d.shape() == shape)
-                .flat_map(|d| d.element_vertices(topology))
-                .collect();
-            // A defect that survived a round of smoothing gets its 1-ring
-            // smoothed too (the neighbours may hold the fold in place).
-            for _ in 1..rounds.min(3) {
-                let ring: Vec<usize> = verts.iter().flat_map(|&v| neighbours[v].clone()).collect();
-                verts.extend(ring);
-            }
-            verts.sort_unstable();
-            verts.dedup();
-            let x = &mut shapes[shape];
-            // A few Jacobi sweeps over the chosen vertices only.
-            for _ in 0..3 {
-                let old = x.clone();
-                for &v in &verts {
-                    let k = neighbours[v].len() as f64;
-                    for d in 0..3 {
-                        x[3 * v + d] =
-                            neighbours[v].iter().map(|&u| old[3 * u + d]).sum::<f64>() / k;
-                    }
-                }
-            }
-            moved[shape].extend(verts);
-            moved[shape].sort_unstable();
-            moved[shape].dedup();
+            let mine = defects.iter().filter(|d| d.shape() == shape);
+            let verts = smooth_round(topology, &neighbours, &mut shapes[shape], mine, rounds);
+            merge_moved(&mut moved[shape], verts);
         }
         defects = find(shapes);
     }
     RepairReport {
         moved,
+        rounds,
+        remaining: defects,
+    }
+}
+
+/// [`repair_defects`] for one shape judged against fixed `references` (a
+/// model's mean, say: a shape to be projected onto a model built from
+/// repaired inputs must be repaired the same way, or its defects dominate
+/// the projection), by [`defects_relative_to`]; only `shape` moves. The
+/// report has one entry in `moved`; `remaining` are `shape`'s defects left
+/// (their `shape` index is `references.len()`).
+pub fn repair_relative_to(
+    topology: &Topology,
+    references: &[&[f64]],
+    shape: &mut [f64],
+    options: &DefectOptions,
+    max_rounds: usize,
+) -> RepairReport {
+    let neighbours = vertex_neighbours(topology);
+    let mut moved = Vec::new();
+    let mut rounds = 0;
+    let mut defects = defects_relative_to(topology, references, shape, options);
+    while !defects.is_empty() && rounds < max_rounds {
+        rounds += 1;
+        let verts = smooth_round(topology, &neighbours, shape, defects.iter(), rounds);
+        merge_moved(&mut moved, verts);
+        defects = defects_relative_to(topology, references, shape, options);
+    }
+    RepairReport {
+        moved: vec![moved],
         rounds,
         remaining: defects,
     }
@@ -577,5 +624,36 @@ mod tests {
         }
         let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
         assert!(find_defects(&topo, &refs, &options).is_empty());
+    }
+
+    /// A shape to be projected onto a model, repaired against the model's
+    /// mean alone: its collapsed face and folded hinge go, only their
+    /// vertices (and rings) move.
+    #[test]
+    fn a_shape_is_repaired_against_fixed_references() {
+        let (topo, x) = grid();
+        let (collapsed, a) = collapse(&topo, &x, 17, 1e-5);
+        let mut shape = folded(&collapsed, 2.9);
+        let options = DefectOptions::default();
+        let before = defects_relative_to(&topo, &[&x], &shape, &options);
+        assert!(
+            before
+                .iter()
+                .any(|d| matches!(d, Defect::CollapsedFace { .. }))
+                && before
+                    .iter()
+                    .any(|d| matches!(d, Defect::FoldedHinge { .. })),
+            "{before:?}"
+        );
+        let original = shape.clone();
+        let report = repair_relative_to(&topo, &[&x], &mut shape, &options, 10);
+        assert!(report.remaining.is_empty(), "{:?}", report.remaining);
+        assert!(defects_relative_to(&topo, &[&x], &shape, &options).is_empty());
+        let moved = &report.moved[0];
+        assert!(moved.contains(&a));
+        assert!(moved.len() < topo.vertex_count() / 2, "{moved:?}");
+        for v in (0..topo.vertex_count()).filter(|v| !moved.contains(v)) {
+            assert_eq!(&shape[3 * v..3 * v + 3], &original[3 * v..3 * v + 3]);
+        }
     }
 }
