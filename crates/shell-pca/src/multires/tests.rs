@@ -204,10 +204,6 @@ fn multiresolution_mean_reaches_the_single_level_minimum() {
     assert!(d < 1e-5 * diag, "means differ by {d}");
 }
 
-fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
-    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
-}
-
 #[test]
 fn rigid_blend_prolongation_is_exact_for_rigid_motions() {
     let (shapes, level) = sphere_level(6);
