@@ -187,12 +187,14 @@ impl Prolongation {
             .rings
             .iter()
             .map(|ring| {
-                let source: Vec<f64> = ring.iter().flat_map(|&c| point(q, c).data.0[0]).collect();
-                let target: Vec<f64> = ring
-                    .iter()
-                    .flat_map(|&c| point(coarse, c).data.0[0])
-                    .collect();
-                *rigid_alignment(&source, &target).rotation.matrix()
+                let gather = |x: &[f64]| -> Vec<f64> {
+                    ring.iter()
+                        .flat_map(|&c| x[3 * c..3 * c + 3].iter().copied())
+                        .collect()
+                };
+                *rigid_alignment(&gather(q), &gather(coarse))
+                    .rotation
+                    .matrix()
             })
             .collect();
         let moved =
