@@ -62,6 +62,19 @@ fn point(x: &[f64], v: usize) -> Vector3<f64> {
     Vector3::new(x[3 * v], x[3 * v + 1], x[3 * v + 2])
 }
 
+/// `Σ_j w_j value(tri[j])` with the barycentric weights `(1 − c₀ − c₁, c₀,
+/// c₁)` of the local coordinates `c` clamped to the triangle (negative
+/// weights set to 0, the rest renormalised).
+fn clamped_blend(
+    tri: [usize; 3],
+    c: [f64; 3],
+    value: impl Fn(usize) -> Vector3<f64>,
+) -> Vector3<f64> {
+    let w = [1.0 - c[0] - c[1], c[0], c[1]].map(|x: f64| x.max(0.0));
+    let s: f64 = w.iter().sum();
+    (0..3).map(|j| value(tri[j]) * (w[j] / s)).sum()
+}
+
 /// `(p₁ − p₀, p₂ − p₀, ν)` as the columns of a matrix.
 fn frame(p: [Vector3<f64>; 3]) -> Matrix3<f64> {
     let e1 = p[1] - p[0];
@@ -157,13 +170,7 @@ impl Prolongation {
         }
         for &(v, rule) in &self.removed {
             let d = match rule {
-                Rule::Frame(tri, c) => {
-                    let w = [1.0 - c[0] - c[1], c[0], c[1]].map(|x: f64| x.max(0.0));
-                    let s: f64 = w.iter().sum();
-                    (0..3)
-                        .map(|j| disp(tri[j]) * (w[j] / s))
-                        .sum::<Vector3<f64>>()
-                }
+                Rule::Frame(tri, c) => clamped_blend(tri, c, disp),
                 Rule::Offset(r, _) => disp(r),
             };
             for (dim, x) in d.iter().enumerate() {
@@ -206,13 +213,7 @@ impl Prolongation {
         for &(v, rule) in &self.removed {
             let x = point(&self.reference, v);
             let y = match rule {
-                Rule::Frame(tri, c) => {
-                    let w = [1.0 - c[0] - c[1], c[0], c[1]].map(|x: f64| x.max(0.0));
-                    let s: f64 = w.iter().sum();
-                    (0..3)
-                        .map(|j| moved(tri[j], &x) * (w[j] / s))
-                        .sum::<Vector3<f64>>()
-                }
+                Rule::Frame(tri, c) => clamped_blend(tri, c, |t| moved(t, &x)),
                 Rule::Offset(r, _) => moved(r, &x),
             };
             fine[3 * v..3 * v + 3].copy_from_slice(y.as_slice());
