@@ -9,7 +9,7 @@ use shell_pca::geodesic::{
     Exp2Options, Exp2Solver, GeodesicError, GeodesicObjective, GeodesicOptions, discrete_exp,
     discrete_geodesic, discrete_log, shoot,
 };
-use shell_pca::newton::Objective;
+use shell_pca::newton::{LinearSolver, Objective};
 use shell_pca::synthetic::bent_tube;
 
 use common::norm;
@@ -460,4 +460,45 @@ fn issue_4_faust_geodesic_from_the_elastic_average_converges() {
         "{}",
         norm(&grad)
     );
+}
+
+/// Issue 4 (speed): the Newton systems of a path solved by block-Jacobi
+/// CG (inexact Newton, each interior shape's own Cholesky factor as the
+/// preconditioner) give the path of the exact Cholesky solves.
+#[test]
+fn issue_4_block_jacobi_cg_geodesic_matches_the_cholesky_path() {
+    let (a, faces) = tube(0.1, 0.0);
+    let (b, _) = tube(1.2, 0.8);
+    let energy = energy_for(&a, &faces);
+    let solve = |linear_solver| {
+        let mut o = options(8);
+        o.newton.linear_solver = linear_solver;
+        discrete_geodesic(&energy, &a, &b, &o, |_, _| {}).unwrap()
+    };
+    let cg = solve(LinearSolver::BLOCK_JACOBI_CG);
+    let direct = solve(LinearSolver::Cholesky);
+    eprintln!(
+        "tubes K = 8: CG {} Newton / {} CG iterations, E = {:.12}; Cholesky {} iterations, E = {:.12}",
+        cg.report.iterations,
+        cg.report.linear_iterations,
+        cg.energy,
+        direct.report.iterations,
+        direct.energy
+    );
+    assert_eq!(
+        GeodesicOptions::default().newton.linear_solver,
+        LinearSolver::BLOCK_JACOBI_CG
+    );
+    assert!(cg.report.linear_iterations > cg.report.iterations);
+    assert_eq!(direct.report.linear_iterations, 0);
+    assert!(
+        (cg.energy - direct.energy).abs() <= 1e-9 * direct.energy,
+        "{} vs {}",
+        cg.energy,
+        direct.energy
+    );
+    for (k, (x, y)) in cg.path.iter().zip(&direct.path).enumerate() {
+        let d = aligned_rms_distance(x, y) / diag(y);
+        assert!(d < 1e-6, "shape {k}: {d:e} of the diagonal apart");
+    }
 }

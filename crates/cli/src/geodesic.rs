@@ -12,7 +12,7 @@ use shell_pca::geodesic::{
     shoot,
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
-use shell_pca::newton::NewtonOptions;
+use shell_pca::newton::{LinearSolver, NewtonOptions};
 
 use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
 
@@ -35,6 +35,25 @@ impl From<InitArg> for GeodesicInit {
             InitArg::ElasticAverages => Self::ElasticAverages,
             InitArg::LinearMidpoints => Self::LinearMidpoints,
             InitArg::LinearBlend => Self::LinearBlend,
+        }
+    }
+}
+
+/// How each Newton system of the path is solved (`--linear-solver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LinearSolverArg {
+    /// Sparse Cholesky of the whole block-tridiagonal path Hessian.
+    Cholesky,
+    /// Conjugate gradients preconditioned by each interior shape's own
+    /// Cholesky factor (inexact Newton).
+    BlockCg,
+}
+
+impl From<LinearSolverArg> for LinearSolver {
+    fn from(a: LinearSolverArg) -> Self {
+        match a {
+            LinearSolverArg::Cholesky => Self::Cholesky,
+            LinearSolverArg::BlockCg => Self::BLOCK_JACOBI_CG,
         }
     }
 }
@@ -86,6 +105,9 @@ pub struct GeodesicArgs {
     /// How the interior shapes start.
     #[arg(long, value_enum, default_value_t = InitArg::ElasticAverages)]
     init: InitArg,
+    /// How each Newton system of the path is solved.
+    #[arg(long, value_enum, default_value_t = LinearSolverArg::BlockCg)]
+    linear_solver: LinearSolverArg,
     #[command(flatten)]
     levels: crate::LevelArgs,
     #[command(flatten)]
@@ -180,6 +202,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         newton: NewtonOptions {
             relative_tolerance: args.tolerance,
             max_iterations: args.max_iterations,
+            linear_solver: args.linear_solver.into(),
             ..NewtonOptions::default()
         },
         init: args.init.into(),
@@ -187,13 +210,18 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
     };
     let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {
         eprintln!(
-            "K = {k:3}  iter {:4}  E = {:.10e}  |grad E| = {:.3e}  step = {:.3e}  shift = {:.1e}{}",
+            "K = {k:3}  iter {:4}  E = {:.10e}  |grad E| = {:.3e}  step = {:.3e}  shift = {:.1e}{}{}",
             it.iteration,
             it.value,
             it.gradient_norm,
             it.step_size,
             it.shift,
-            crate::hessian_note(it.hessian)
+            crate::hessian_note(it.hessian),
+            if it.linear_iterations > 0 {
+                format!("  CG {}", it.linear_iterations)
+            } else {
+                String::new()
+            }
         );
     });
     let g = match result {

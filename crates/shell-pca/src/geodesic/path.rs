@@ -24,7 +24,7 @@ use crate::align::{align_to, rigid_alignment};
 use crate::mean::frame::PinnedFrame;
 use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
-use crate::newton::{Iteration, NewtonOptions, NewtonReport, Objective, minimize};
+use crate::newton::{Iteration, LinearSolver, NewtonOptions, NewtonReport, Objective, minimize};
 
 /// How the interior shapes of a geodesic are initialised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -61,6 +61,13 @@ pub struct GeodesicOptions {
     /// Number of segments `K ≥ 1` (the path has `K + 1` shapes).
     pub segments: usize,
     /// Newton tolerances and constants (stop on the full gradient of `E`).
+    /// The default solves each Newton system by block-Jacobi CG
+    /// ([`LinearSolver::BLOCK_JACOBI_CG`], one block per interior shape):
+    /// the Cholesky factorisation of the whole block-tridiagonal Hessian
+    /// fills in across the shapes (FAUST `K = 8`, 145 k DOFs: 5.7 s per
+    /// factorisation against 0.3 s for the seven shapes' own factors and
+    /// ≈ 45 ms per CG iteration), and the elastic averages' single-shape
+    /// solves use Cholesky either way.
     pub newton: NewtonOptions,
     /// The initialisation (on the coarsest mesh when `multires` is set).
     pub init: GeodesicInit,
@@ -80,7 +87,10 @@ impl Default for GeodesicOptions {
     fn default() -> Self {
         Self {
             segments: 8,
-            newton: NewtonOptions::default(),
+            newton: NewtonOptions {
+                linear_solver: LinearSolver::BLOCK_JACOBI_CG,
+                ..NewtonOptions::default()
+            },
             init: GeodesicInit::default(),
             multires: None,
         }
@@ -182,6 +192,11 @@ impl Objective for GeodesicObjective<'_> {
 
     fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
         self.pattern.symbolic()
+    }
+
+    /// One block per interior shape.
+    fn diagonal_blocks(&self) -> usize {
+        self.segments - 1
     }
 
     /// `E`, or `+∞` where a free shape has a degenerate face (it is the

@@ -25,6 +25,15 @@ pub enum FactorizationError {
         /// The failing pivot.
         index: usize,
     },
+    /// Conjugate gradients met a direction of non-positive curvature at
+    /// `iteration`: the matrix is not positive definite.
+    #[error(
+        "matrix is not positive definite (CG iteration {iteration} met non-positive curvature)"
+    )]
+    NegativeCurvature {
+        /// The CG iteration (1-based).
+        iteration: usize,
+    },
     /// Out of memory or an internal error of the sparse solver.
     #[error("sparse Cholesky failed: {message}")]
     Solver {
@@ -107,18 +116,7 @@ impl ShiftedCholesky {
 
     /// Mean absolute diagonal entry of the free DOFs of `h`.
     pub fn diagonal_scale(&self, h: &SparseColMat<usize, f64>) -> f64 {
-        let (mut s, mut n) = (0.0, 0usize);
-        for (c, &k) in self.diagonal.iter().enumerate() {
-            if !self.fixed[c] {
-                s += h.val()[k].abs();
-                n += 1;
-            }
-        }
-        if n == 0 {
-            1.0
-        } else {
-            (s / n as f64).max(f64::MIN_POSITIVE)
-        }
+        diagonal_scale(h, &self.fixed, &self.diagonal)
     }
 
     /// Factorises `H + τ D` on the free DOFs (fixed ones replaced by the
@@ -135,15 +133,7 @@ impl ShiftedCholesky {
         shift: f64,
     ) -> Result<(), FactorizationError> {
         self.factored = false;
-        let floor = 1e-8 * self.diagonal_scale(h);
-        let src = h.val();
-        pin_to_identity(h, self.work.val_mut(), &self.fixed, &self.diagonal);
-        let dst = self.work.val_mut();
-        for (c, &k) in self.diagonal.iter().enumerate() {
-            if !self.fixed[c] {
-                dst[k] += shift * (src[k].abs() + floor);
-            }
-        }
+        shift_and_pin(h, self.work.val_mut(), &self.fixed, &self.diagonal, shift);
         match self.symbolic.factorize_numeric_llt::<f64>(
             &mut self.values,
             self.work.as_ref(),
@@ -184,6 +174,42 @@ impl ShiftedCholesky {
     /// Whether DOF `p` is fixed.
     pub fn is_fixed(&self, p: usize) -> bool {
         self.fixed[p]
+    }
+}
+
+/// Mean absolute diagonal entry of the free DOFs of `h`.
+fn diagonal_scale(h: &SparseColMat<usize, f64>, fixed: &[bool], diagonal: &[usize]) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for (c, &k) in diagonal.iter().enumerate() {
+        if !fixed[c] {
+            s += h.val()[k].abs();
+            n += 1;
+        }
+    }
+    if n == 0 {
+        1.0
+    } else {
+        (s / n as f64).max(f64::MIN_POSITIVE)
+    }
+}
+
+/// Writes the values of `H + τD` into `dst` (the pattern of `h`), with the
+/// rows and columns of the `fixed` DOFs replaced by those of the identity;
+/// `D = diag(|H_cc| + ε)`, `ε = 1e-8 · mean|H_cc|` over the free DOFs.
+pub(crate) fn shift_and_pin(
+    h: &SparseColMat<usize, f64>,
+    dst: &mut [f64],
+    fixed: &[bool],
+    diagonal: &[usize],
+    shift: f64,
+) {
+    let floor = 1e-8 * diagonal_scale(h, fixed, diagonal);
+    let src = h.val();
+    pin_to_identity(h, dst, fixed, diagonal);
+    for (c, &k) in diagonal.iter().enumerate() {
+        if !fixed[c] {
+            dst[k] += shift * (src[k].abs() + floor);
+        }
     }
 }
 

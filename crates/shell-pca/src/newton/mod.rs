@@ -12,6 +12,13 @@
 //!   NaN or `+∞` trial value; DOFs listed as fixed stay where they are.
 //! - [`NewtonReport`]: iterations, final value and gradient norm, shifts, and
 //!   why it stopped. The solver never prints: progress goes to a callback.
+//! - [`LinearSolver`]: each Newton system by sparse Cholesky (default), or
+//!   by [`BlockJacobiCg`] — conjugate gradients preconditioned by the
+//!   Cholesky factors of the objective's diagonal blocks
+//!   ([`Objective::diagonal_blocks`]; one per interior shape of a path),
+//!   stopped at a relative residual that tightens with the gradient
+//!   (inexact Newton); non-positive curvature counts as an indefinite
+//!   Hessian.
 //! - Linear algebra shared with the shooting solver: [`ShiftedCholesky`]
 //!   (fixed DOFs as identity rows, Jacobi-scaled shift), [`PinnedLu`]
 //!   (non-symmetric, pinned rows and columns) and [`gmres`] (restarted,
@@ -22,6 +29,7 @@ mod linear;
 mod lu;
 mod objective;
 mod options;
+mod pcg;
 mod report;
 mod solve;
 
@@ -30,7 +38,8 @@ pub use linear::{FactorizationError, ShiftedCholesky, sparse_mul_into};
 pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
 pub use objective::Objective;
-pub use options::NewtonOptions;
+pub use options::{LinearSolver, NewtonOptions};
+pub use pcg::{BlockJacobiCg, CgReport};
 pub use report::{HessianUsed, Iteration, NewtonReport, Termination};
 pub use solve::{NewtonError, minimize};
 

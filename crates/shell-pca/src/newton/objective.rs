@@ -23,6 +23,15 @@ pub trait Objective {
     /// `∇²f(x)` into `out`, which has [`Self::hessian_pattern`].
     fn hessian(&self, x: &[f64], out: &mut SparseColMat<usize, f64>) -> Result<(), Self::Error>;
 
+    /// Number of equal diagonal blocks the unknowns split into (`x` is the
+    /// blocks stacked, and a block-Jacobi preconditioner factorises the
+    /// Hessian's diagonal blocks separately,
+    /// [`super::LinearSolver::BlockJacobiCg`]); must divide
+    /// [`Self::dim`]. The default is one block.
+    fn diagonal_blocks(&self) -> usize {
+        1
+    }
+
     /// A positive semi-definite stand-in for `∇²f(x)` (e.g. the sum of
     /// per-element Hessians projected onto the PSD cone), used instead of
     /// ever larger shifts where `∇²f(x)` is indefinite. Returns `false`

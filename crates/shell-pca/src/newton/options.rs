@@ -32,6 +32,38 @@ pub struct NewtonOptions {
     /// minimum the exact Hessian stays indefinite for many iterations, and
     /// each failed attempt costs an assembly and a partial factorisation.
     pub max_exact_skip: usize,
+    /// How each Newton system is solved.
+    pub linear_solver: LinearSolver,
+}
+
+/// The linear solver of the Newton systems `(H + τD) d = −∇f`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LinearSolver {
+    /// Sparse Cholesky of the whole matrix (one symbolic analysis, a
+    /// numeric factorisation per iteration).
+    Cholesky,
+    /// Inexact Newton: conjugate gradients preconditioned by the Cholesky
+    /// factors of the objective's diagonal blocks
+    /// ([`super::Objective::diagonal_blocks`]; [`super::BlockJacobiCg`]),
+    /// stopped at the relative residual
+    /// `η = min(max_forcing, √(|∇f| / |∇f(x₀)|))` (superlinear convergence
+    /// as `|∇f| → 0`) or after `max_iterations` products. An objective of
+    /// one block is solved by [`LinearSolver::Cholesky`].
+    BlockJacobiCg {
+        /// The largest relative residual `η` accepted (`0 < η < 1`).
+        max_forcing: f64,
+        /// CG iterations per Newton step at most.
+        max_iterations: usize,
+    },
+}
+
+impl LinearSolver {
+    /// [`LinearSolver::BlockJacobiCg`] with `max_forcing = 0.1` and at most
+    /// 500 CG iterations per step.
+    pub const BLOCK_JACOBI_CG: Self = Self::BlockJacobiCg {
+        max_forcing: 0.1,
+        max_iterations: 500,
+    };
 }
 
 impl Default for NewtonOptions {
@@ -46,6 +78,7 @@ impl Default for NewtonOptions {
             initial_shift: 1e-4,
             shift_factor: 10.0,
             max_exact_skip: 2,
+            linear_solver: LinearSolver::Cholesky,
         }
     }
 }

@@ -42,6 +42,8 @@ pub struct Iteration {
     pub hessian: HessianUsed,
     /// Backtracking steps of the line search.
     pub line_search_steps: usize,
+    /// CG iterations of the step's linear solve (0 with Cholesky).
+    pub linear_iterations: usize,
 }
 
 /// The result of [`super::minimize`].
@@ -72,6 +74,8 @@ pub struct NewtonReport {
     pub max_shift: f64,
     /// Numeric factorisations performed (including failed attempts).
     pub factorizations: usize,
+    /// CG iterations over all steps (0 with Cholesky).
+    pub linear_iterations: usize,
     /// Per-iteration history.
     pub history: Vec<Iteration>,
 }
@@ -93,6 +97,7 @@ impl NewtonReport {
             skipped_exact: 0,
             max_shift: 0.0,
             factorizations: 0,
+            linear_iterations: 0,
             history: Vec::new(),
         }
     }

@@ -4,7 +4,8 @@ use thiserror::Error;
 
 use super::linear::{FactorizationError, ShiftedCholesky};
 use super::objective::Objective;
-use super::options::NewtonOptions;
+use super::options::{LinearSolver, NewtonOptions};
+use super::pcg::BlockJacobiCg;
 use super::report::{HessianUsed, Iteration, NewtonReport, Termination};
 
 /// Why a Newton solve could not run to a [`Termination`].
@@ -27,6 +28,89 @@ pub enum NewtonError<E: std::error::Error + 'static> {
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// The Newton system's solver, as [`NewtonOptions::linear_solver`] chose it.
+enum System {
+    Cholesky(ShiftedCholesky),
+    Cg {
+        solver: BlockJacobiCg,
+        max_forcing: f64,
+        max_iterations: usize,
+    },
+}
+
+impl System {
+    fn new(
+        pattern: &faer::sparse::SymbolicSparseColMat<usize>,
+        fixed: &[usize],
+        blocks: usize,
+        kind: LinearSolver,
+    ) -> Result<Self, FactorizationError> {
+        Ok(match kind {
+            LinearSolver::BlockJacobiCg {
+                max_forcing,
+                max_iterations,
+            } if blocks > 1 => Self::Cg {
+                solver: BlockJacobiCg::new(pattern, fixed, blocks)?,
+                max_forcing,
+                max_iterations,
+            },
+            _ => Self::Cholesky(ShiftedCholesky::new(pattern, fixed)?),
+        })
+    }
+
+    fn is_fixed(&self, p: usize) -> bool {
+        match self {
+            Self::Cholesky(c) => c.is_fixed(p),
+            Self::Cg { solver, .. } => solver.is_fixed(p),
+        }
+    }
+
+    /// `dir = −(H + τD)⁻¹ grad` on the free DOFs (0 on the fixed ones);
+    /// CG (if used) to the relative residual `min(max_forcing, √ratio)`.
+    /// Returns the number of CG iterations (0 for Cholesky).
+    fn solve(
+        &mut self,
+        h: &faer::sparse::SparseColMat<usize, f64>,
+        shift: f64,
+        grad: &[f64],
+        ratio: f64,
+        dir: &mut [f64],
+    ) -> Result<usize, FactorizationError> {
+        match self {
+            Self::Cholesky(c) => c.factorize(h, shift)?,
+            Self::Cg { solver, .. } => solver.factorize(h, shift)?,
+        }
+        for (p, (d, g)) in dir.iter_mut().zip(grad).enumerate() {
+            *d = if self.is_fixed(p) { 0.0 } else { -g };
+        }
+        match self {
+            Self::Cholesky(c) => {
+                c.solve_in_place(dir);
+                Ok(0)
+            }
+            Self::Cg {
+                solver,
+                max_forcing,
+                max_iterations,
+            } => {
+                let forcing = max_forcing.min(ratio.sqrt());
+                Ok(solver
+                    .solve_in_place(dir, forcing, *max_iterations)?
+                    .iterations)
+            }
+        }
+    }
+}
+
+/// Whether a failed solve says the matrix is not positive definite.
+fn indefinite(e: &FactorizationError) -> bool {
+    matches!(
+        e,
+        FactorizationError::NotPositiveDefinite { .. }
+            | FactorizationError::NegativeCurvature { .. }
+    )
 }
 
 /// Minimises `objective` from `x` (updated in place), keeping the DOFs in
@@ -67,7 +151,13 @@ pub fn minimize<O: Objective>(
         return Err(NewtonError::Dimension(format!("fixed DOF {p} >= {n}")));
     }
     let pattern = objective.hessian_pattern();
-    let mut chol = ShiftedCholesky::new(pattern, fixed).map_err(NewtonError::Factorization)?;
+    let mut system = System::new(
+        pattern,
+        fixed,
+        objective.diagonal_blocks(),
+        options.linear_solver,
+    )
+    .map_err(NewtonError::Factorization)?;
     let mut hess =
         faer::sparse::SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]);
     let mut grad = vec![0.0; n];
@@ -97,6 +187,7 @@ pub fn minimize<O: Objective>(
         skipped_exact: 0,
         max_shift: 0.0,
         factorizations: 0,
+        linear_iterations: 0,
         history: Vec::new(),
     };
     if g0 <= tolerance {
@@ -120,6 +211,8 @@ pub fn minimize<O: Objective>(
         // Whether `hess` holds a matrix still to be factorised (with shifts
         // if need be): the convex stand-in, or an indefinite exact Hessian.
         let mut unfactored = false;
+        // CG iterations of the successful solve.
+        let mut linear_iterations = 0;
         if skip_exact > 0 {
             skip_exact -= 1;
             if objective
@@ -137,9 +230,12 @@ pub fn minimize<O: Objective>(
                 .hessian(x, &mut hess)
                 .map_err(NewtonError::Objective)?;
             report.factorizations += 1;
-            match chol.factorize(&hess, 0.0) {
-                Ok(()) => exact_failures = 0,
-                Err(FactorizationError::NotPositiveDefinite { .. }) => {
+            match system.solve(&hess, 0.0, &grad, gnorm / g0, &mut dir) {
+                Ok(cg) => {
+                    exact_failures = 0;
+                    linear_iterations = cg;
+                }
+                Err(e) if indefinite(&e) => {
                     exact_failures += 1;
                     skip_exact =
                         ((1usize << (exact_failures - 1).min(16)) - 1).min(options.max_exact_skip);
@@ -162,9 +258,12 @@ pub fn minimize<O: Objective>(
             loop {
                 report.factorizations += 1;
                 attempts += 1;
-                match chol.factorize(&hess, shift) {
-                    Ok(()) => break,
-                    Err(FactorizationError::NotPositiveDefinite { .. }) if attempts < 80 => {
+                match system.solve(&hess, shift, &grad, gnorm / g0, &mut dir) {
+                    Ok(cg) => {
+                        linear_iterations = cg;
+                        break;
+                    }
+                    Err(e) if indefinite(&e) && attempts < 80 => {
                         shift = if shift == 0.0 {
                             options.initial_shift
                         } else {
@@ -185,10 +284,7 @@ pub fn minimize<O: Objective>(
             0.0
         };
 
-        for p in 0..n {
-            dir[p] = if chol.is_fixed(p) { 0.0 } else { -grad[p] };
-        }
-        chol.solve_in_place(&mut dir);
+        report.linear_iterations += linear_iterations;
         let slope: f64 = grad.iter().zip(&dir).map(|(g, d)| g * d).sum();
 
         // Armijo backtracking; NaN/+∞ never accepted. Near the minimum the
@@ -252,6 +348,7 @@ pub fn minimize<O: Objective>(
             shift,
             hessian,
             line_search_steps: steps,
+            linear_iterations,
         };
         report.history.push(info);
         report.iterations = it;

@@ -304,3 +304,161 @@ fn shifted_cholesky_reuses_its_storage_across_factorizations() {
     }
     assert_eq!(indefinite, 1);
 }
+
+/// Solves `a x = rhs` on the free DOFs by block-Jacobi CG and by Cholesky.
+fn cg_and_cholesky(
+    a: &SparseColMat<usize, f64>,
+    fixed: &[usize],
+    blocks: usize,
+    shift: f64,
+    tolerance: f64,
+) -> (Vec<f64>, Vec<f64>, CgReport) {
+    let n = a.ncols();
+    let rhs: Vec<f64> = (0..n)
+        .map(|i| {
+            if fixed.contains(&i) {
+                0.0
+            } else {
+                (1.3 * i as f64).sin()
+            }
+        })
+        .collect();
+    let pattern = a.symbolic().to_owned().unwrap();
+    let mut cg = BlockJacobiCg::new(&pattern, fixed, blocks).unwrap();
+    cg.factorize(a, shift).unwrap();
+    let mut x = rhs.clone();
+    let report = cg.solve_in_place(&mut x, tolerance, 1000).unwrap();
+    let mut chol = ShiftedCholesky::new(&pattern, fixed).unwrap();
+    chol.factorize(a, shift).unwrap();
+    let mut y = rhs;
+    chol.solve_in_place(&mut y);
+    (x, y, report)
+}
+
+#[test]
+fn block_jacobi_cg_agrees_with_cholesky_on_the_shifted_pinned_system() {
+    let a = tridiagonal_matrix(40, 2.2, -1.0);
+    let fixed = [3, 25];
+    for shift in [0.0, 0.5] {
+        let (x, y, report) = cg_and_cholesky(&a, &fixed, 4, shift, 1e-12);
+        assert!(report.relative_residual <= 1e-12, "{report:?}");
+        assert!(
+            report.iterations > 1 && report.iterations <= 40,
+            "{report:?}"
+        );
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..40 {
+            assert!(
+                (x[i] - y[i]).abs() <= 1e-9 * scale,
+                "shift {shift}, DOF {i}: {} vs {}",
+                x[i],
+                y[i]
+            );
+        }
+        assert_eq!((x[3], x[25]), (0.0, 0.0));
+    }
+    // A loose tolerance stops early, at the residual asked for.
+    let (_, _, loose) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-2);
+    let (_, _, tight) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-12);
+    assert!(loose.relative_residual <= 1e-2 && loose.iterations < tight.iterations);
+    // One block is the exact inverse: one iteration.
+    let (_, _, one) = cg_and_cholesky(&a, &fixed, 1, 0.0, 1e-12);
+    assert_eq!(one.iterations, 1, "{one:?}");
+}
+
+#[test]
+fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
+    // tridiag(0.9, 1, 0.9): every 2 × 2 diagonal block is positive
+    // definite, the matrix is not (λ_min ≈ 1 − 1.8 cos(π/41) < 0), and the
+    // alternating right-hand side shows it at the first CG iteration.
+    let n = 40;
+    let p = tridiagonal(n);
+    let mut a = SparseColMat::new(p.clone(), vec![0.0; p.row_idx().len()]);
+    for c in 0..n {
+        set(&mut a, c, c, 1.0);
+        if c + 1 < n {
+            set(&mut a, c + 1, c, 0.9);
+            set(&mut a, c, c + 1, 0.9);
+        }
+    }
+    let mut cg = BlockJacobiCg::new(&p, &[], 20).unwrap();
+    cg.factorize(&a, 0.0).unwrap();
+    let mut x: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
+    assert!(matches!(
+        cg.solve_in_place(&mut x, 1e-10, 100),
+        Err(FactorizationError::NegativeCurvature { iteration: 1 })
+    ));
+    // 4 × 4 blocks of tridiag(3, 1, 3) are indefinite themselves.
+    let b = tridiagonal_matrix(n, 1.0, 3.0);
+    let mut cg = BlockJacobiCg::new(&p, &[], 10).unwrap();
+    assert!(matches!(
+        cg.factorize(&b, 0.0),
+        Err(FactorizationError::NotPositiveDefinite { .. })
+    ));
+    assert!(
+        BlockJacobiCg::new(&p, &[], 3).is_err(),
+        "3 does not divide 40"
+    );
+}
+
+/// An objective seen as `blocks` diagonal blocks.
+struct Blocked<O>(O, usize);
+
+impl<O: Objective> Objective for Blocked<O> {
+    type Error = O::Error;
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        self.0.hessian_pattern()
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, Self::Error> {
+        self.0.value(x)
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), Self::Error> {
+        self.0.gradient(x, g)
+    }
+    fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), Self::Error> {
+        self.0.hessian(x, h)
+    }
+    fn convex_hessian(
+        &self,
+        x: &[f64],
+        h: &mut SparseColMat<usize, f64>,
+    ) -> Result<bool, Self::Error> {
+        self.0.convex_hessian(x, h)
+    }
+    fn diagonal_blocks(&self) -> usize {
+        self.1
+    }
+}
+
+#[test]
+fn inexact_newton_with_block_jacobi_cg_minimises_rosenbrock() {
+    // Two blocks of one unknown: CG couples them, Jacobi preconditions.
+    let objective = Blocked(GaussNewtonRosenbrock(Rosenbrock(tridiagonal(2))), 2);
+    let opts = NewtonOptions {
+        relative_tolerance: 1e-14,
+        absolute_tolerance: 1e-12,
+        linear_solver: LinearSolver::BLOCK_JACOBI_CG,
+        ..Default::default()
+    };
+    let mut x = vec![-1.2, 1.0];
+    let report = minimize(&objective, &mut x, &[], &opts, |_| {}).unwrap();
+    assert!(report.converged(), "{report:?}");
+    assert!(
+        (x[0] - 1.0).abs() < 1e-8 && (x[1] - 1.0).abs() < 1e-8,
+        "{x:?}"
+    );
+    assert!(report.linear_iterations >= report.iterations, "{report:?}");
+    assert_eq!(
+        report.linear_iterations,
+        report
+            .history
+            .iter()
+            .map(|i| i.linear_iterations)
+            .sum::<usize>()
+    );
+}

@@ -1,0 +1,292 @@
+//! Conjugate gradients on `H + τD` with fixed DOFs, preconditioned by the
+//! Cholesky factors of its diagonal blocks (block Jacobi).
+//!
+//! For a Hessian made of `B` equal diagonal blocks coupled by off-diagonal
+//! blocks (a discrete path: block `k` is shape `y_k`, coupled to its two
+//! neighbours), factorising each diagonal block separately costs `B` times a
+//! single shape's factorisation, while the factorisation of the whole
+//! block-tridiagonal matrix fills in across the blocks (FAUST, `K = 8`:
+//! ≈ 7 s against ≈ 50 ms per shape). The coupled system is then solved by
+//! preconditioned CG to a relative residual chosen by the caller (inexact
+//! Newton).
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+
+use super::linear::{FactorizationError, ShiftedCholesky, diagonal_positions, shift_and_pin};
+
+/// What one [`BlockJacobiCg::solve_in_place`] did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CgReport {
+    /// CG iterations (matrix products).
+    pub iterations: usize,
+    /// `|r| / |b|` of the returned solution.
+    pub relative_residual: f64,
+}
+
+/// One diagonal block: its pattern, where its entries come from in the
+/// full matrix, and its factorisation.
+struct Block {
+    offset: usize,
+    matrix: SparseColMat<usize, f64>,
+    /// For every entry of `matrix`: its index in the full matrix's values.
+    source: Vec<usize>,
+    cholesky: ShiftedCholesky,
+}
+
+/// Block-Jacobi preconditioned CG for `(H + τD) d = r` on the free DOFs
+/// (fixed DOFs as identity rows and columns, the shift as in
+/// [`ShiftedCholesky::factorize`]), for matrices `H` of one pattern split
+/// into `blocks` equal diagonal blocks.
+pub struct BlockJacobiCg {
+    /// `H + τD` with the fixed DOFs pinned (the matrix CG multiplies by).
+    work: SparseColMat<usize, f64>,
+    diagonal: Vec<usize>,
+    fixed: Vec<bool>,
+    blocks: Vec<Block>,
+    factored: bool,
+    /// CG vectors: residual, preconditioned residual, search direction and
+    /// its product with the matrix.
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+}
+
+impl BlockJacobiCg {
+    /// Splits `pattern` (full storage, rows sorted, containing its
+    /// diagonal) into `blocks` equal diagonal blocks and analyses each one
+    /// symbolically.
+    ///
+    /// Errors: `blocks` is zero or does not divide the dimension, or a
+    /// block's symbolic analysis failed.
+    pub fn new(
+        pattern: &SymbolicSparseColMat<usize>,
+        fixed: &[usize],
+        blocks: usize,
+    ) -> Result<Self, FactorizationError> {
+        let n = pattern.ncols();
+        if blocks == 0 || !n.is_multiple_of(blocks) {
+            return Err(FactorizationError::Solver {
+                message: format!("{blocks} diagonal blocks do not divide dimension {n}"),
+            });
+        }
+        let m = n / blocks;
+        let diagonal = diagonal_positions(pattern)?;
+        let mut mask = vec![false; n];
+        for &p in fixed {
+            mask[p] = true;
+        }
+        let blocks = (0..blocks)
+            .map(|b| diagonal_block(pattern, b * m, m))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),
+            diagonal,
+            fixed: mask,
+            blocks,
+            factored: false,
+            r: vec![0.0; n],
+            z: vec![0.0; n],
+            p: vec![0.0; n],
+            q: vec![0.0; n],
+        })
+    }
+
+    /// Forms `H + τD` on the free DOFs (see [`ShiftedCholesky::factorize`])
+    /// and factorises its diagonal blocks.
+    ///
+    /// Errors: [`FactorizationError::NotPositiveDefinite`] when a diagonal
+    /// block is not positive definite (`index` counts from the start of the
+    /// whole matrix, in the block's permuted order); then `H + τD` is not
+    /// positive definite either.
+    pub fn factorize(
+        &mut self,
+        h: &SparseColMat<usize, f64>,
+        shift: f64,
+    ) -> Result<(), FactorizationError> {
+        self.factored = false;
+        shift_and_pin(h, self.work.val_mut(), &self.fixed, &self.diagonal, shift);
+        let full = self.work.val();
+        for_each_block(&mut self.blocks, |block| {
+            let values = block.matrix.val_mut();
+            for (v, &s) in values.iter_mut().zip(&block.source) {
+                *v = full[s];
+            }
+            block
+                .cholesky
+                .factorize(&block.matrix, 0.0)
+                .map_err(|e| match e {
+                    FactorizationError::NotPositiveDefinite { index } => {
+                        FactorizationError::NotPositiveDefinite {
+                            index: block.offset + index,
+                        }
+                    }
+                    other => other,
+                })
+        })?;
+        self.factored = true;
+        Ok(())
+    }
+
+    /// Solves `(H + τD) d = rhs` in place (`rhs` zero at the fixed DOFs) by
+    /// CG from `d = 0` until `|r| ≤ tolerance · |rhs|` or `max_iterations`
+    /// products; the last iterate is returned in either case (every CG
+    /// iterate of a positive definite system is a descent direction of the
+    /// quadratic model).
+    ///
+    /// Errors: [`FactorizationError::NegativeCurvature`] when a search
+    /// direction `p` has `pᵀ(H + τD)p ≤ 0` (the matrix is not positive
+    /// definite).
+    ///
+    /// # Panics
+    /// If no factorisation succeeded yet.
+    pub fn solve_in_place(
+        &mut self,
+        rhs: &mut [f64],
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<CgReport, FactorizationError> {
+        assert!(
+            self.factored,
+            "solve_in_place needs a successful factorize first"
+        );
+        let b_norm = dot(rhs, rhs).sqrt();
+        if b_norm == 0.0 {
+            return Ok(CgReport {
+                iterations: 0,
+                relative_residual: 0.0,
+            });
+        }
+        self.r.copy_from_slice(rhs);
+        rhs.fill(0.0);
+        let x = rhs;
+        self.precondition();
+        self.p.copy_from_slice(&self.z);
+        let mut rz = dot(&self.r, &self.z);
+        let mut residual = b_norm;
+        let mut iterations = 0;
+        while iterations < max_iterations {
+            iterations += 1;
+            symmetric_mul_into(&self.work, &self.p, &mut self.q);
+            let curvature = dot(&self.p, &self.q);
+            if curvature.is_nan() || curvature <= 0.0 {
+                return Err(FactorizationError::NegativeCurvature {
+                    iteration: iterations,
+                });
+            }
+            let alpha = rz / curvature;
+            for i in 0..x.len() {
+                x[i] += alpha * self.p[i];
+                self.r[i] -= alpha * self.q[i];
+            }
+            residual = dot(&self.r, &self.r).sqrt();
+            if residual <= tolerance * b_norm {
+                break;
+            }
+            self.precondition();
+            let rz_next = dot(&self.r, &self.z);
+            let beta = rz_next / rz;
+            rz = rz_next;
+            for (p, z) in self.p.iter_mut().zip(&self.z) {
+                *p = z + beta * *p;
+            }
+        }
+        Ok(CgReport {
+            iterations,
+            relative_residual: residual / b_norm,
+        })
+    }
+
+    /// `z = M⁻¹ r` with `M` the block diagonal of the matrix.
+    fn precondition(&mut self) {
+        self.z.copy_from_slice(&self.r);
+        let m = self.z.len() / self.blocks.len();
+        let mut parts: Vec<(&mut Block, &mut [f64])> =
+            self.blocks.iter_mut().zip(self.z.chunks_mut(m)).collect();
+        for_each_block(&mut parts, |(block, z)| {
+            block.cholesky.solve_in_place(z);
+            Ok(())
+        })
+        .expect("block solves do not fail");
+    }
+
+    /// Whether DOF `p` is fixed.
+    pub fn is_fixed(&self, p: usize) -> bool {
+        self.fixed[p]
+    }
+}
+
+/// The diagonal block of `pattern` on DOFs `offset .. offset + m`, with
+/// its symbolic Cholesky analysis.
+fn diagonal_block(
+    pattern: &SymbolicSparseColMat<usize>,
+    offset: usize,
+    m: usize,
+) -> Result<Block, FactorizationError> {
+    let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
+    let mut col_ptr = Vec::with_capacity(m + 1);
+    let mut row_idx = Vec::new();
+    let mut source = Vec::new();
+    col_ptr.push(0);
+    for c in offset..offset + m {
+        for k in cp[c]..cp[c + 1] {
+            let r = ri[k];
+            if (offset..offset + m).contains(&r) {
+                row_idx.push(r - offset);
+                source.push(k);
+            }
+        }
+        col_ptr.push(row_idx.len());
+    }
+    let symbolic = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
+    let cholesky = ShiftedCholesky::new(&symbolic, &[])?;
+    let values = vec![0.0; source.len()];
+    Ok(Block {
+        offset,
+        matrix: SparseColMat::new(symbolic, values),
+        source,
+        cholesky,
+    })
+}
+
+/// Runs `f` on every item (in parallel on native targets), returning the
+/// first error in item order.
+fn for_each_block<T: Send>(
+    items: &mut [T],
+    f: impl Fn(&mut T) -> Result<(), FactorizationError> + Sync + Send,
+) -> Result<(), FactorizationError> {
+    #[cfg(not(target_arch = "wasm32"))]
+    let results: Vec<_> = {
+        use rayon::prelude::*;
+        items.par_iter_mut().map(f).collect()
+    };
+    #[cfg(target_arch = "wasm32")]
+    let results: Vec<_> = items.iter_mut().map(f).collect();
+    results.into_iter().collect()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `y = A x` for a *symmetric* CSC matrix `A` (both triangles stored):
+/// `y_c = Σ_k A_{r_k c} x_{r_k}` column by column, so every entry of `y` is
+/// written by one task (in parallel on native targets; the same bits for
+/// any number of threads).
+fn symmetric_mul_into(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
+    let (sym, val) = a.parts();
+    let (cp, ri) = (sym.col_ptr(), sym.row_idx());
+    let column = |c: usize| -> f64 { (cp[c]..cp[c + 1]).map(|k| val[k] * x[ri[k]]).sum() };
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use rayon::prelude::*;
+        y.par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(c, yc)| *yc = column(c));
+    }
+    #[cfg(target_arch = "wasm32")]
+    for (c, yc) in y.iter_mut().enumerate() {
+        *yc = column(c);
+    }
+}
