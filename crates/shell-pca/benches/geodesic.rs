@@ -1,6 +1,7 @@
 //! Issue 4 benchmarks: one `Exp2` step (a tenth of `cactus0 → cactus1`, and
-//! of `finger0 → finger1`), and a `K = 4` discrete geodesic between two
-//! demo tubes. Needs `../shared/data` (or `SHELLPCA_DATA`) for the real
+//! of `finger0 → finger1`), one Newton system of a `K = 8` FAUST path (the
+//! whole-path Cholesky against block-Jacobi CG), and a `K = 4` discrete
+//! geodesic between two demo tubes. Needs `../shared/data` (or `SHELLPCA_DATA`) for the real
 //! meshes; the tube case always runs.
 
 use std::path::PathBuf;
@@ -50,6 +51,7 @@ fn bench(c: &mut Criterion) {
                 );
             }
         }
+        faust_path_system(&mut group, &dir);
     } else {
         eprintln!("SKIPPED: the real-data Exp2 benchmarks need ../shared/data (or SHELLPCA_DATA)");
     }
@@ -64,6 +66,77 @@ fn bench(c: &mut Criterion) {
         bch.iter(|| discrete_geodesic(&energy, &shapes[0], &shapes[1], &options, |_, _| {}))
     });
     group.finish();
+}
+
+/// One Newton system `(H + τD) d = −∇E` of the `K = 8` path between
+/// `tr_reg_000` and `tr_reg_003` (linear blend; `H` the convex stand-in,
+/// positive definite once every interior shape is pinned), factorised
+/// and solved by the whole-path Cholesky, and by block-Jacobi CG to a
+/// relative residual of 0.1 (the loosest step the geodesic takes) and 1e-3.
+fn faust_path_system(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    dir: &std::path::Path,
+) {
+    use shell_pca::geodesic::GeodesicObjective;
+    use shell_pca::mean::frame::PinnedFrame;
+    use shell_pca::newton::{BlockJacobiCg, Objective, ShiftedCholesky};
+
+    let faust = dir.join("faust-registrations-subset");
+    let set = load_mesh_set(
+        &[faust.join("tr_reg_000.ply"), faust.join("tr_reg_003.ply")],
+        &LoadOptions::default(),
+    )
+    .expect("data");
+    let (a, b) = (&set.shapes[0], align_to(&set.shapes[1], &set.shapes[0]));
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
+    let k = 8;
+    let d = a.len();
+    let (mut x, mut fixed) = (Vec::new(), Vec::new());
+    for i in 1..k {
+        let t = i as f64 / k as f64;
+        let y: Vec<f64> = a.iter().zip(&b).map(|(p, q)| p + t * (q - p)).collect();
+        let frame = PinnedFrame::choose(&y).expect("frame");
+        x.extend(frame.motion_into(&y).apply(&y));
+        fixed.extend(frame.fixed_dofs().iter().map(|p| (i - 1) * d + p));
+    }
+    let objective = GeodesicObjective::new(&energy, a, &b, k);
+    let pattern = objective.hessian_pattern();
+    let mut h =
+        faer::sparse::SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]);
+    objective.convex_hessian(&x, &mut h).expect("stand-in");
+    let mut g = vec![0.0; x.len()];
+    objective.gradient(&x, &mut g).expect("gradient");
+    let rhs: Vec<f64> = g
+        .iter()
+        .enumerate()
+        .map(|(p, v)| if fixed.contains(&p) { 0.0 } else { -v })
+        .collect();
+    let mut cholesky = ShiftedCholesky::new(pattern, &fixed).expect("analysis");
+    group.bench_function(
+        "FAUST K = 8 path system (145k DOFs): whole-path Cholesky, factorise + solve",
+        |bch| {
+            bch.iter(|| {
+                cholesky.factorize(&h, 0.0).expect("positive definite");
+                let mut v = rhs.clone();
+                cholesky.solve_in_place(&mut v);
+                v
+            })
+        },
+    );
+    let mut cg = BlockJacobiCg::new(pattern, &fixed, k - 1).expect("analysis");
+    for tolerance in [1e-1, 1e-3] {
+        group.bench_function(
+            format!("FAUST K = 8 path system (145k DOFs): block-Jacobi CG to {tolerance:e}, factorise + solve"),
+            |bch| {
+                bch.iter(|| {
+                    cg.factorize(&h, 0.0).expect("positive definite blocks");
+                    let mut v = rhs.clone();
+                    cg.solve_in_place(&mut v, tolerance, 500).expect("positive definite");
+                    v
+                })
+            },
+        );
+    }
 }
 
 criterion_group!(benches, bench);
