@@ -368,3 +368,52 @@ fn issue_3_mean_of_the_10_faust_registrations_repaired() {
         "defects of the mean's own: {mean_defects:?}"
     );
 }
+
+/// Issue 7: the face poses' lips. Umbrella smoothing (the default repair)
+/// leaves over a thousand faces below 5 % of their area before the repair,
+/// and a Shell mean of the repaired poses inherits them (session 8: Exp2
+/// failed at its first step there); with the others' detail
+/// (`RepairSmoothing::Detail`) a handful are left.
+#[test]
+fn issue_7_detail_repair_of_the_face_poses_leaves_few_slivers() {
+    use shell_pca::defects::{DEFAULT_REPAIR_ROUNDS, DefectOptions, RepairSmoothing};
+    let Some(dir) = common::data_dir("issue_7_detail_repair_of_the_face_poses_leaves_few_slivers")
+    else {
+        return;
+    };
+    let set = load_mesh_set(&[dir.join("sumner-face-poses")], &LoadOptions::default()).unwrap();
+    let slivers = |smoothing| {
+        let mut shapes = set.shapes.clone();
+        let options = DefectOptions {
+            smoothing,
+            ..Default::default()
+        };
+        let report = shell_pca::defects::repair_defects(
+            &set.topology,
+            &mut shapes,
+            &options,
+            DEFAULT_REPAIR_ROUNDS,
+        );
+        assert!(report.moved.iter().any(|m| !m.is_empty()));
+        set.shapes
+            .iter()
+            .zip(&shapes)
+            .map(|(raw, repaired)| {
+                let (a, b) = (
+                    shell_energy::geometry::face_areas(&set.topology, raw),
+                    shell_energy::geometry::face_areas(&set.topology, repaired),
+                );
+                a.iter().zip(&b).filter(|(a, b)| **b < 0.05 * **a).count()
+            })
+            .sum::<usize>()
+    };
+    let (umbrella, detail) = (
+        slivers(RepairSmoothing::Umbrella),
+        slivers(RepairSmoothing::Detail),
+    );
+    eprintln!(
+        "face poses: faces below 5 % of their raw area: umbrella {umbrella}, detail {detail}"
+    );
+    assert!(umbrella > 1000, "{umbrella}");
+    assert!(detail <= 30, "{detail}");
+}

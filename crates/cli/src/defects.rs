@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 use shell_energy::Topology;
-use shell_pca::defects::{Defect, DefectOptions, defective_shapes, find_defects};
+use shell_pca::defects::{Defect, DefectOptions, RepairSmoothing, defective_shapes, find_defects};
 use shell_pca::io::MeshSet;
 
 /// What a command does with shapes that have defects.
@@ -21,9 +21,31 @@ pub enum DefectPolicy {
     /// Print the defects and leave those shapes out.
     Exclude,
     /// Smooth the few vertices of each defective element in its shape
-    /// (1-ring averages, repeated until no defect is left, at most 10
-    /// rounds) and go on with every shape.
+    /// (1-ring averages, with the other shapes' detail under
+    /// `--repair-smoothing detail`, repeated until no defect is left, at
+    /// most 10 rounds) and go on with every shape.
     Repair,
+}
+
+/// Where `--defects repair` moves a defective element's vertices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RepairSmoothingArg {
+    /// The average of their neighbours: unfolds hinges reliably, but turns
+    /// a strip of thin triangles (a face's lips) into slivers.
+    Umbrella,
+    /// The average of their neighbours plus the other shapes' local detail
+    /// there (median, rotated onto the shape): keeps the triangles' areas,
+    /// leaves more hinges folded where the others are creased.
+    Detail,
+}
+
+impl From<RepairSmoothingArg> for RepairSmoothing {
+    fn from(a: RepairSmoothingArg) -> Self {
+        match a {
+            RepairSmoothingArg::Umbrella => Self::Umbrella,
+            RepairSmoothingArg::Detail => Self::Detail,
+        }
+    }
 }
 
 /// Smoothing rounds of `--defects repair`.
@@ -39,6 +61,9 @@ pub struct DefectThresholds {
     /// more than 90° from its median over the other shapes.
     #[arg(long, default_value_t = DefectOptions::default().fold_angle.to_degrees().round())]
     pub fold_degrees: f64,
+    /// Where `--defects repair` moves the vertices of a defective element.
+    #[arg(long, value_enum, default_value_t = RepairSmoothingArg::Umbrella)]
+    pub repair_smoothing: RepairSmoothingArg,
 }
 
 impl Default for DefectThresholds {
@@ -48,6 +73,7 @@ impl Default for DefectThresholds {
         Self {
             collapse_ratio: o.area_ratio,
             fold_degrees: o.fold_angle.to_degrees().round(),
+            repair_smoothing: RepairSmoothingArg::Umbrella,
         }
     }
 }
@@ -58,6 +84,7 @@ impl DefectThresholds {
         DefectOptions {
             area_ratio: self.collapse_ratio,
             fold_angle: self.fold_degrees.to_radians(),
+            smoothing: self.repair_smoothing.into(),
         }
     }
 }

@@ -47,6 +47,7 @@
 //! two medians differ little, and the one without the outlier is the better
 //! reference.
 
+use nalgebra::Vector3;
 use shell_energy::Topology;
 use shell_energy::geometry::{face_areas, hinge_dihedral_angles};
 
@@ -61,6 +62,9 @@ pub struct DefectOptions {
     /// (or, whatever this is, when it is folded beyond a right angle the
     /// other way round than its median; see the module docs).
     pub fold_angle: f64,
+    /// How [`repair_defects`] and [`repair_relative_to`] move a defective
+    /// element's vertices.
+    pub smoothing: RepairSmoothing,
 }
 
 impl Default for DefectOptions {
@@ -68,8 +72,43 @@ impl Default for DefectOptions {
         Self {
             area_ratio: 0.05,
             fold_angle: 2.6,
+            smoothing: RepairSmoothing::default(),
         }
     }
+}
+
+/// Where a repaired vertex goes in each Jacobi sweep of the repair (three
+/// sweeps per round over the defective elements' vertices, with their
+/// 1-ring from round 2 and 2-ring from round 3).
+///
+/// Measured on the shared sets (10 rounds, default thresholds; "slivers":
+/// faces below 0.05 of their area in the same shape before the repair,
+/// "left": defects found afterwards):
+///
+/// | set | umbrella: slivers / left | detail: slivers / left |
+/// | --- | --- | --- |
+/// | `sumner-face-poses` (10 shapes) | 1334 in 9 shapes / 199 | 11 in 6 / 871 |
+/// | `vlasic-crane-40` | 120 in 16 / 313 | 5 in 4 / 280 |
+/// | `faust-registrations-subset` (10) | 2 in 2 / 1 | 1 in 1 / 36 |
+/// | `goast-cactus` | 0 / 0 (2 rounds) | 0 / 0 (1 round) |
+///
+/// The defects are judged relative to the (repaired) others, so the
+/// umbrella's slivers, made alike in every face pose, are not among them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RepairSmoothing {
+    /// The average of its neighbours (umbrella smoothing). Unfolds folded
+    /// hinges reliably, but flattens a strip of small triangles between
+    /// larger ones (a face's lips) into slivers, which then dominate a
+    /// Shell model of the repaired set as collapsed faces would.
+    #[default]
+    Umbrella,
+    /// The average of its neighbours plus the detail the other shapes have
+    /// there (`δ_v = r_v − mean_{u∼v} r_u`, component-wise median over the
+    /// others `r`, each turned onto the shape by the rotation that aligns
+    /// its patch boundary to the shape's, Kabsch), so the patch takes the
+    /// others' local form. Keeps the triangles' areas; leaves more hinges
+    /// folded where the others' detail is itself creased.
+    Detail,
 }
 
 /// One defect, with the data needed to find it in the file.
@@ -343,12 +382,16 @@ fn vertex_neighbours(topology: &Topology) -> Vec<Vec<usize>> {
 
 /// One round of repair of shape `x`: the vertices of its `defects` (in
 /// round 2 and later with their 1-ring, twice from round 3: the neighbours
-/// may hold a fold in place) moved to the average of their neighbours, a
-/// few Jacobi sweeps over those vertices only. Returns them (ascending).
+/// may hold a fold in place) moved as `smoothing` says — to the average of
+/// their neighbours, plus for [`RepairSmoothing::Detail`] the `others`'
+/// detail there ([`patch_detail`]) — a few Jacobi sweeps over those
+/// vertices only. Returns them (ascending).
 fn smooth_round<'a>(
     topology: &Topology,
     neighbours: &[Vec<usize>],
     x: &mut [f64],
+    others: &[&[f64]],
+    smoothing: RepairSmoothing,
     defects: impl Iterator<Item = &'a Defect>,
     round: usize,
 ) -> Vec<usize> {
@@ -359,16 +402,102 @@ fn smooth_round<'a>(
     }
     verts.sort_unstable();
     verts.dedup();
+    let detail = match smoothing {
+        RepairSmoothing::Umbrella => vec![[0.0; 3]; verts.len()],
+        RepairSmoothing::Detail => patch_detail(neighbours, others, x, &verts),
+    };
     for _ in 0..3 {
         let old = x.to_vec();
-        for &v in &verts {
+        for (&v, delta) in verts.iter().zip(&detail) {
             let k = neighbours[v].len() as f64;
             for d in 0..3 {
-                x[3 * v + d] = neighbours[v].iter().map(|&u| old[3 * u + d]).sum::<f64>() / k;
+                x[3 * v + d] =
+                    neighbours[v].iter().map(|&u| old[3 * u + d]).sum::<f64>() / k + delta[d];
             }
         }
     }
     verts
+}
+
+/// The detail `δ_v` of [`RepairSmoothing::Detail`] for every vertex of
+/// `verts` (ascending): per connected patch of `verts`, the rotation of
+/// each other shape that best aligns its patch boundary (the patch's
+/// neighbours outside it, which do not move) to `x`'s, and for each vertex
+/// the component-wise median over the others of its rotated offset from
+/// its neighbours' average (zero without others).
+fn patch_detail(
+    neighbours: &[Vec<usize>],
+    others: &[&[f64]],
+    x: &[f64],
+    verts: &[usize],
+) -> Vec<[f64; 3]> {
+    let at = |p: &[f64], u: usize| Vector3::new(p[3 * u], p[3 * u + 1], p[3 * u + 2]);
+    let inside = |u: usize| verts.binary_search(&u).ok();
+    let mut detail = vec![[0.0; 3]; verts.len()];
+    let mut seen = vec![false; verts.len()];
+    for seed in 0..verts.len() {
+        if seen[seed] {
+            continue;
+        }
+        // The connected patch of `verts` around `seed` (indices into it).
+        seen[seed] = true;
+        let (mut stack, mut patch) = (vec![seed], Vec::new());
+        while let Some(i) = stack.pop() {
+            patch.push(i);
+            for j in neighbours[verts[i]].iter().filter_map(|&u| inside(u)) {
+                if !seen[j] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+        let mut frame: Vec<usize> = patch
+            .iter()
+            .flat_map(|&i| neighbours[verts[i]].iter().copied())
+            .filter(|&u| inside(u).is_none())
+            .collect();
+        frame.sort_unstable();
+        frame.dedup();
+        if frame.len() < 3 {
+            // The patch is (nearly) the whole shape: align the patch itself.
+            frame = patch.iter().map(|&i| verts[i]).collect();
+        }
+        let gather =
+            |p: &[f64]| -> Vec<f64> { frame.iter().flat_map(|&u| at(p, u).data.0[0]).collect() };
+        let target = gather(x);
+        let rotations: Vec<_> = others
+            .iter()
+            .map(|r| crate::align::rigid_alignment(&gather(r), &target).rotation)
+            .collect();
+        for &i in &patch {
+            let v = verts[i];
+            let k = neighbours[v].len() as f64;
+            let offsets: Vec<Vector3<f64>> = others
+                .iter()
+                .zip(&rotations)
+                .map(|(r, rotation)| {
+                    let average = neighbours[v]
+                        .iter()
+                        .fold(Vector3::zeros(), |s, &u| s + at(r, u))
+                        / k;
+                    rotation * (at(r, v) - average)
+                })
+                .collect();
+            detail[i] = std::array::from_fn(|d| median(offsets.iter().map(|o| o[d]).collect()));
+        }
+    }
+    detail
+}
+
+/// The median of `values` (0 for none).
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_unstable_by(f64::total_cmp);
+    let n = values.len();
+    match n {
+        0 => 0.0,
+        _ if n % 2 == 1 => values[n / 2],
+        _ => 0.5 * (values[n / 2 - 1] + values[n / 2]),
+    }
 }
 
 /// Adds `verts` to the ascending, duplicate-free list `moved`.
@@ -380,7 +509,9 @@ fn merge_moved(moved: &mut Vec<usize>, verts: Vec<usize>) {
 
 /// Repairs defects in place by local smoothing: every vertex of a defective
 /// element (and, in later rounds, its 1-ring) is moved to the average of
-/// its neighbours in that shape, then the set is checked again, for at most
+/// its neighbours in that shape (plus the other shapes' detail there with
+/// [`RepairSmoothing::Detail`], `options.smoothing`), then the set is
+/// checked again, for at most
 /// `max_rounds` rounds. Only those few vertices of the defective shapes
 /// move; the rest of every shape is untouched. Returns what moved.
 pub fn repair_defects(
@@ -401,7 +532,22 @@ pub fn repair_defects(
         rounds += 1;
         for shape in defective_shapes(&defects) {
             let mine = defects.iter().filter(|d| d.shape() == shape);
-            let verts = smooth_round(topology, &neighbours, &mut shapes[shape], mine, rounds);
+            let (before, rest) = shapes.split_at_mut(shape);
+            let (x, after) = rest.split_first_mut().expect("a defective shape exists");
+            let others: Vec<&[f64]> = before
+                .iter()
+                .chain(after.iter())
+                .map(Vec::as_slice)
+                .collect();
+            let verts = smooth_round(
+                topology,
+                &neighbours,
+                x,
+                &others,
+                options.smoothing,
+                mine,
+                rounds,
+            );
             merge_moved(&mut moved[shape], verts);
         }
         defects = find(shapes);
@@ -432,7 +578,15 @@ pub fn repair_relative_to(
     let mut defects = defects_relative_to(topology, references, shape, options);
     while !defects.is_empty() && rounds < max_rounds {
         rounds += 1;
-        let verts = smooth_round(topology, &neighbours, shape, defects.iter(), rounds);
+        let verts = smooth_round(
+            topology,
+            &neighbours,
+            shape,
+            references,
+            options.smoothing,
+            defects.iter(),
+            rounds,
+        );
         merge_moved(&mut moved, verts);
         defects = defects_relative_to(topology, references, shape, options);
     }
@@ -549,6 +703,65 @@ mod tests {
             let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
             assert!(find_defects(&topo, &refs, &DefectOptions::default()).is_empty());
         }
+    }
+
+    /// Issue 7: a strip of thin triangles between larger ones (as at a
+    /// face's lips), one of its faces collapsed in shape 0 of four; the
+    /// others are the clean shape rigidly moved. The others' detail, turned
+    /// by each one's patch-boundary rotation, puts the clean shape back
+    /// (umbrella smoothing only moves the vertices to their neighbours'
+    /// average, here a third of a row away).
+    #[test]
+    fn issue_7_detail_repair_restores_a_thin_strip_from_rigidly_moved_others() {
+        let (x, faces) = synthetic::grid(6, 6, 1.0, 1.0);
+        let topo = Topology::new(x.len() / 3, &faces).unwrap();
+        // Rows at y = 0, 1, 2, 3, 3.05, 4.05, 5.05 (sixths): row 3 is thin;
+        // a gentle bend so the shape is not planar.
+        let clean: Vec<f64> = x
+            .chunks(3)
+            .flat_map(|p| {
+                let j = (6.0 * p[1]).round();
+                let y = (j + if j >= 4.0 { 0.05 - 1.0 } else { 0.0 }) / 6.0;
+                [p[0], y, 0.3 * p[0] * p[0]]
+            })
+            .collect();
+        let strip_face = 2 * (3 * 6 + 2);
+        let (bad, _) = collapse(&topo, &clean, strip_face, 1e-5);
+        let moved = |k: f64| {
+            let motion = crate::align::RigidMotion {
+                rotation: nalgebra::Rotation3::from_euler_angles(0.3 * k, -0.2 * k, 0.5 * k),
+                translation: Vector3::new(k, -2.0 * k, 0.5),
+            };
+            motion.apply(&clean)
+        };
+        let area_ratios = |smoothing| {
+            let mut shapes = vec![bad.clone(), moved(1.0), moved(2.0), moved(3.0)];
+            let options = DefectOptions {
+                smoothing,
+                ..Default::default()
+            };
+            let report = repair_defects(&topo, &mut shapes, &options, DEFAULT_REPAIR_ROUNDS);
+            let (before, after) = (face_areas(&topo, &clean), face_areas(&topo, &shapes[0]));
+            let worst = before
+                .iter()
+                .zip(&after)
+                .map(|(a, b)| b / a)
+                .fold(f64::INFINITY, f64::min);
+            (worst, shapes.swap_remove(0), report)
+        };
+        let (umbrella, smoothed, _) = area_ratios(RepairSmoothing::Umbrella);
+        let (detail, repaired, report) = area_ratios(RepairSmoothing::Detail);
+        assert!(report.remaining.is_empty(), "{:?}", report.remaining);
+        assert!(detail > 0.95, "detail: worst area ratio {detail}");
+        // The clean shape is back to a fraction of the strip's width
+        // (0.05 / 6), far closer than the umbrella's.
+        let err = crate::align::rms_distance(&repaired, &clean);
+        let umbrella_err = crate::align::rms_distance(&smoothed, &clean);
+        assert!(
+            err < 1e-3 && err < 0.05 * umbrella_err,
+            "rms {err} vs umbrella {umbrella_err}"
+        );
+        assert!(umbrella < detail);
     }
 
     /// A pair: the median of the other shape, not the midpoint of both
