@@ -74,7 +74,8 @@ pub struct NewtonReport {
     pub max_shift: f64,
     /// Numeric factorisations performed (including failed attempts).
     pub factorizations: usize,
-    /// CG iterations over all steps (0 with Cholesky).
+    /// CG iterations of the steps' solves (0 with Cholesky; attempts that
+    /// met non-positive curvature are not counted).
     pub linear_iterations: usize,
     /// Per-iteration history.
     pub history: Vec<Iteration>,

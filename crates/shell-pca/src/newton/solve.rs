@@ -132,6 +132,12 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// under motions that the fixed DOFs gauge away converges to a true
 /// critical point.
 ///
+/// Each system is solved as [`NewtonOptions::linear_solver`] says: by the
+/// sparse Cholesky factorisation, or (for an objective of several
+/// [`Objective::diagonal_blocks`]) by block-Jacobi CG to a relative
+/// residual that tightens with `|∇f| / |∇f(x₀)|`, where non-positive
+/// curvature counts as an indefinite `H` just as a failed factorisation.
+///
 /// `progress` is called after every accepted step.
 pub fn minimize<O: Objective>(
     objective: &O,
