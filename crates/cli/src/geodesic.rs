@@ -246,6 +246,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             "linear_blend_energy": g.linear_energy,
             "segment_energies": g.segment_energies,
             "iterations": g.report.iterations,
+            "linear_iterations": g.report.linear_iterations,
             "start_averages": g.averages.iter().map(|r| r.iterations).collect::<Vec<_>>(),
             "levels": g.levels.iter().map(|(k, r)| serde_json::json!({"segments": k, "iterations": r.iterations})).collect::<Vec<_>>(),
             "mesh_levels": g.mesh_levels.iter().map(|l| serde_json::json!({

@@ -116,6 +116,49 @@ fn mismatched_shapes_name_the_file() {
     assert!(stderr.contains("ball.ply"), "{stderr}");
 }
 
+/// Issue 4: `--linear-solver block-cg` (the default) and `cholesky` solve
+/// the same path; CG reports its iterations.
+#[test]
+fn issue_4_geodesic_linear_solvers_reach_the_same_path() {
+    let d = tempfile::tempdir().unwrap();
+    write_tubes(d.path());
+    let solve = |solver: Option<&str>| {
+        let out_dir = d
+            .path()
+            .join(format!("geo-{}", solver.unwrap_or("default")));
+        let mut args = vec![
+            "geodesic".to_string(),
+            d.path().join("t0.ply").to_str().unwrap().to_string(),
+            d.path().join("t1.ply").to_str().unwrap().to_string(),
+            "--steps".into(),
+            "4".into(),
+            "-o".into(),
+            out_dir.to_str().unwrap().to_string(),
+            "--json".into(),
+        ];
+        if let Some(s) = solver {
+            args.extend(["--linear-solver".to_string(), s.to_string()]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (out, stderr) = run(&args);
+        assert!(out.status.success(), "{stderr}");
+        (
+            serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap(),
+            stderr,
+        )
+    };
+    let (cg, cg_log) = solve(None);
+    let (direct, direct_log) = solve(Some("cholesky"));
+    assert!(cg["linear_iterations"].as_u64().unwrap() > 0);
+    assert_eq!(direct["linear_iterations"].as_u64().unwrap(), 0);
+    assert!(cg_log.contains("  CG ") && !direct_log.contains("  CG "));
+    let (e1, e2) = (
+        cg["path_energy"].as_f64().unwrap(),
+        direct["path_energy"].as_f64().unwrap(),
+    );
+    assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
+}
+
 #[test]
 fn issue8_geodesic_levels_reports_each_mesh_level_and_reaches_the_same_path() {
     let d = tempfile::tempdir().unwrap();
