@@ -234,12 +234,17 @@ impl LeaveOneOut {
     fn median_without(&self, shape: usize) -> f64 {
         let skip = self.rank[shape];
         let at = |i: usize| self.sorted[if i < skip { i } else { i + 1 }];
-        let n = self.sorted.len() - 1;
-        if n % 2 == 1 {
-            at(n / 2)
-        } else {
-            0.5 * (at(n / 2 - 1) + at(n / 2))
-        }
+        sorted_median(self.sorted.len() - 1, at)
+    }
+}
+
+/// The median of `n ≥ 1` ascending values read through `at` (the mean of
+/// the middle two for even `n`).
+fn sorted_median(n: usize, at: impl Fn(usize) -> f64) -> f64 {
+    if n % 2 == 1 {
+        at(n / 2)
+    } else {
+        0.5 * (at(n / 2 - 1) + at(n / 2))
     }
 }
 
@@ -492,11 +497,10 @@ fn patch_detail(
 /// The median of `values` (0 for none).
 fn median(mut values: Vec<f64>) -> f64 {
     values.sort_unstable_by(f64::total_cmp);
-    let n = values.len();
-    match n {
-        0 => 0.0,
-        _ if n % 2 == 1 => values[n / 2],
-        _ => 0.5 * (values[n / 2 - 1] + values[n / 2]),
+    if values.is_empty() {
+        0.0
+    } else {
+        sorted_median(values.len(), |i| values[i])
     }
 }
 
