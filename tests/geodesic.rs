@@ -305,6 +305,62 @@ fn gmres_and_sparse_lu_give_the_same_exp2_step() {
     assert!(r2.chord_steps > 0 || r2.iterations <= 3, "{r2:?}");
 }
 
+/// The Anderson-accelerated preconditioner iteration must reach the same
+/// `Exp2` solution as Newton alone, on a step it can take (a tenth of
+/// `finger0 → finger1`, where it needs no Newton step at all) and on one it
+/// cannot take alone (a tube bent further: it hands over to Newton).
+#[test]
+fn issue_4_accelerated_exp2_step_matches_the_newton_step() {
+    let newton_only = Exp2Options {
+        anderson_depth: 0,
+        ..Default::default()
+    };
+    let check = |energy: &ShellEnergy, a: &[f64], b: &[f64], expect_newton: bool| {
+        let (z1, r1) = Exp2Solver::new(energy, Exp2Options::default())
+            .unwrap()
+            .step(a, b)
+            .unwrap();
+        let (z2, r2) = Exp2Solver::new(energy, newton_only)
+            .unwrap()
+            .step(a, b)
+            .unwrap();
+        assert_eq!(r2.accelerated_steps, 0);
+        assert!(r1.accelerated_steps > 0, "{r1:?}");
+        let newton_steps = r1.iterations - r1.accelerated_steps;
+        assert_eq!(newton_steps > 0, expect_newton, "{r1:?}");
+        // Both solve F = 0 to the tolerance, checked independently …
+        for z in [&z1, &z2] {
+            let (res, force) = exp2_residual(energy, a, b, z);
+            assert!(res <= 1e-8 * force * 1.01, "{res:e} vs force {force:e}");
+        }
+        // … and are the same shape (F's Jacobian is well conditioned here).
+        let d = aligned_rms_distance(&z1, &z2) / diag(a);
+        assert!(
+            d < 1e-7,
+            "accelerated and Newton Exp2 differ by {d:e} of the diagonal"
+        );
+    };
+    let (a, faces) = tube(0.3, 0.2);
+    let (b, _) = tube(1.2, 0.5);
+    check(&energy_for(&a, &faces), &a, &b, true);
+
+    let Some(root) = common::data_dir("issue_4_accelerated_exp2_step_matches_the_newton_step")
+    else {
+        return;
+    };
+    let dir = root.join("goast-finger");
+    let set = shell_pca::io::load_mesh_set(
+        &[dir.join("finger0.ply"), dir.join("finger1.ply")],
+        &Default::default(),
+    )
+    .unwrap();
+    let y0 = &set.shapes[0];
+    let y1 = align_to(&set.shapes[1], y0);
+    let near: Vec<f64> = y0.iter().zip(&y1).map(|(p, q)| p + 0.1 * (q - p)).collect();
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(y0));
+    check(&energy, y0, &near, false);
+}
+
 /// Single-level and multiresolution geodesics between `a` and `b`; asserts
 /// the same path energy (relative `tol`) and the fine Euler–Lagrange
 /// equation, returns (single, multires).

@@ -318,8 +318,9 @@ pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
     let mut last = Instant::now();
     let result = shoot(&energy, &a, &b, args.steps, &options, |k, r| {
         eprintln!(
-            "step {k:3}: {} Newton iterations ({} continuation steps), residual {:.3e} -> {:.3e} (force {:.3e}), {:.0} ms",
-            r.iterations,
+            "step {k:3}: {} Newton + {} accelerated iterations ({} continuation steps), residual {:.3e} -> {:.3e} (force {:.3e}), {:.0} ms",
+            r.iterations - r.accelerated_steps,
+            r.accelerated_steps,
             r.continuation_steps,
             r.initial_residual,
             r.residual,

@@ -1,5 +1,6 @@
 //! Issue 4 benchmarks: one `Exp2` step (a tenth of `cactus0 → cactus1`, and
-//! of `finger0 → finger1`), one Newton system of a `K = 8` FAUST path (the
+//! of `finger0 → finger1`; the default solver, Newton with GMRES alone, and
+//! Newton with the sparse LU alone), one Newton system of a `K = 8` FAUST path (the
 //! whole-path Cholesky against block-Jacobi CG), and a `K = 4` discrete
 //! geodesic between two demo tubes. Needs `../shared/data` (or `SHELLPCA_DATA`) for the real
 //! meshes; the tube case always runs.
@@ -35,7 +36,17 @@ fn bench(c: &mut Criterion) {
             let near: Vec<f64> = y0.iter().zip(&y1).map(|(p, q)| p + 0.1 * (q - p)).collect();
             let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(y0));
             for (solver_name, options) in [
-                ("GMRES", Exp2Options::default()),
+                (
+                    "default: accelerated, then Newton-GMRES",
+                    Exp2Options::default(),
+                ),
+                (
+                    "Newton-GMRES",
+                    Exp2Options {
+                        anderson_depth: 0,
+                        ..Default::default()
+                    },
+                ),
                 (
                     "LU",
                     Exp2Options {

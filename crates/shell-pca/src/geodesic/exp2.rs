@@ -37,6 +37,20 @@
 //! (2046 vertices) 56 ms vs 63 ms (with a fixed GMRES tolerance of 1e-8:
 //! 284 and 88 ms). `gmres_iterations = 0` selects the LU alone.
 //!
+//! **Accelerated preconditioner iteration.** Before the first Newton step
+//! of each solve, the fixed-point iteration `z ← z + H⁻¹F(z)` (`H` the same
+//! Cholesky factor of `∂₂²W[y_k, y_k]`, pinned) is tried, accelerated by
+//! Anderson mixing ([`crate::newton::Anderson`],
+//! [`Exp2Options::anderson_depth`]): it costs one residual and one pair of
+//! triangular solves per iteration and never assembles the mixed Jacobian.
+//! On small steps `J(z) ≈ −H` and it contracts `|F|` by ≈ 0.1 per
+//! iteration; each iterate is kept only if it cuts `|F|` by
+//! [`Exp2Options::anderson_contraction`], and the first that does not
+//! hands the solve to Newton (from the last kept iterate). Measured on a
+//! tenth of `finger0 → finger1`: 8 accelerated iterations and no Newton
+//! step, 38 ms against 53 ms for 3 Newton steps; a third of the way, one
+//! accelerated iterate and then 4 Newton steps.
+//!
 //! **Large steps.** Far from the solution (a large rotation of a limb, say)
 //! the Newton direction is dominated by soft bending modes and no step along
 //! it reduces `|F|`. Then the solve falls back to a continuation in the
@@ -52,7 +66,7 @@ use shell_energy::{EnergyError, ShellEnergy};
 use super::GeodesicError;
 use crate::align::{align_to, rigid_alignment};
 use crate::mean::frame::PinnedFrame;
-use crate::newton::{PinnedLu, ShiftedCholesky};
+use crate::newton::{Anderson, PinnedLu, ShiftedCholesky};
 
 /// Settings of an `Exp2` solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,7 +75,8 @@ pub struct Exp2Options {
     pub relative_tolerance: f64,
     /// … or `|F| ≤ absolute_tolerance` (units of a force, energy / length).
     pub absolute_tolerance: f64,
-    /// Newton iteration limit.
+    /// Newton iteration limit (accelerated preconditioner iterations,
+    /// each cutting `|F|` by `anderson_contraction`, are not counted).
     pub max_iterations: usize,
     /// Sufficient decrease constant `c` of the residual line search.
     pub armijo: f64,
@@ -94,6 +109,20 @@ pub struct Exp2Options {
     /// `½|F|²`; `η_k → 0` keeps the convergence superlinear. Set it to
     /// `gmres_tolerance` for a fixed tolerance.
     pub gmres_max_forcing: f64,
+    /// History length of the Anderson-accelerated preconditioner
+    /// iteration tried before each Newton step (0: Newton steps only).
+    ///
+    /// `z ← z + H⁻¹F(z)` with `H` the Cholesky factor of `∂₂²W[y_k, y_k]`
+    /// already computed for GMRES (`J ≈ −H` near `z = y_k`) costs one
+    /// residual and one triangular solve, no Jacobian; Anderson
+    /// acceleration ([`crate::newton::Anderson`]) turns its linear rate
+    /// into a secant method. An accelerated iterate is kept only if it
+    /// cuts `|F|` by [`Exp2Options::anderson_contraction`]; the first one
+    /// that does not hands the rest of the solve to Newton.
+    pub anderson_depth: usize,
+    /// Largest ratio `|F(z_new)| / |F(z)|` an accelerated iterate may
+    /// have to be kept.
+    pub anderson_contraction: f64,
 }
 
 impl Default for Exp2Options {
@@ -112,6 +141,8 @@ impl Default for Exp2Options {
             gmres_restart: 60,
             gmres_tolerance: 1e-8,
             gmres_max_forcing: 0.1,
+            anderson_depth: 5,
+            anderson_contraction: 0.5,
         }
     }
 }
@@ -160,6 +191,9 @@ pub struct Exp2Report {
     pub continuation_steps: usize,
     /// Iterations that reused the previous factorisation (chord steps).
     pub chord_steps: usize,
+    /// Iterations by the Anderson-accelerated preconditioner iteration (no
+    /// Jacobian assembled; [`Exp2Options::anderson_depth`]).
+    pub accelerated_steps: usize,
     /// Per-iteration residuals.
     pub history: Vec<Exp2Iteration>,
 }
@@ -330,7 +364,9 @@ impl<'a> Exp2Solver<'a> {
     }
 
     /// Damped Newton on `F_s(z) = 0` from `z` (updated in place) for at most
-    /// `max_iterations` iterations; records iterations in `report`.
+    /// `max_iterations` Newton (and chord) iterations, after the accelerated
+    /// preconditioner iterations that cut `|F|` fast enough (see the module
+    /// documentation); records iterations in `report`.
     ///
     /// After a full step that cut the residual at least in half, the next
     /// step reuses the factorisation (a chord step, one solve instead of a
@@ -361,10 +397,34 @@ impl<'a> Exp2Solver<'a> {
         let mut f_trial = vec![0.0; d];
         let mut reuse = false;
         let mut previous_r = None;
-        for _ in 0..max_iterations {
+        let mut accelerate = (self.preconditioner_ready && o.anderson_depth > 0)
+            .then(|| Anderson::new(o.anderson_depth));
+        // Accelerated iterates do not count against `max_iterations`: each
+        // cuts |F| by `anderson_contraction`, so there are finitely many.
+        let mut newton_steps = 0;
+        while newton_steps < max_iterations {
             if r <= tolerance {
                 return Ok(Exp2Termination::Converged);
             }
+            if let Some(anderson) = accelerate.as_mut() {
+                // The preconditioned residual H⁻¹F (J ≈ −H), on the free DOFs.
+                for (p, x) in dir.iter_mut().enumerate() {
+                    *x = if self.pinned[p] { 0.0 } else { f[p] };
+                }
+                self.preconditioner.solve_in_place(&mut dir);
+                anderson.next(z, &dir, &mut trial);
+                let rt = self.residual(force, s, current, &trial, &mut f_trial)?;
+                if let Some(rt) = rt.filter(|&rt| rt <= o.anderson_contraction * r) {
+                    std::mem::swap(z, &mut trial);
+                    std::mem::swap(&mut f, &mut f_trial);
+                    r = rt;
+                    report.accelerated_steps += 1;
+                    report.record(s, r, 1.0);
+                    continue;
+                }
+                accelerate = None;
+            }
+            newton_steps += 1;
             if reuse {
                 self.solve(&f, &mut dir);
                 for p in 0..d {
@@ -452,7 +512,7 @@ impl<'a> Exp2Solver<'a> {
             } else {
                 tolerance.max(o.continuation_tolerance * target * report.force)
             };
-            let before = report.iterations;
+            let before = report.iterations - report.accelerated_steps;
             let status = self.newton(
                 force,
                 target,
@@ -462,7 +522,7 @@ impl<'a> Exp2Solver<'a> {
                 o.direct_iterations.min(o.max_iterations - total),
                 report,
             )?;
-            total += 1 + report.iterations - before;
+            total += 1 + report.iterations - report.accelerated_steps - before;
             if status == Exp2Termination::Converged {
                 s = target;
                 base.copy_from_slice(&candidate);
@@ -541,6 +601,7 @@ impl<'a> Exp2Solver<'a> {
             tolerance,
             continuation_steps: 0,
             chord_steps: 0,
+            accelerated_steps: 0,
             history: Vec::new(),
         };
         // Plain Newton from the linear extrapolation; on a large step (the

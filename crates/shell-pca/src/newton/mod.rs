@@ -21,9 +21,11 @@
 //!   Hessian.
 //! - Linear algebra shared with the shooting solver: [`ShiftedCholesky`]
 //!   (fixed DOFs as identity rows, Jacobi-scaled shift), [`PinnedLu`]
-//!   (non-symmetric, pinned rows and columns) and [`gmres`] (restarted,
-//!   right-preconditioned).
+//!   (non-symmetric, pinned rows and columns), [`gmres`] (restarted,
+//!   right-preconditioned) and [`Anderson`] (acceleration of a
+//!   preconditioned fixed-point iteration, which needs no Jacobian).
 
+mod anderson;
 mod gmres;
 mod linear;
 mod lu;
@@ -33,6 +35,7 @@ mod pcg;
 mod report;
 mod solve;
 
+pub use anderson::Anderson;
 pub use gmres::{GmresReport, gmres};
 pub use linear::{FactorizationError, ShiftedCholesky, sparse_mul_into};
 pub(crate) use linear::{diagonal_positions, pin_to_identity};
