@@ -246,15 +246,31 @@ fn issue4_geodesic_stops_at_the_gradient_round_off_floor() {
 
 /// `EXP^K_y(LOG^K_y(z)) ≈ z` on a real pair, tolerance relative to the
 /// shape's bounding-box diagonal; prints the solve's statistics.
-fn exp_log_on_real_pair(dir: &str, a: &str, b: &str, segments: usize) {
+/// What [`exp_log_on_real_pair`] does to the pair before the geodesic.
+enum Defects {
+    /// The shapes as loaded.
+    AsLoaded,
+    /// Repaired as `--defects repair` does.
+    Repaired,
+}
+
+fn exp_log_on_real_pair(dir: &str, a: &str, b: &str, segments: usize, defects: Defects) {
     let Some(root) = common::data_dir(&format!("exp_log_on_real_pair({dir})")) else {
         return;
     };
-    let set = shell_pca::io::load_mesh_set(
+    let mut set = shell_pca::io::load_mesh_set(
         &[root.join(dir).join(a), root.join(dir).join(b)],
         &Default::default(),
     )
     .unwrap();
+    if let Defects::Repaired = defects {
+        shell_pca::defects::repair_defects(
+            &set.topology,
+            &mut set.shapes,
+            &Default::default(),
+            shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
+        );
+    }
     let (y, z) = (&set.shapes[0], &set.shapes[1]);
     let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(y));
     let t = std::time::Instant::now();
@@ -279,12 +295,38 @@ fn exp_log_on_real_pair(dir: &str, a: &str, b: &str, segments: usize) {
 
 #[test]
 fn exp_of_log_on_the_finger_pair() {
-    exp_log_on_real_pair("goast-finger", "finger0.ply", "finger1.ply", 4);
+    exp_log_on_real_pair(
+        "goast-finger",
+        "finger0.ply",
+        "finger1.ply",
+        4,
+        Defects::AsLoaded,
+    );
 }
 
 #[test]
 fn exp_of_log_on_a_cactus_pair() {
-    exp_log_on_real_pair("goast-cactus", "cactus0.ply", "cactus1.ply", 4);
+    exp_log_on_real_pair(
+        "goast-cactus",
+        "cactus0.ply",
+        "cactus1.ply",
+        4,
+        Defects::AsLoaded,
+    );
+}
+
+/// Issue 4's third real pair: two poses of one FAUST subject, repaired.
+/// Shooting the geodesic's first segment takes Exp2 steps of a quarter of
+/// the way between two poses (the first with the load continuation).
+#[test]
+fn exp_of_log_on_a_faust_pair() {
+    exp_log_on_real_pair(
+        "faust-registrations-subset",
+        "tr_reg_000.ply",
+        "tr_reg_003.ply",
+        4,
+        Defects::Repaired,
+    );
 }
 
 #[test]

@@ -63,6 +63,7 @@ fn bench(c: &mut Criterion) {
             }
         }
         faust_path_system(&mut group, &dir);
+        faust_exp2_along_the_geodesic(&mut group, &dir);
     } else {
         eprintln!("SKIPPED: the real-data Exp2 benchmarks need ../shared/data (or SHELLPCA_DATA)");
     }
@@ -146,6 +147,55 @@ fn faust_path_system(
                     v
                 })
             },
+        );
+    }
+}
+
+/// One `Exp2` step on FAUST size (6890 vertices) where shooting is asked
+/// to reproduce a geodesic: frames 2 and 3 of the `K = 8` geodesic
+/// `tr_reg_000 → tr_reg_003` (repaired as `--defects repair` does) to
+/// frame 4, an eighth of the way between two poses. The geodesic itself
+/// (≈ 45 s) is computed once, before the measurement.
+fn faust_exp2_along_the_geodesic(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    dir: &std::path::Path,
+) {
+    let faust = dir.join("faust-registrations-subset");
+    let mut set = load_mesh_set(
+        &[faust.join("tr_reg_000.ply"), faust.join("tr_reg_003.ply")],
+        &LoadOptions::default(),
+    )
+    .expect("data");
+    shell_pca::defects::repair_defects(
+        &set.topology,
+        &mut set.shapes,
+        &Default::default(),
+        shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
+    );
+    let (a, b) = (&set.shapes[0], &set.shapes[1]);
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
+    let options = GeodesicOptions {
+        segments: 8,
+        ..Default::default()
+    };
+    let g = discrete_geodesic(&energy, a, b, &options, |_, _| {}).expect("geodesic");
+    for (solver_name, options) in [
+        (
+            "default: accelerated, then Newton-GMRES",
+            Exp2Options::default(),
+        ),
+        (
+            "Newton-GMRES",
+            Exp2Options {
+                anderson_depth: 0,
+                ..Default::default()
+            },
+        ),
+    ] {
+        let mut solver = Exp2Solver::new(&energy, options).expect("solver");
+        group.bench_function(
+            format!("exp2 step ({solver_name}), FAUST (frames 2, 3 -> 4 of the K = 8 geodesic tr_reg_000 -> tr_reg_003)"),
+            |bch| bch.iter(|| solver.step(&g.path[2], &g.path[3]).map(|(z, _)| z)),
         );
     }
 }
