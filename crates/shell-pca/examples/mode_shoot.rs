@@ -24,8 +24,9 @@ fn main() {
         &Exp2Options::default(),
         |k, r| {
             println!(
-                "step {k}: {} iterations ({} chord, {} continuation), residual {:.2e} -> {:.2e}, force {:.2e}, {:.2} s",
+                "step {k}: {} iterations ({} accelerated, {} chord, {} continuation), residual {:.2e} -> {:.2e}, force {:.2e}, {:.2} s",
                 r.iterations,
+                r.accelerated_steps,
                 r.chord_steps,
                 r.continuation_steps,
                 r.initial_residual,
