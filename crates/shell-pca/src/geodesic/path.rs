@@ -36,7 +36,8 @@ pub enum GeodesicInit {
     /// neighbour of lower weighted energy, to a relative tolerance of
     /// `max(1e-6, tol)`); the coarsest level's shapes are averages of the
     /// two ends at `t = k/K`, inserted shapes averages of consecutive shapes
-    /// at `t = ½`. Unlike a linear blend, an average of two articulated
+    /// at `t = ½` (the averages of one level are independent and solved in
+    /// parallel). Unlike a linear blend, an average of two articulated
     /// poses keeps its limbs and hands intact: measured on FAUST
     /// `tr_reg_000 → tr_reg_003` (repaired), the `K = 2` level converges in
     /// 14 iterations from the average and not at all from the blend (its
@@ -370,18 +371,23 @@ fn geodesic_with(
     }
     let mut averages = Vec::new();
     let k0 = counts[0];
-    let mut path: Vec<Vec<f64>> = Vec::with_capacity(k0 + 1);
-    for i in 0..=k0 {
-        let t = i as f64 / k0 as f64;
-        path.push(
-            if options.init == GeodesicInit::ElasticAverages && 0 < i && i < k0 {
-                let (y, r) = elastic_average(energy, start, &end, t, &options.newton)?;
-                averages.push(r);
-                align_to(&y, &blend(start, &end, t))
-            } else {
-                blend(start, &end, t)
-            },
-        );
+    let mut path: Vec<Vec<f64>> = (0..=k0)
+        .map(|i| blend(start, &end, i as f64 / k0 as f64))
+        .collect();
+    if options.init == GeodesicInit::ElasticAverages {
+        let interior = independent_averages(k0 - 1, |i| {
+            elastic_average(
+                energy,
+                start,
+                &end,
+                (i + 1) as f64 / k0 as f64,
+                &options.newton,
+            )
+        })?;
+        for (i, (y, r)) in interior.into_iter().enumerate() {
+            path[i + 1] = align_to(&y, &path[i + 1]);
+            averages.push(r);
+        }
     }
     let mut levels = Vec::new();
     let mut report = NewtonReport::nothing_to_solve(linear_energy);
@@ -553,15 +559,41 @@ fn refine_by_averages(
     newton: &NewtonOptions,
     reports: &mut Vec<NewtonReport>,
 ) -> Result<Vec<Vec<f64>>, GeodesicError> {
+    let mids = independent_averages(path.len() - 1, |i| {
+        elastic_average(
+            energy,
+            &path[i],
+            &align_to(&path[i + 1], &path[i]),
+            0.5,
+            newton,
+        )
+    })?;
     let mut out = Vec::with_capacity(2 * path.len() - 1);
-    for w in path.windows(2) {
+    for (w, (mid, report)) in path.windows(2).zip(mids) {
         out.push(w[0].clone());
-        let (mid, report) = elastic_average(energy, &w[0], &align_to(&w[1], &w[0]), 0.5, newton)?;
         out.push(align_to(&mid, &blend(&w[0], &w[1], 0.5)));
         reports.push(report);
     }
     out.extend(path.last().cloned());
     Ok(out)
+}
+
+/// `[average(0), …, average(count − 1)]`, the first error in index order.
+/// The averages are independent, so on native targets they run in
+/// parallel (each is what it would be alone: a Newton solve whose
+/// factorisations are sequential, so two at once keep both cores busy).
+fn independent_averages<T: Send>(
+    count: usize,
+    average: impl Fn(usize) -> Result<T, GeodesicError> + Sync + Send,
+) -> Result<Vec<T>, GeodesicError> {
+    #[cfg(not(target_arch = "wasm32"))]
+    let results: Vec<_> = {
+        use rayon::prelude::*;
+        (0..count).into_par_iter().map(average).collect()
+    };
+    #[cfg(target_arch = "wasm32")]
+    let results: Vec<_> = (0..count).map(average).collect();
+    results.into_iter().collect()
 }
 
 /// Solves for the interior shapes of `path` (its ends fixed) in place; each
