@@ -316,7 +316,9 @@ pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
         ..Exp2Options::default()
     };
     let mut last = Instant::now();
+    let mut steps = Vec::new();
     let result = shoot(&energy, &a, &b, args.steps, &options, |k, r| {
+        steps.push(step_json(r, 1e3 * last.elapsed().as_secs_f64()));
         eprintln!(
             "step {k:3}: {} Newton + {} accelerated iterations ({} continuation steps), residual {:.3e} -> {:.3e} (force {:.3e}), {:.0} ms",
             r.iterations - r.accelerated_steps,
@@ -336,6 +338,7 @@ pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
             report,
             frames,
         }) => {
+            steps.push(step_json(&report, 1e3 * last.elapsed().as_secs_f64()));
             let msg = format!(
                 "shooting step {step} did not converge ({:?} after {} iterations, residual {:.3e} > tolerance {:.3e}, force {:.3e}); the {} frames before it were written",
                 report.termination,
@@ -360,6 +363,7 @@ pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
             "converged": failure.is_none(),
             "error": failure,
             "segment_energies": segments,
+            "steps": steps,
             "seconds": seconds,
             "mu": params.mu,
             "lambda": params.lambda,
@@ -388,4 +392,21 @@ pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
             Ok(ExitCode::from(NOT_CONVERGED))
         }
     }
+}
+
+/// One Exp2 step's report as JSON (`shoot --json`).
+fn step_json(r: &shell_pca::geodesic::Exp2Report, milliseconds: f64) -> serde_json::Value {
+    serde_json::json!({
+        "converged": r.converged(),
+        "termination": format!("{:?}", r.termination),
+        "newton_iterations": r.iterations - r.accelerated_steps,
+        "accelerated_iterations": r.accelerated_steps,
+        "chord_steps": r.chord_steps,
+        "continuation_steps": r.continuation_steps,
+        "initial_residual": r.initial_residual,
+        "residual": r.residual,
+        "tolerance": r.tolerance,
+        "force": r.force,
+        "milliseconds": milliseconds,
+    })
 }

@@ -89,6 +89,16 @@ fn shoot_extrapolates_and_reports_each_step() {
     assert_eq!(v["converged"], true);
     assert_eq!(v["frames"].as_array().unwrap().len(), 5);
     assert!(out_dir.join("frame_004.obj").exists());
+    // One report per Exp2 step, each converged to its tolerance.
+    let steps = v["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 3, "{v}");
+    for s in steps {
+        assert_eq!(s["converged"], true, "{s}");
+        assert!(s["residual"].as_f64().unwrap() <= s["tolerance"].as_f64().unwrap());
+        let iterations = s["newton_iterations"].as_u64().unwrap()
+            + s["accelerated_iterations"].as_u64().unwrap();
+        assert!(iterations > 0, "{s}");
+    }
     // Constant speed along a geodesic: the segment energies barely change.
     let w: Vec<f64> = v["segment_energies"]
         .as_array()
@@ -97,6 +107,38 @@ fn shoot_extrapolates_and_reports_each_step() {
         .map(|x| x.as_f64().unwrap())
         .collect();
     assert!(w.iter().all(|x| (x / w[0] - 1.0).abs() < 0.1), "{w:?}");
+}
+
+/// A step that cannot converge within the iteration limit (the whole
+/// motion t0 → t1 extrapolated, at most 2 Newton iterations per step):
+/// status 2, the frames before it written, and its report last in `steps`.
+#[test]
+fn a_failed_shooting_step_exits_with_status_2_and_reports_its_residual() {
+    let d = tempfile::tempdir().unwrap();
+    write_tubes(d.path());
+    let out_dir = d.path().join("shot");
+    let (out, stderr) = run(&[
+        "shoot",
+        d.path().join("t0.ply").to_str().unwrap(),
+        d.path().join("t1.ply").to_str().unwrap(),
+        "--steps",
+        "3",
+        "--max-iterations",
+        "2",
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("did not converge"), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["converged"], false);
+    let steps = v["steps"].as_array().unwrap();
+    let last = steps.last().unwrap();
+    assert_eq!(last["converged"], false, "{v}");
+    assert!(last["residual"].as_f64().unwrap() > last["tolerance"].as_f64().unwrap());
+    // The two given frames and one per converged step.
+    assert_eq!(v["frames"].as_array().unwrap().len(), steps.len() + 1, "{v}");
 }
 
 #[test]
