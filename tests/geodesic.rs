@@ -600,3 +600,71 @@ fn issue_4_block_jacobi_cg_geodesic_matches_the_cholesky_path() {
         assert!(d < 1e-6, "shape {k}: {d:e} of the diagonal apart");
     }
 }
+
+/// Umbrella smoothing next to FAUST's slivers creases flat hinges: repairing
+/// the fold on edge 15573 of `tr_reg_000` turned the hinges on edges 12819
+/// and 16517 from 2.7° and −7.5° to 115° and 124°, of the opposite sign to
+/// `tr_reg_003`'s, and the geodesic between the two had to turn them through
+/// the flat fold. With `RepairCreases::Smoothed` the repair smooths its own
+/// creases too, every crease it leaves is reported, and the geodesic's path
+/// energy drops (measured at `K = 2`: 0.1305 against 0.1552; at `K = 8`
+/// 0.1291 against 0.1942, with even segment energies).
+#[test]
+fn issue_4_repair_that_smooths_its_own_creases_gives_a_lower_faust_geodesic() {
+    use shell_energy::geometry::hinge_dihedral_angles;
+    use shell_pca::defects::{DEFAULT_REPAIR_ROUNDS, DefectOptions, RepairCreases, repair_defects};
+    let Some(root) = common::data_dir("issue_4_repair_that_smooths_its_own_creases") else {
+        return;
+    };
+    let dir = root.join("faust-registrations-subset");
+    let set = shell_pca::io::load_mesh_set(
+        &[dir.join("tr_reg_000.ply"), dir.join("tr_reg_003.ply")],
+        &Default::default(),
+    )
+    .unwrap();
+    let t = &set.topology;
+    let hinge_of = |edge: u32| t.hinges().iter().position(|h| h.edge == edge).unwrap();
+    let (h12819, h16517) = (hinge_of(12819), hinge_of(16517));
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let mut energies = Vec::new();
+    for creases in [RepairCreases::Ignored, RepairCreases::Smoothed] {
+        let mut shapes = set.shapes.clone();
+        let defects = DefectOptions {
+            creases,
+            ..Default::default()
+        };
+        let report = repair_defects(t, &mut shapes, &defects, DEFAULT_REPAIR_ROUNDS);
+        let angles = hinge_dihedral_angles(t, &shapes[0]);
+        let creased = angles[h12819].abs() > half_pi && angles[h16517].abs() > half_pi;
+        assert_eq!(creased, creases == RepairCreases::Ignored, "{creases:?}");
+        if creases == RepairCreases::Smoothed {
+            // Every hinge the repair left beyond a right angle, that the input
+            // had within one, is among the reported defects.
+            for (s, shape) in shapes.iter().enumerate() {
+                let input = hinge_dihedral_angles(t, &set.shapes[s]);
+                for (k, a) in hinge_dihedral_angles(t, shape).into_iter().enumerate() {
+                    if a.abs() > half_pi && input[k].abs() <= half_pi {
+                        assert!(
+                            report.remaining.iter().any(|d| d.shape() == s
+                                && matches!(
+                                    d,
+                                    shell_pca::defects::Defect::CreasedByRepair { hinge, .. }
+                                        | shell_pca::defects::Defect::FoldedHinge { hinge, .. }
+                                        if *hinge == k
+                                )),
+                            "shape {s}, hinge {k} creased to {a} and not reported"
+                        );
+                    }
+                }
+            }
+        }
+        let energy = ShellEnergy::new(t.clone(), ShellParams::for_shape(&shapes[0]));
+        let g = discrete_geodesic(&energy, &shapes[0], &shapes[1], &options(2), |_, _| {}).unwrap();
+        energies.push(g.energy);
+    }
+    eprintln!(
+        "K = 2 path energies: creases ignored {:.6}, smoothed {:.6}",
+        energies[0], energies[1]
+    );
+    assert!(energies[1] < 0.9 * energies[0], "{energies:?}");
+}

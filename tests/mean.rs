@@ -356,7 +356,8 @@ fn issue_3_mean_of_the_10_faust_registrations_repaired() {
         .remaining
         .iter()
         .filter_map(|d| match d {
-            shell_pca::defects::Defect::FoldedHinge { hinge, .. } => Some(*hinge),
+            shell_pca::defects::Defect::FoldedHinge { hinge, .. }
+            | shell_pca::defects::Defect::CreasedByRepair { hinge, .. } => Some(*hinge),
             shell_pca::defects::Defect::CollapsedFace { .. } => None,
         })
         .collect();

@@ -8,7 +8,9 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 use shell_energy::Topology;
-use shell_pca::defects::{Defect, DefectOptions, RepairSmoothing, defective_shapes, find_defects};
+use shell_pca::defects::{
+    Defect, DefectOptions, RepairCreases, RepairSmoothing, defective_shapes, find_defects,
+};
 use shell_pca::io::MeshSet;
 
 /// What a command does with shapes that have defects.
@@ -48,6 +50,26 @@ impl From<RepairSmoothingArg> for RepairSmoothing {
     }
 }
 
+/// What `--defects repair` does about the creases its smoothing makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RepairCreasesArg {
+    /// Only the defects `check` finds are repaired.
+    Ignored,
+    /// A hinge the smoothing turned beyond a right angle, where the input
+    /// had it within one, is smoothed in the next round too (umbrella
+    /// smoothing next to slivers creases flat hinges: FAUST `tr_reg_000`).
+    Smoothed,
+}
+
+impl From<RepairCreasesArg> for RepairCreases {
+    fn from(a: RepairCreasesArg) -> Self {
+        match a {
+            RepairCreasesArg::Ignored => Self::Ignored,
+            RepairCreasesArg::Smoothed => Self::Smoothed,
+        }
+    }
+}
+
 /// Smoothing rounds of `--defects repair`.
 const REPAIR_ROUNDS: usize = shell_pca::defects::DEFAULT_REPAIR_ROUNDS;
 
@@ -64,6 +86,9 @@ pub struct DefectThresholds {
     /// Where `--defects repair` moves the vertices of a defective element.
     #[arg(long, value_enum, default_value_t = RepairSmoothingArg::Umbrella)]
     pub repair_smoothing: RepairSmoothingArg,
+    /// Whether `--defects repair` also smooths the creases it makes.
+    #[arg(long, value_enum, default_value_t = RepairCreasesArg::Ignored)]
+    pub repair_creases: RepairCreasesArg,
 }
 
 impl Default for DefectThresholds {
@@ -74,6 +99,7 @@ impl Default for DefectThresholds {
             collapse_ratio: o.area_ratio,
             fold_degrees: o.fold_angle.to_degrees().round(),
             repair_smoothing: RepairSmoothingArg::Umbrella,
+            repair_creases: RepairCreasesArg::Ignored,
         }
     }
 }
@@ -85,6 +111,7 @@ impl DefectThresholds {
             area_ratio: self.collapse_ratio,
             fold_angle: self.fold_degrees.to_radians(),
             smoothing: self.repair_smoothing.into(),
+            creases: self.repair_creases.into(),
         }
     }
 }
@@ -356,6 +383,16 @@ fn defect_json(d: &Defect) -> serde_json::Value {
         } => serde_json::json!({
             "kind": "folded_hinge", "edge": edge, "vertices": vertices,
             "angle_degrees": angle.to_degrees(), "median_angle_degrees": median_angle.to_degrees(),
+        }),
+        Defect::CreasedByRepair {
+            edge,
+            vertices,
+            angle,
+            input_angle,
+            ..
+        } => serde_json::json!({
+            "kind": "creased_by_repair", "edge": edge, "vertices": vertices,
+            "angle_degrees": angle.to_degrees(), "input_angle_degrees": input_angle.to_degrees(),
         }),
     }
 }

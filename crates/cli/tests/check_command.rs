@@ -106,6 +106,23 @@ fn mean_refuses_exclude_drops_and_repair_fixes_a_defective_shape() {
         r.status.success() && stderr.contains("repaired: ") && !stderr.contains("not repaired"),
         "{stderr}"
     );
+    // And with the repair's own creases smoothed (`--repair-creases`).
+    let r = run(&[
+        "mean",
+        set,
+        "-o",
+        out,
+        "--defects",
+        "repair",
+        "--repair-creases",
+        "smoothed",
+        "--json",
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        r.status.success() && stderr.contains("repaired: ") && !stderr.contains("not repaired"),
+        "{stderr}"
+    );
     // A Euclidean model only warns by default.
     let model = outputs.path().join("e.npz");
     let r = run(&[

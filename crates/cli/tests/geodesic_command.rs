@@ -138,7 +138,11 @@ fn a_failed_shooting_step_exits_with_status_2_and_reports_its_residual() {
     assert_eq!(last["converged"], false, "{v}");
     assert!(last["residual"].as_f64().unwrap() > last["tolerance"].as_f64().unwrap());
     // The two given frames and one per converged step.
-    assert_eq!(v["frames"].as_array().unwrap().len(), steps.len() + 1, "{v}");
+    assert_eq!(
+        v["frames"].as_array().unwrap().len(),
+        steps.len() + 1,
+        "{v}"
+    );
 }
 
 #[test]

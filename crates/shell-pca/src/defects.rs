@@ -65,6 +65,8 @@ pub struct DefectOptions {
     /// How [`repair_defects`] and [`repair_relative_to`] move a defective
     /// element's vertices.
     pub smoothing: RepairSmoothing,
+    /// Whether the repair also smooths the creases it makes itself.
+    pub creases: RepairCreases,
 }
 
 impl Default for DefectOptions {
@@ -73,8 +75,31 @@ impl Default for DefectOptions {
             area_ratio: 0.05,
             fold_angle: 2.6,
             smoothing: RepairSmoothing::default(),
+            creases: RepairCreases::default(),
         }
     }
+}
+
+/// What the repair does about hinges its own smoothing creases.
+///
+/// Umbrella smoothing next to slivers can crease hinges that were flat:
+/// on FAUST `tr_reg_000` (faces with smallest angles of 0.4–5° near
+/// vertices 5013, 5014, 5228) the repair of the fold on edge 15573 turned
+/// the hinges on edges 12819 and 16517 from 2.7° and −7.5° to 115° and
+/// 124°, below the fold threshold but of the opposite sign to
+/// `tr_reg_003`'s, so the `K = 8` geodesic between the two turned them
+/// through the flat fold (its first segment costing 4× the others).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RepairCreases {
+    /// Only the input criterion ([`find_defects`]) decides what is
+    /// repaired (the behaviour before this option existed).
+    #[default]
+    Ignored,
+    /// A hinge that the repair turned beyond a right angle (`|θ| > π/2`)
+    /// where the input had it within one is a defect
+    /// ([`Defect::CreasedByRepair`]) and smoothed in the next round, like
+    /// the input's defects.
+    Smoothed,
 }
 
 /// Where a repaired vertex goes in each Jacobi sweep of the repair (three
@@ -143,13 +168,32 @@ pub enum Defect {
         /// Median dihedral angle of this hinge over the set.
         median_angle: f64,
     },
+    /// The repair turned the hinge on edge `vertices` of shape `shape` to
+    /// `angle`, beyond a right angle, from `input_angle` within one
+    /// (radians; [`RepairCreases::Smoothed`]).
+    CreasedByRepair {
+        /// Index of the shape in the set.
+        shape: usize,
+        /// Hinge index ([`Topology::hinges`]).
+        hinge: usize,
+        /// Edge index.
+        edge: usize,
+        /// The edge's two vertices.
+        vertices: [usize; 2],
+        /// Dihedral angle after the last repair round.
+        angle: f64,
+        /// Dihedral angle in the input shape.
+        input_angle: f64,
+    },
 }
 
 impl Defect {
     /// The shape the defect is in.
     pub fn shape(&self) -> usize {
         match *self {
-            Defect::CollapsedFace { shape, .. } | Defect::FoldedHinge { shape, .. } => shape,
+            Defect::CollapsedFace { shape, .. }
+            | Defect::FoldedHinge { shape, .. }
+            | Defect::CreasedByRepair { shape, .. } => shape,
         }
     }
 
@@ -159,7 +203,7 @@ impl Defect {
     pub fn severity(&self) -> f64 {
         match *self {
             Defect::CollapsedFace { area_ratio, .. } => 1.0 / area_ratio.max(f64::MIN_POSITIVE),
-            Defect::FoldedHinge { angle, .. } => {
+            Defect::FoldedHinge { angle, .. } | Defect::CreasedByRepair { angle, .. } => {
                 1.0 / (std::f64::consts::PI - angle.abs()).max(f64::MIN_POSITIVE)
             }
         }
@@ -192,6 +236,20 @@ impl std::fmt::Display for Defect {
                 vertices[1],
                 angle.to_degrees(),
                 median_angle.to_degrees()
+            ),
+            Defect::CreasedByRepair {
+                edge,
+                vertices,
+                angle,
+                input_angle,
+                ..
+            } => write!(
+                f,
+                "hinge on edge {edge} (vertices {} {}) creased to {:.0}° by the repair (input {:.0}°)",
+                vertices[0],
+                vertices[1],
+                angle.to_degrees(),
+                input_angle.to_degrees()
             ),
         }
     }
@@ -350,13 +408,56 @@ impl Defect {
     fn element_vertices(&self, topology: &Topology) -> Vec<usize> {
         match *self {
             Defect::CollapsedFace { vertices, .. } => vertices.to_vec(),
-            Defect::FoldedHinge { hinge, .. } => topology.hinges()[hinge]
+            Defect::FoldedHinge { hinge, .. } | Defect::CreasedByRepair { hinge, .. } => topology
+                .hinges()[hinge]
                 .vertices
                 .iter()
                 .map(|&v| v as usize)
                 .collect(),
         }
     }
+}
+
+/// The hinges of `x` (shape index `shape`) that are now beyond a right
+/// angle where `input` (its dihedral angles before the repair) had them
+/// within one, and not already among `found`'s folded hinges
+/// ([`RepairCreases::Smoothed`]).
+fn repair_creases(
+    topology: &Topology,
+    shape: usize,
+    input: &[f64],
+    x: &[f64],
+    found: &[Defect],
+) -> Vec<Defect> {
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let folded: Vec<usize> = found
+        .iter()
+        .filter_map(|d| match *d {
+            Defect::FoldedHinge {
+                shape: s, hinge, ..
+            } if s == shape => Some(hinge),
+            _ => None,
+        })
+        .collect();
+    hinge_dihedral_angles(topology, x)
+        .into_iter()
+        .zip(input)
+        .enumerate()
+        .filter(|&(k, (angle, &before))| {
+            angle.abs() > half_pi && before.abs() <= half_pi && !folded.contains(&k)
+        })
+        .map(|(k, (angle, &input_angle))| {
+            let edge = topology.hinges()[k].edge as usize;
+            Defect::CreasedByRepair {
+                shape,
+                hinge: k,
+                edge,
+                vertices: topology.edges()[edge].map(|v| v as usize),
+                angle,
+                input_angle,
+            }
+        })
+        .collect()
 }
 
 /// What [`repair_defects`] did.
@@ -527,9 +628,26 @@ pub fn repair_defects(
     let neighbours = vertex_neighbours(topology);
     let mut moved: Vec<Vec<usize>> = vec![Vec::new(); shapes.len()];
     let mut rounds = 0;
+    let input: Vec<Vec<f64>> = match options.creases {
+        RepairCreases::Ignored => Vec::new(),
+        RepairCreases::Smoothed => shapes
+            .iter()
+            .map(|s| hinge_dihedral_angles(topology, s))
+            .collect(),
+    };
     let find = |shapes: &[Vec<f64>]| {
         let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
-        find_defects(topology, &refs, options)
+        let mut found = find_defects(topology, &refs, options);
+        for (shape, angles) in input.iter().enumerate() {
+            found.extend(repair_creases(
+                topology,
+                shape,
+                angles,
+                &shapes[shape],
+                &found,
+            ));
+        }
+        found
     };
     let mut defects = find(shapes);
     while !defects.is_empty() && rounds < max_rounds {
@@ -579,7 +697,17 @@ pub fn repair_relative_to(
     let neighbours = vertex_neighbours(topology);
     let mut moved = Vec::new();
     let mut rounds = 0;
-    let mut defects = defects_relative_to(topology, references, shape, options);
+    let input = (options.creases == RepairCreases::Smoothed)
+        .then(|| hinge_dihedral_angles(topology, shape));
+    let find = |shape: &[f64]| {
+        let mut found = defects_relative_to(topology, references, shape, options);
+        if let Some(angles) = &input {
+            let creases = repair_creases(topology, references.len(), angles, shape, &found);
+            found.extend(creases);
+        }
+        found
+    };
+    let mut defects = find(shape);
     while !defects.is_empty() && rounds < max_rounds {
         rounds += 1;
         let verts = smooth_round(
@@ -592,7 +720,7 @@ pub fn repair_relative_to(
             rounds,
         );
         merge_moved(&mut moved, verts);
-        defects = defects_relative_to(topology, references, shape, options);
+        defects = find(shape);
     }
     RepairReport {
         moved: vec![moved],
