@@ -35,26 +35,7 @@ fn bench(c: &mut Criterion) {
             let (y0, y1) = (&set.shapes[0], align_to(&set.shapes[1], &set.shapes[0]));
             let near: Vec<f64> = y0.iter().zip(&y1).map(|(p, q)| p + 0.1 * (q - p)).collect();
             let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(y0));
-            for (solver_name, options) in [
-                (
-                    "default: accelerated, then Newton-GMRES",
-                    Exp2Options::default(),
-                ),
-                (
-                    "Newton-GMRES",
-                    Exp2Options {
-                        anderson_depth: 0,
-                        ..Default::default()
-                    },
-                ),
-                (
-                    "LU",
-                    Exp2Options {
-                        gmres_iterations: 0,
-                        ..Default::default()
-                    },
-                ),
-            ] {
+            for (solver_name, options) in exp2_solvers() {
                 let mut solver = Exp2Solver::new(&energy, options).expect("solver");
                 group.bench_function(
                     format!("exp2 step ({solver_name}), {name} (a tenth of {a} -> {b})"),
@@ -179,7 +160,21 @@ fn faust_exp2_along_the_geodesic(
         ..Default::default()
     };
     let g = discrete_geodesic(&energy, a, b, &options, |_, _| {}).expect("geodesic");
-    for (solver_name, options) in [
+    // The sparse LU alone takes seconds per step at this size.
+    for (solver_name, options) in exp2_solvers().into_iter().take(2) {
+        let mut solver = Exp2Solver::new(&energy, options).expect("solver");
+        group.bench_function(
+            format!("exp2 step ({solver_name}), FAUST (frames 2, 3 -> 4 of the K = 8 geodesic tr_reg_000 -> tr_reg_003)"),
+            |bch| bch.iter(|| solver.step(&g.path[2], &g.path[3]).map(|(z, _)| z)),
+        );
+    }
+}
+
+/// The `Exp2` solvers compared: the default (the accelerated preconditioner
+/// iteration, then Newton with GMRES), Newton with GMRES alone, and Newton
+/// with the sparse LU alone.
+fn exp2_solvers() -> [(&'static str, Exp2Options); 3] {
+    [
         (
             "default: accelerated, then Newton-GMRES",
             Exp2Options::default(),
@@ -191,13 +186,14 @@ fn faust_exp2_along_the_geodesic(
                 ..Default::default()
             },
         ),
-    ] {
-        let mut solver = Exp2Solver::new(&energy, options).expect("solver");
-        group.bench_function(
-            format!("exp2 step ({solver_name}), FAUST (frames 2, 3 -> 4 of the K = 8 geodesic tr_reg_000 -> tr_reg_003)"),
-            |bch| bch.iter(|| solver.step(&g.path[2], &g.path[3]).map(|(z, _)| z)),
-        );
-    }
+        (
+            "LU",
+            Exp2Options {
+                gmres_iterations: 0,
+                ..Default::default()
+            },
+        ),
+    ]
 }
 
 criterion_group!(benches, bench);
