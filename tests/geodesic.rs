@@ -368,8 +368,7 @@ fn issue_4_accelerated_exp2_step_matches_the_newton_step() {
             .unwrap();
         assert_eq!(r2.accelerated_steps, 0);
         assert!(r1.accelerated_steps > 0, "{r1:?}");
-        let newton_steps = r1.iterations - r1.accelerated_steps;
-        assert_eq!(newton_steps > 0, expect_newton, "{r1:?}");
+        assert_eq!(r1.newton_iterations() > 0, expect_newton, "{r1:?}");
         // Both solve F = 0 to the tolerance, checked independently …
         for z in [&z1, &z2] {
             let (res, force) = exp2_residual(energy, a, b, z);

@@ -321,7 +321,7 @@ pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
         steps.push(step_json(r, 1e3 * last.elapsed().as_secs_f64()));
         eprintln!(
             "step {k:3}: {} Newton + {} accelerated iterations ({} continuation steps), residual {:.3e} -> {:.3e} (force {:.3e}), {:.0} ms",
-            r.iterations - r.accelerated_steps,
+            r.newton_iterations(),
             r.accelerated_steps,
             r.continuation_steps,
             r.initial_residual,
@@ -399,7 +399,7 @@ fn step_json(r: &shell_pca::geodesic::Exp2Report, milliseconds: f64) -> serde_js
     serde_json::json!({
         "converged": r.converged(),
         "termination": format!("{:?}", r.termination),
-        "newton_iterations": r.iterations - r.accelerated_steps,
+        "newton_iterations": r.newton_iterations(),
         "accelerated_iterations": r.accelerated_steps,
         "chord_steps": r.chord_steps,
         "continuation_steps": r.continuation_steps,

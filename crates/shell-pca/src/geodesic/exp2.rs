@@ -41,8 +41,8 @@
 //! of each solve, the fixed-point iteration `z ← z + H⁻¹F(z)` (`H` the same
 //! Cholesky factor of `∂₂²W[y_k, y_k]`, pinned) is tried, accelerated by
 //! Anderson mixing ([`crate::newton::Anderson`],
-//! [`Exp2Options::anderson_depth`]): it costs one residual and one pair of
-//! triangular solves per iteration and never assembles the mixed Jacobian.
+//! [`Exp2Options::anderson_depth`]): it costs one residual and one
+//! Cholesky solve per iteration and never assembles the mixed Jacobian.
 //! On small steps `J(z) ≈ −H` and it contracts `|F|` by ≈ 0.1 per
 //! iteration; each iterate is kept only if it cuts `|F|` by
 //! [`Exp2Options::anderson_contraction`], and the first that does not
@@ -114,7 +114,7 @@ pub struct Exp2Options {
     ///
     /// `z ← z + H⁻¹F(z)` with `H` the Cholesky factor of `∂₂²W[y_k, y_k]`
     /// already computed for GMRES (`J ≈ −H` near `z = y_k`) costs one
-    /// residual and one triangular solve, no Jacobian; Anderson
+    /// residual and one Cholesky solve, no Jacobian; Anderson
     /// acceleration ([`crate::newton::Anderson`]) turns its linear rate
     /// into a secant method. An accelerated iterate is kept only if it
     /// cuts `|F|` by [`Exp2Options::anderson_contraction`]; the first one
@@ -212,6 +212,12 @@ impl Exp2Report {
             residual: r,
             step_size: alpha,
         });
+    }
+
+    /// Newton iterations, chord steps included: all iterations but the
+    /// accelerated ones.
+    pub fn newton_iterations(&self) -> usize {
+        self.iterations - self.accelerated_steps
     }
 
     /// True when the residual reached the tolerance.
@@ -512,7 +518,7 @@ impl<'a> Exp2Solver<'a> {
             } else {
                 tolerance.max(o.continuation_tolerance * target * report.force)
             };
-            let before = report.iterations - report.accelerated_steps;
+            let before = report.newton_iterations();
             let status = self.newton(
                 force,
                 target,
@@ -522,7 +528,7 @@ impl<'a> Exp2Solver<'a> {
                 o.direct_iterations.min(o.max_iterations - total),
                 report,
             )?;
-            total += 1 + report.iterations - report.accelerated_steps - before;
+            total += 1 + report.newton_iterations() - before;
             if status == Exp2Termination::Converged {
                 s = target;
                 base.copy_from_slice(&candidate);
