@@ -89,40 +89,29 @@ fn mean_refuses_exclude_drops_and_repair_fixes_a_defective_shape() {
     );
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(v["shapes"], 4);
-    // The same with the others' detail (`--repair-smoothing detail`).
-    let r = run(&[
-        "mean",
-        set,
-        "-o",
-        out,
-        "--defects",
-        "repair",
-        "--repair-smoothing",
-        "detail",
-        "--json",
-    ]);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(
-        r.status.success() && stderr.contains("repaired: ") && !stderr.contains("not repaired"),
-        "{stderr}"
-    );
-    // And with the repair's own creases smoothed (`--repair-creases`).
-    let r = run(&[
-        "mean",
-        set,
-        "-o",
-        out,
-        "--defects",
-        "repair",
-        "--repair-creases",
-        "smoothed",
-        "--json",
-    ]);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(
-        r.status.success() && stderr.contains("repaired: ") && !stderr.contains("not repaired"),
-        "{stderr}"
-    );
+    // The same with the others' detail, and with the repair's own creases
+    // smoothed.
+    for (flag, value) in [
+        ("--repair-smoothing", "detail"),
+        ("--repair-creases", "smoothed"),
+    ] {
+        let r = run(&[
+            "mean",
+            set,
+            "-o",
+            out,
+            "--defects",
+            "repair",
+            flag,
+            value,
+            "--json",
+        ]);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            r.status.success() && stderr.contains("repaired: ") && !stderr.contains("not repaired"),
+            "{flag} {value}: {stderr}"
+        );
+    }
     // A Euclidean model only warns by default.
     let model = outputs.path().join("e.npz");
     let r = run(&[
