@@ -46,8 +46,10 @@ pub enum LinearSolver {
     /// factors of the objective's diagonal blocks
     /// ([`super::Objective::diagonal_blocks`]; [`super::BlockJacobiCg`]),
     /// stopped at the relative residual
-    /// `η = min(max_forcing, √(|∇f| / |∇f(x₀)|))` (superlinear convergence
-    /// as `|∇f| → 0`) or after `max_iterations` products. An objective of
+    /// `η = min(max_forcing, max(√(|∇f| / |∇f(x₀)|), tolerance / (2 |∇f|)))`
+    /// (superlinear convergence as `|∇f| → 0`, but no system solved far
+    /// beyond what the stopping test needs) or after `max_iterations`
+    /// products. An objective of
     /// one block is solved by [`LinearSolver::Cholesky`].
     BlockJacobiCg {
         /// The largest relative residual `η` accepted (`0 < η < 1`).

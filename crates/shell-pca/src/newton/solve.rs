@@ -68,14 +68,14 @@ impl System {
     }
 
     /// `dir = −(H + τD)⁻¹ grad` on the free DOFs (0 on the fixed ones);
-    /// CG (if used) to the relative residual `min(max_forcing, √ratio)`.
+    /// CG (if used) to the relative residual [`Forcing::eta`].
     /// Returns the number of CG iterations (0 for Cholesky).
     fn solve(
         &mut self,
         h: &faer::sparse::SparseColMat<usize, f64>,
         shift: f64,
         grad: &[f64],
-        ratio: f64,
+        forcing: Forcing,
         dir: &mut [f64],
     ) -> Result<usize, FactorizationError> {
         match self {
@@ -95,12 +95,42 @@ impl System {
                 max_forcing,
                 max_iterations,
             } => {
-                let forcing = max_forcing.min(ratio.sqrt());
                 Ok(solver
-                    .solve_in_place(dir, forcing, *max_iterations)?
+                    .solve_in_place(dir, forcing.eta(*max_forcing), *max_iterations)?
                     .iterations)
             }
         }
+    }
+}
+
+/// Where the solve stands, for the relative residual an inexact Newton
+/// step is solved to.
+#[derive(Debug, Clone, Copy)]
+struct Forcing {
+    /// `|∇f| / |∇f(x₀)|`.
+    progress: f64,
+    /// `tolerance / |∇f|`: the gradient reduction that would end the solve.
+    needed: f64,
+}
+
+impl Forcing {
+    fn new(gnorm: f64, g0: f64, tolerance: f64) -> Self {
+        Self {
+            progress: gnorm / g0,
+            needed: tolerance / gnorm,
+        }
+    }
+
+    /// `η = min(max_forcing, max(√progress, needed / 2))`: `√progress`
+    /// tightens as the solve converges (superlinear convergence), and
+    /// `needed / 2` keeps the last steps from solving their systems far
+    /// beyond what the stopping test asks (after a step solved to `η`, the
+    /// gradient is `≈ η |∇f|` plus the model's second-order error, so
+    /// `η = tolerance / (2 |∇f|)` can already end the solve; measured on
+    /// the FAUST `K = 8` geodesic `tr_reg_000 → tr_reg_003`, the last step
+    /// took 30–31 CG iterations to `√progress` where 8–11 do).
+    fn eta(self, max_forcing: f64) -> f64 {
+        max_forcing.min(self.progress.sqrt().max(0.5 * self.needed))
     }
 }
 
@@ -135,7 +165,8 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// Each system is solved as [`NewtonOptions::linear_solver`] says: by the
 /// sparse Cholesky factorisation, or (for an objective of several
 /// [`Objective::diagonal_blocks`]) by block-Jacobi CG to a relative
-/// residual that tightens with `|∇f| / |∇f(x₀)|`, where non-positive
+/// residual that tightens with `|∇f| / |∇f(x₀)|` (no tighter than the
+/// stopping test needs), where non-positive
 /// curvature counts as an indefinite `H` just as a failed factorisation.
 ///
 /// `progress` is called after every accepted step.
@@ -219,6 +250,7 @@ pub fn minimize<O: Objective>(
         let mut unfactored = false;
         // CG iterations of the successful solve.
         let mut linear_iterations = 0;
+        let forcing = Forcing::new(gnorm, g0, tolerance);
         if skip_exact > 0 {
             skip_exact -= 1;
             if objective
@@ -236,7 +268,7 @@ pub fn minimize<O: Objective>(
                 .hessian(x, &mut hess)
                 .map_err(NewtonError::Objective)?;
             report.factorizations += 1;
-            match system.solve(&hess, 0.0, &grad, gnorm / g0, &mut dir) {
+            match system.solve(&hess, 0.0, &grad, forcing, &mut dir) {
                 Ok(cg) => {
                     exact_failures = 0;
                     linear_iterations = cg;
@@ -264,7 +296,7 @@ pub fn minimize<O: Objective>(
             loop {
                 report.factorizations += 1;
                 attempts += 1;
-                match system.solve(&hess, shift, &grad, gnorm / g0, &mut dir) {
+                match system.solve(&hess, shift, &grad, forcing, &mut dir) {
                     Ok(cg) => {
                         linear_iterations = cg;
                         break;
@@ -376,4 +408,26 @@ pub fn minimize<O: Objective>(
     report.final_value = value;
     report.final_gradient_norm = gnorm;
     Ok(report)
+}
+
+#[cfg(test)]
+mod forcing_tests {
+    use super::Forcing;
+
+    #[test]
+    fn the_forcing_term_tightens_with_progress_but_not_beyond_the_stopping_test() {
+        let (g0, tolerance) = (1.0, 1e-8);
+        // Far from the tolerance: √(|∇f| / |∇f₀|), capped at max_forcing.
+        let eta = |g: f64| Forcing::new(g, g0, tolerance).eta(0.1);
+        assert_eq!(eta(0.5), 0.1);
+        assert!((eta(1e-4) - 1e-2).abs() < 1e-15);
+        // Near it: half the reduction that ends the solve (looser than √).
+        let g = 2e-8;
+        let near = Forcing::new(g, g0, tolerance).eta(0.9);
+        assert!((near - 0.25).abs() < 1e-15, "{near}");
+        assert_eq!(eta(g), 0.1);
+        // In between: the larger of the two.
+        assert!((eta(1e-5) - 1e-5f64.sqrt()).abs() < 1e-15);
+        assert!((eta(1e-6) - 5e-3).abs() < 1e-15);
+    }
 }
