@@ -667,3 +667,91 @@ fn issue_4_repair_that_smooths_its_own_creases_gives_a_lower_faust_geodesic() {
     );
     assert!(energies[1] < 0.9 * energies[0], "{energies:?}");
 }
+
+/// `y = A x` for a CSC matrix.
+fn csc_matvec(a: &faer::sparse::SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+    let (sym, val) = a.parts();
+    let mut y = vec![0.0; a.nrows()];
+    for c in 0..a.ncols() {
+        for k in sym.col_ptr()[c]..sym.col_ptr()[c + 1] {
+            y[sym.row_idx()[k]] += val[k] * x[c];
+        }
+    }
+    y
+}
+
+/// The assembled block-tridiagonal path Hessian (reference, deformed and
+/// mixed blocks of every segment) against central differences of the
+/// path gradient along seeded random directions, for K = 2, 3, 4 (K = 2
+/// has no interior segment) on a closed tube and an open, curved sheet,
+/// every interior shape a different deformation.
+#[test]
+fn path_hessian_matches_finite_differences_of_the_path_gradient() {
+    use rand::{Rng, SeedableRng};
+    let (tube_a, tube_faces) = tube(0.2, 0.0);
+    let (tube_b, _) = tube(0.9, 0.6);
+    let (sheet, sheet_faces) = shell_pca::synthetic::grid(6, 5, 1.0, 0.8);
+    let curl = |x: &[f64], s: f64| -> Vec<f64> {
+        x.chunks(3)
+            .flat_map(|p| [p[0], p[1], s * (p[0] * p[0] - 0.5 * p[1] * p[1])])
+            .collect()
+    };
+    let sheet_faces: Vec<[usize; 3]> = sheet_faces.to_vec();
+    let cases = [
+        ("closed tube", tube_a, tube_b, tube_faces),
+        (
+            "open sheet",
+            curl(&sheet, 0.1),
+            curl(&sheet, 0.9),
+            sheet_faces,
+        ),
+    ];
+    for (name, a, b, faces) in &cases {
+        let energy = energy_for(a, faces);
+        let size = diag(a);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(4);
+        for segments in 2..=4 {
+            let objective = GeodesicObjective::new(&energy, a, b, segments);
+            // Interior shapes: the blend plus a random wobble each.
+            let x: Vec<f64> = (1..segments)
+                .flat_map(|k| {
+                    let t = k as f64 / segments as f64;
+                    a.iter()
+                        .zip(b)
+                        .map(|(p, q)| p + t * (q - p))
+                        .collect::<Vec<_>>()
+                })
+                .map(|v| v + 0.01 * size * rng.random_range(-1.0..1.0))
+                .collect();
+            let v: Vec<f64> = (0..x.len()).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let pattern = objective.hessian_pattern();
+            let mut h = faer::sparse::SparseColMat::new(
+                pattern.clone(),
+                vec![0.0; pattern.row_idx().len()],
+            );
+            objective.hessian(&x, &mut h).unwrap();
+            let hv = csc_matvec(&h, &v);
+            let gradient_at = |t: f64| {
+                let y: Vec<f64> = x.iter().zip(&v).map(|(p, d)| p + t * d).collect();
+                let mut g = vec![0.0; y.len()];
+                objective.gradient(&y, &mut g).unwrap();
+                g
+            };
+            let err = [1e-3, 3e-4, 1e-4, 3e-5]
+                .iter()
+                .map(|&s| {
+                    let step = s * size;
+                    let (p, m) = (gradient_at(step), gradient_at(-step));
+                    let diff: Vec<f64> = p
+                        .iter()
+                        .zip(&m)
+                        .zip(&hv)
+                        .map(|((p, m), e)| (p - m) / (2.0 * step) - e)
+                        .collect();
+                    norm(&diff) / norm(&hv)
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(err < 1e-5, "{name}, K = {segments}: relative error {err:e}");
+        }
+    }
+}
