@@ -94,11 +94,9 @@ impl System {
                 solver,
                 max_forcing,
                 max_iterations,
-            } => {
-                Ok(solver
-                    .solve_in_place(dir, forcing.eta(*max_forcing), *max_iterations)?
-                    .iterations)
-            }
+            } => Ok(solver
+                .solve_in_place(dir, forcing.eta(*max_forcing), *max_iterations)?
+                .iterations),
         }
     }
 }
