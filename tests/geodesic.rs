@@ -755,3 +755,45 @@ fn path_hessian_matches_finite_differences_of_the_path_gradient() {
         }
     }
 }
+
+/// Averages of consecutive shapes started from their midpoint: the same
+/// geodesic as from the neighbour, with fewer Newton iterations in the
+/// inserted averages (the coarsest level's averages, of the two ends, start
+/// the same way in both).
+#[test]
+fn issue_4_averages_started_from_midpoints_reach_the_same_geodesic_sooner() {
+    let (a, faces) = tube(0.1, 0.0);
+    let (b, _) = tube(1.4, 0.9);
+    let energy = energy_for(&a, &faces);
+    let solve = |init| {
+        let opts = GeodesicOptions { init, ..options(8) };
+        discrete_geodesic(&energy, &a, &b, &opts, |_, _| {}).unwrap()
+    };
+    let neighbour = solve(shell_pca::geodesic::GeodesicInit::ElasticAverages);
+    let midpoint = solve(shell_pca::geodesic::GeodesicInit::ElasticAveragesFromMidpoints);
+    assert!(
+        (neighbour.energy - midpoint.energy).abs() <= 1e-9 * neighbour.energy,
+        "E = {} vs {}",
+        neighbour.energy,
+        midpoint.energy
+    );
+    for (p, q) in neighbour.path.iter().zip(&midpoint.path) {
+        assert!(aligned_rms_distance(p, q) < 1e-5 * diag(&a));
+    }
+    // K = 2 (1 average of the ends), then 2 and 4 inserted ones.
+    assert_eq!(neighbour.averages.len(), 7);
+    assert_eq!(midpoint.averages.len(), 7);
+    assert_eq!(
+        neighbour.averages[0].iterations,
+        midpoint.averages[0].iterations
+    );
+    let inserted = |g: &shell_pca::geodesic::Geodesic| {
+        g.averages[1..].iter().map(|r| r.iterations).sum::<usize>()
+    };
+    eprintln!(
+        "inserted averages: {} Newton iterations from the neighbour, {} from the midpoint",
+        inserted(&neighbour),
+        inserted(&midpoint)
+    );
+    assert!(inserted(&midpoint) < inserted(&neighbour));
+}

@@ -22,6 +22,10 @@ pub enum InitArg {
     /// Coarse to fine in K, each new shape the elastic average of its
     /// neighbours (robust for articulated poses far apart).
     ElasticAverages,
+    /// As elastic-averages, each average of two consecutive shapes started
+    /// from their midpoint (faster where the shapes' creases are smoothed:
+    /// `--repair-creases smoothed`)
+    ElasticAveragesFromMidpoints,
     /// Coarse to fine in K, each new shape the midpoint of its neighbours
     /// (cheaper for nearby shapes).
     LinearMidpoints,
@@ -33,6 +37,7 @@ impl From<InitArg> for GeodesicInit {
     fn from(a: InitArg) -> Self {
         match a {
             InitArg::ElasticAverages => Self::ElasticAverages,
+            InitArg::ElasticAveragesFromMidpoints => Self::ElasticAveragesFromMidpoints,
             InitArg::LinearMidpoints => Self::LinearMidpoints,
             InitArg::LinearBlend => Self::LinearBlend,
         }

@@ -47,6 +47,22 @@ pub enum GeodesicInit {
     /// `tr_reg_003`, the medoid) where the geodesic's line search fails.
     #[default]
     ElasticAverages,
+    /// As [`GeodesicInit::ElasticAverages`], but every average of two
+    /// consecutive shapes (the levels after the coarsest) is started from
+    /// their aligned midpoint ([`MeanInit::EuclideanAverage`]), which is
+    /// second-order close to it where the neighbour is only first-order
+    /// close; the coarsest level's averages of the two ends still start
+    /// from the end of lower weighted energy. Measured on FAUST
+    /// `tr_reg_000 → tr_reg_003`, `K = 8`, repaired with
+    /// `RepairCreases::Smoothed`: the six inserted averages 91 → 45 Newton
+    /// iterations in all and the geodesic 25.4 → 21.1 s, the same path
+    /// energy; `tr_reg_000 → tr_reg_012` (two subjects): the averages 53 →
+    /// 46 iterations, the same energy, no faster (41.8 / 43.3 s: the `K = 8`
+    /// solve dominates). Not the default: with the repair's creases left in
+    /// (`RepairCreases::Ignored`) the same pair goes to another, lower
+    /// minimum (0.1689 against 0.1942) but only after 155 `K = 8`
+    /// iterations (195 s instead of 37 s).
+    ElasticAveragesFromMidpoints,
     /// Coarse to fine in `K` as above, each inserted shape the midpoint of
     /// its neighbours (the second rigidly aligned to the first), the
     /// coarsest level from the linear blend: cheaper where consecutive
@@ -122,7 +138,8 @@ pub struct Geodesic {
     /// the input mesh's solve is `report`); empty for one level.
     pub mesh_levels: Vec<GeodesicMeshLevel>,
     /// The Newton reports of the elastic averages that started interior
-    /// shapes ([`GeodesicInit::ElasticAverages`]; in the order computed).
+    /// shapes ([`GeodesicInit::ElasticAverages`],
+    /// [`GeodesicInit::ElasticAveragesFromMidpoints`]; in the order computed).
     pub averages: Vec<NewtonReport>,
 }
 
@@ -374,7 +391,14 @@ fn geodesic_with(
     let mut path: Vec<Vec<f64>> = (0..=k0)
         .map(|i| blend(start, &end, i as f64 / k0 as f64))
         .collect();
-    if options.init == GeodesicInit::ElasticAverages {
+    // The start of the averages of consecutive shapes (levels after the
+    // coarsest), `None` without averages.
+    let refine_start = match options.init {
+        GeodesicInit::ElasticAverages => Some(AverageStart::Neighbour),
+        GeodesicInit::ElasticAveragesFromMidpoints => Some(AverageStart::Midpoint),
+        GeodesicInit::LinearMidpoints | GeodesicInit::LinearBlend => None,
+    };
+    if refine_start.is_some() {
         let interior = independent_averages(k0 - 1, |i| {
             elastic_average(
                 energy,
@@ -382,6 +406,7 @@ fn geodesic_with(
                 &end,
                 (i + 1) as f64 / k0 as f64,
                 &options.newton,
+                AverageStart::Neighbour,
             )
         })?;
         for (i, (y, r)) in interior.into_iter().enumerate() {
@@ -393,10 +418,11 @@ fn geodesic_with(
     let mut report = NewtonReport::nothing_to_solve(linear_energy);
     for (level, &segments) in counts.iter().enumerate() {
         if level > 0 {
-            path = if options.init == GeodesicInit::ElasticAverages {
-                refine_by_averages(energy, &path, &options.newton, &mut averages)?
-            } else {
-                refine(&path)
+            path = match refine_start {
+                Some(from) => {
+                    refine_by_averages(energy, &path, &options.newton, from, &mut averages)?
+                }
+                None => refine(&path),
             };
         }
         report = solve_level(energy, &mut path, &options.newton, |it| {
@@ -527,9 +553,18 @@ fn refine(path: &[Vec<f64>]) -> Vec<Vec<f64>> {
     out
 }
 
+/// Where an elastic average of two shapes starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum AverageStart {
+    /// The one of the two with the lower weighted energy
+    /// ([`MeanInit::Medoid`]).
+    Neighbour,
+    /// Their aligned midpoint ([`MeanInit::EuclideanAverage`]).
+    Midpoint,
+}
+
 /// The elastic average `argmin_y (1 − t) W[a, y] + t W[b, y]` (`b`
-/// aligned to `a`), started from the one of the two with the lower
-/// weighted energy ([`MeanInit::Medoid`]) and solved to a
+/// aligned to `a`), started as `from` says and solved to a
 /// relative tolerance of `max(1e-6, tol)`, in that start's frame (callers
 /// align it to their gauge). Whatever the solve reached is a start; only a
 /// failed evaluation is an error.
@@ -539,10 +574,14 @@ fn elastic_average(
     b: &[f64],
     t: f64,
     newton: &NewtonOptions,
+    from: AverageStart,
 ) -> Result<(Vec<f64>, NewtonReport), GeodesicError> {
     let options = MeanOptions {
         newton: Hierarchy::coarse_newton(newton),
-        init: MeanInit::Medoid,
+        init: match from {
+            AverageStart::Neighbour => MeanInit::Medoid,
+            AverageStart::Midpoint => MeanInit::EuclideanAverage,
+        },
         weights: Some(vec![1.0 - t, t]),
         multires: None,
     };
@@ -552,11 +591,13 @@ fn elastic_average(
 }
 
 /// [`refine`] with every inserted shape the elastic average of its two
-/// neighbours at `t = ½` (their reports appended to `reports`).
+/// neighbours at `t = ½`, started as `from` says (their reports appended
+/// to `reports`).
 fn refine_by_averages(
     energy: &ShellEnergy,
     path: &[Vec<f64>],
     newton: &NewtonOptions,
+    from: AverageStart,
     reports: &mut Vec<NewtonReport>,
 ) -> Result<Vec<Vec<f64>>, GeodesicError> {
     let mids = independent_averages(path.len() - 1, |i| {
@@ -566,6 +607,7 @@ fn refine_by_averages(
             &align_to(&path[i + 1], &path[i]),
             0.5,
             newton,
+            from,
         )
     })?;
     let mut out = Vec::with_capacity(2 * path.len() - 1);
