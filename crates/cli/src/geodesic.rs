@@ -208,7 +208,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             relative_tolerance: args.tolerance,
             max_iterations: args.max_iterations,
             linear_solver: args.linear_solver.into(),
-            ..NewtonOptions::default()
+            ..GeodesicOptions::default().newton
         },
         init: args.init.into(),
         multires: args.levels.options(),
@@ -221,7 +221,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             it.gradient_norm,
             it.step_size,
             it.shift,
-            crate::hessian_note(it.hessian),
+            crate::hessian_note(it),
             if it.linear_iterations > 0 {
                 format!("  CG {}", it.linear_iterations)
             } else {

@@ -150,10 +150,13 @@ fn rule_note(material: &MaterialArgs) -> String {
 }
 
 /// The suffix of a progress line for the matrix of a Newton step.
-fn hessian_note(h: shell_pca::newton::HessianUsed) -> &'static str {
-    match h {
-        shell_pca::newton::HessianUsed::Projected => "  (projected Hessian)",
-        shell_pca::newton::HessianUsed::Exact => "",
+fn hessian_note(it: &shell_pca::newton::Iteration) -> &'static str {
+    use shell_pca::newton::HessianUsed;
+    match (it.hessian, it.reused) {
+        (HessianUsed::Projected, false) => "  (projected Hessian)",
+        (HessianUsed::Projected, true) => "  (projected Hessian, reused)",
+        (HessianUsed::Exact, false) => "",
+        (HessianUsed::Exact, true) => "  (Hessian reused)",
     }
 }
 
@@ -322,7 +325,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             it.gradient_norm,
             it.step_size,
             it.shift,
-            crate::hessian_note(it.hessian)
+            crate::hessian_note(it)
         );
     };
     let (m, levels) = match args.levels.options() {

@@ -111,7 +111,7 @@ fn mean_progress(it: &shell_pca::newton::Iteration) {
         it.value,
         it.gradient_norm,
         it.step_size,
-        crate::hessian_note(it.hessian)
+        crate::hessian_note(it)
     );
 }
 

@@ -24,7 +24,9 @@ use crate::align::{align_to, rigid_alignment};
 use crate::mean::frame::PinnedFrame;
 use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
-use crate::newton::{Iteration, LinearSolver, NewtonOptions, NewtonReport, Objective, minimize};
+use crate::newton::{
+    HessianReuse, Iteration, LinearSolver, NewtonOptions, NewtonReport, Objective, minimize,
+};
 
 /// How the interior shapes of a geodesic are initialised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -84,7 +86,9 @@ pub struct GeodesicOptions {
     /// fills in across the shapes (FAUST `K = 8`, 145 k DOFs: 5.7 s per
     /// factorisation against 0.3 s for the seven shapes' own factors and
     /// ≈ 45 ms per CG iteration), and the elastic averages' single-shape
-    /// solves use Cholesky either way.
+    /// solves use Cholesky either way. An exact Hessian is reused for one
+    /// step after a fast step ([`HessianReuse::AFTER_FAST_STEPS`]; the
+    /// averages too).
     pub newton: NewtonOptions,
     /// The initialisation (on the coarsest mesh when `multires` is set).
     pub init: GeodesicInit,
@@ -106,6 +110,7 @@ impl Default for GeodesicOptions {
             segments: 8,
             newton: NewtonOptions {
                 linear_solver: LinearSolver::BLOCK_JACOBI_CG,
+                hessian_reuse: HessianReuse::AFTER_FAST_STEPS,
                 ..NewtonOptions::default()
             },
             init: GeodesicInit::default(),

@@ -41,7 +41,7 @@ pub use linear::{FactorizationError, ShiftedCholesky, sparse_mul_into};
 pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
 pub use objective::Objective;
-pub use options::{LinearSolver, NewtonOptions};
+pub use options::{HessianReuse, LinearSolver, NewtonOptions};
 pub use pcg::{BlockJacobiCg, CgReport};
 pub use report::{HessianUsed, Iteration, NewtonReport, Termination};
 pub use solve::{NewtonError, minimize};

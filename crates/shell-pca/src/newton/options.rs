@@ -34,6 +34,51 @@ pub struct NewtonOptions {
     pub max_exact_skip: usize,
     /// How each Newton system is solved.
     pub linear_solver: LinearSolver,
+    /// When a step may reuse the last factorised matrix instead of
+    /// assembling and factorising a new one.
+    pub hessian_reuse: HessianReuse,
+}
+
+/// Lazy Newton (Shamanskii): after a step that went well, the next step
+/// solves with the exact Hessian already factorised (`d = −H_old⁻¹ ∇f`,
+/// still a descent direction since `H_old` was positive definite; the line
+/// search and the stopping test are unchanged, so only the speed depends on
+/// it). Such a step costs a gradient and the triangular solves (or CG
+/// products) instead of an assembly and a factorisation. The convex
+/// stand-in is never reused (that would postpone the next attempt at the
+/// exact Hessian), and a reused step the line search rejects is retried
+/// with a fresh matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HessianReuse {
+    /// Most consecutive steps with a reused matrix (0: never reuse).
+    pub max_consecutive: usize,
+    /// A step earns the next one a reuse when it was a full step (`α = 1`)
+    /// with the exact Hessian and cut the gradient norm by this factor at
+    /// least (`0 < c < 1`).
+    pub contraction: f64,
+}
+
+impl HessianReuse {
+    /// A fresh matrix every iteration.
+    pub const NEVER: Self = Self {
+        max_consecutive: 0,
+        contraction: 0.0,
+    };
+
+    /// At most one reused step after each full exact step that halved the
+    /// gradient norm: a fresh Hessian every other iteration of the final,
+    /// fast phase. Measured on `K = 8` geodesics (block-Jacobi CG, where an
+    /// assembly and the block factorisations are ≈ 0.57 s of a ≈ 1 s
+    /// iteration): FAUST `tr_reg_000 → tr_reg_003` 32.5 → 31.5 s (with the
+    /// repair's creases smoothed and midpoint-started averages 20.0 →
+    /// 17.7 s), `→ tr_reg_012` 48.3 → 47.7 s, finger0 → finger1 2.59 →
+    /// 2.10 s, the same path energies. (Reusing the convex stand-in too:
+    /// 25.6 s on `tr_reg_003` but 60.9 s on `tr_reg_012`; a contraction of
+    /// 0.9 reached another, higher minimum of `tr_reg_003`.)
+    pub const AFTER_FAST_STEPS: Self = Self {
+        max_consecutive: 1,
+        contraction: 0.5,
+    };
 }
 
 /// The linear solver of the Newton systems `(H + τD) d = −∇f`.
@@ -81,6 +126,7 @@ impl Default for NewtonOptions {
             shift_factor: 10.0,
             max_exact_skip: 2,
             linear_solver: LinearSolver::Cholesky,
+            hessian_reuse: HessianReuse::NEVER,
         }
     }
 }

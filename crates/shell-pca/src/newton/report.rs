@@ -44,6 +44,9 @@ pub struct Iteration {
     pub line_search_steps: usize,
     /// CG iterations of the step's linear solve (0 with Cholesky).
     pub linear_iterations: usize,
+    /// Whether the step reused the matrix factorised in an earlier
+    /// iteration (see `NewtonOptions::hessian_reuse`).
+    pub reused: bool,
 }
 
 /// The result of [`super::minimize`].
@@ -77,6 +80,9 @@ pub struct NewtonReport {
     /// CG iterations of the steps' solves (0 with Cholesky; attempts that
     /// met non-positive curvature are not counted).
     pub linear_iterations: usize,
+    /// Iterations whose step reused an earlier iteration's factorised
+    /// matrix (no assembly, no factorisation).
+    pub reused_hessians: usize,
     /// Per-iteration history.
     pub history: Vec<Iteration>,
 }
@@ -99,6 +105,7 @@ impl NewtonReport {
             max_shift: 0.0,
             factorizations: 0,
             linear_iterations: 0,
+            reused_hessians: 0,
             history: Vec::new(),
         }
     }

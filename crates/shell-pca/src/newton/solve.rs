@@ -82,6 +82,17 @@ impl System {
             Self::Cholesky(c) => c.factorize(h, shift)?,
             Self::Cg { solver, .. } => solver.factorize(h, shift)?,
         }
+        self.resolve(grad, forcing, dir)
+    }
+
+    /// [`Self::solve`] with the matrix of the last successful
+    /// factorisation (nothing assembled or factorised).
+    fn resolve(
+        &mut self,
+        grad: &[f64],
+        forcing: Forcing,
+        dir: &mut [f64],
+    ) -> Result<usize, FactorizationError> {
         for (p, (d, g)) in dir.iter_mut().zip(grad).enumerate() {
             *d = if self.is_fixed(p) { 0.0 } else { -g };
         }
@@ -223,6 +234,7 @@ pub fn minimize<O: Objective>(
         max_shift: 0.0,
         factorizations: 0,
         linear_iterations: 0,
+        reused_hessians: 0,
         history: Vec::new(),
     };
     if g0 <= tolerance {
@@ -236,6 +248,10 @@ pub fn minimize<O: Objective>(
     // Consecutive failed exact factorisations, and how many iterations are
     // still to go straight to the convex stand-in (see `max_exact_skip`).
     let (mut exact_failures, mut skip_exact) = (0u32, 0usize);
+    // The kind and shift of the last factorised matrix, whether the next
+    // iteration reuses it, and how many iterations in a row have.
+    let mut last_matrix = (HessianUsed::Exact, 0.0);
+    let (mut reuse_next, mut reuse_run) = (false, 0usize);
     for it in 1..=options.max_iterations {
         // Plain Newton when H is positive definite. Otherwise the objective's
         // convex stand-in if it has one, else H itself, shifted by the
@@ -249,7 +265,21 @@ pub fn minimize<O: Objective>(
         // CG iterations of the successful solve.
         let mut linear_iterations = 0;
         let forcing = Forcing::new(gnorm, g0, tolerance);
-        if skip_exact > 0 {
+        // The last factorised matrix again, if the last step earned it.
+        let mut reused = false;
+        if reuse_next {
+            match system.resolve(&grad, forcing, &mut dir) {
+                Ok(cg) => {
+                    reused = true;
+                    linear_iterations = cg;
+                    (hessian, shift) = last_matrix;
+                    report.reused_hessians += 1;
+                }
+                Err(e) if indefinite(&e) => {}
+                Err(e) => return Err(NewtonError::Factorization(e)),
+            }
+        }
+        if !reused && skip_exact > 0 {
             skip_exact -= 1;
             if objective
                 .convex_hessian(x, &mut hess)
@@ -261,7 +291,7 @@ pub fn minimize<O: Objective>(
                 unfactored = true;
             }
         }
-        if hessian == HessianUsed::Exact {
+        if !reused && hessian == HessianUsed::Exact {
             objective
                 .hessian(x, &mut hess)
                 .map_err(NewtonError::Objective)?;
@@ -314,11 +344,14 @@ pub fn minimize<O: Objective>(
             report.shifted_iterations += 1;
             report.max_shift = report.max_shift.max(shift);
         }
-        last_shift = if hessian == HessianUsed::Exact {
-            shift
-        } else {
-            0.0
-        };
+        if !reused {
+            last_shift = if hessian == HessianUsed::Exact {
+                shift
+            } else {
+                0.0
+            };
+            last_matrix = (hessian, shift);
+        }
 
         report.linear_iterations += linear_iterations;
         let slope: f64 = grad.iter().zip(&dir).map(|(g, d)| g * d).sum();
@@ -355,6 +388,12 @@ pub fn minimize<O: Objective>(
             }
         };
         let Some(new_value) = accepted else {
+            if reused {
+                // A stale matrix is no reason to stop: the next iteration
+                // factorises afresh.
+                (reuse_next, reuse_run) = (false, 0);
+                continue;
+            }
             report.termination = if gnorm <= 1e3 * tolerance {
                 Termination::Stagnated
             } else {
@@ -375,7 +414,15 @@ pub fn minimize<O: Objective>(
                 .gradient(x, &mut grad)
                 .map_err(NewtonError::Objective)?;
         }
+        let previous_gnorm = gnorm;
         gnorm = norm(&grad);
+        reuse_run = if reused { reuse_run + 1 } else { 0 };
+        // Only an exact Hessian is reused: reusing the convex stand-in would
+        // postpone the next attempt at the exact one (`max_exact_skip`).
+        reuse_next = reuse_run < options.hessian_reuse.max_consecutive
+            && last_matrix.0 == HessianUsed::Exact
+            && alpha == 1.0
+            && gnorm <= options.hessian_reuse.contraction * previous_gnorm;
         let info = Iteration {
             iteration: it,
             value,
@@ -385,6 +432,7 @@ pub fn minimize<O: Objective>(
             hessian,
             line_search_steps: steps,
             linear_iterations,
+            reused,
         };
         report.history.push(info);
         report.iterations = it;

@@ -462,3 +462,58 @@ fn inexact_newton_with_block_jacobi_cg_minimises_rosenbrock() {
             .sum::<usize>()
     );
 }
+
+/// Lazy Newton: with [`HessianReuse::AFTER_FAST_STEPS`] some steps reuse the
+/// last factorised exact Hessian (each right after a full exact step that
+/// halved the gradient), fewer factorisations are needed, and the solve
+/// reaches the same minimiser; reusing without limit (every step a chord
+/// step) still converges, the line search's rejections retried with a
+/// fresh matrix.
+#[test]
+fn reused_hessians_save_factorisations_and_reach_the_same_minimiser() {
+    let f = Rosenbrock(tridiagonal(3));
+    let solve = |reuse: HessianReuse| {
+        let opts = NewtonOptions {
+            relative_tolerance: 1e-14,
+            absolute_tolerance: 1e-12,
+            hessian_reuse: reuse,
+            ..Default::default()
+        };
+        let mut x = vec![-0.5, 1.0, 1.0];
+        let r = minimize(&f, &mut x, &[], &opts, |_| {}).unwrap();
+        assert!(r.converged(), "{r:?}");
+        for v in &x {
+            assert!((v - 1.0).abs() < 1e-8, "{x:?}");
+        }
+        r
+    };
+    let fresh = solve(HessianReuse::NEVER);
+    assert_eq!(fresh.reused_hessians, 0);
+    assert!(fresh.history.iter().all(|i| !i.reused));
+    let lazy = solve(HessianReuse::AFTER_FAST_STEPS);
+    assert!(lazy.reused_hessians > 0, "{lazy:?}");
+    assert_eq!(
+        lazy.reused_hessians,
+        lazy.history.iter().filter(|i| i.reused).count()
+    );
+    // Rosenbrock from this start: 37 factorisations fresh, 36 lazy (9
+    // steps reused, 4 more iterations).
+    assert!(
+        lazy.factorizations < fresh.factorizations,
+        "{} vs {}",
+        lazy.factorizations,
+        fresh.factorizations
+    );
+    for w in lazy.history.windows(2) {
+        if w[1].reused {
+            assert!(!w[0].reused, "at most one reuse in a row");
+            assert_eq!(w[0].hessian, HessianUsed::Exact);
+            assert_eq!(w[0].step_size, 1.0);
+        }
+    }
+    let chords = solve(HessianReuse {
+        max_consecutive: usize::MAX,
+        contraction: 0.999,
+    });
+    assert!(chords.reused_hessians > lazy.reused_hessians, "{chords:?}");
+}
