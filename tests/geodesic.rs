@@ -696,7 +696,6 @@ fn path_hessian_matches_finite_differences_of_the_path_gradient() {
             .flat_map(|p| [p[0], p[1], s * (p[0] * p[0] - 0.5 * p[1] * p[1])])
             .collect()
     };
-    let sheet_faces: Vec<[usize; 3]> = sheet_faces.to_vec();
     let cases = [
         ("closed tube", tube_a, tube_b, tube_faces),
         (

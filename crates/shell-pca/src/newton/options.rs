@@ -69,10 +69,10 @@ impl HessianReuse {
     /// gradient norm: a fresh Hessian every other iteration of the final,
     /// fast phase. Measured on `K = 8` geodesics (block-Jacobi CG, where an
     /// assembly and the block factorisations are ≈ 0.57 s of a ≈ 1 s
-    /// iteration): FAUST `tr_reg_000 → tr_reg_003` 32.5 → 31.5 s (with the
+    /// iteration): FAUST `tr_reg_000 → tr_reg_003` 32.5 → 31.9 s (with the
     /// repair's creases smoothed and midpoint-started averages 20.0 →
-    /// 17.7 s), `→ tr_reg_012` 48.3 → 47.7 s, finger0 → finger1 2.59 →
-    /// 2.10 s, the same path energies. (Reusing the convex stand-in too:
+    /// 17.1 s), `→ tr_reg_012` 48.3 s either way, finger0 → finger1 2.59 →
+    /// 2.08 s, the same path energies. (Reusing the convex stand-in too:
     /// 25.6 s on `tr_reg_003` but 60.9 s on `tr_reg_012`; a contraction of
     /// 0.9 reached another, higher minimum of `tr_reg_003`.)
     pub const AFTER_FAST_STEPS: Self = Self {
