@@ -1,8 +1,10 @@
 //! Issue 4 benchmarks: one `Exp2` step (a tenth of `cactus0 → cactus1`, and
 //! of `finger0 → finger1`; the default solver, Newton with GMRES alone, and
 //! Newton with the sparse LU alone), one Newton system of a `K = 8` FAUST path (the
-//! whole-path Cholesky against block-Jacobi CG), and a `K = 4` discrete
-//! geodesic between two demo tubes. Needs `../shared/data` (or `SHELLPCA_DATA`) for the real
+//! whole-path Cholesky against block-Jacobi CG), a `K = 4` discrete
+//! geodesic between two demo tubes, and (with
+//! `SHELLPCA_BENCH_FAUST_GEODESIC=1`, ≈ 10 minutes) the `K = 8` FAUST
+//! geodesic of the issue's 10 s target. Needs `../shared/data` (or `SHELLPCA_DATA`) for the real
 //! meshes; the tube case always runs.
 
 use std::path::PathBuf;
@@ -45,6 +47,13 @@ fn bench(c: &mut Criterion) {
         }
         faust_path_system(&mut group, &dir);
         faust_exp2_along_the_geodesic(&mut group, &dir);
+        if std::env::var_os("SHELLPCA_BENCH_FAUST_GEODESIC").is_some() {
+            faust_geodesic(&mut group, &dir);
+        } else {
+            eprintln!(
+                "SKIPPED: the K = 8 FAUST geodesics (≈ 10 min) run with SHELLPCA_BENCH_FAUST_GEODESIC=1"
+            );
+        }
     } else {
         eprintln!("SKIPPED: the real-data Exp2 benchmarks need ../shared/data (or SHELLPCA_DATA)");
     }
@@ -166,6 +175,66 @@ fn faust_exp2_along_the_geodesic(
         group.bench_function(
             format!("exp2 step ({solver_name}), FAUST (frames 2, 3 -> 4 of the K = 8 geodesic tr_reg_000 -> tr_reg_003)"),
             |bch| bch.iter(|| solver.step(&g.path[2], &g.path[3]).map(|(z, _)| z)),
+        );
+    }
+}
+
+/// The issue's `K = 8` target: the whole discrete geodesic between two
+/// FAUST registrations (`tr_reg_000 → tr_reg_003`, 6890 vertices), the
+/// inputs repaired as `--defects repair` does, with the default options, and
+/// with the repair's creases smoothed and the inserted averages started
+/// from midpoints (`--repair-creases smoothed --init
+/// elastic-averages-from-midpoints`).
+fn faust_geodesic(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    dir: &std::path::Path,
+) {
+    use shell_pca::defects::{DefectOptions, RepairCreases};
+    use shell_pca::geodesic::GeodesicInit;
+    let faust = dir.join("faust-registrations-subset");
+    for (name, creases, init) in [
+        (
+            "as repaired by default",
+            RepairCreases::Ignored,
+            GeodesicInit::ElasticAverages,
+        ),
+        (
+            "creases smoothed, averages from midpoints",
+            RepairCreases::Smoothed,
+            GeodesicInit::ElasticAveragesFromMidpoints,
+        ),
+    ] {
+        let mut set = load_mesh_set(
+            &[faust.join("tr_reg_000.ply"), faust.join("tr_reg_003.ply")],
+            &LoadOptions::default(),
+        )
+        .expect("data");
+        let defects = DefectOptions {
+            creases,
+            ..Default::default()
+        };
+        shell_pca::defects::repair_defects(
+            &set.topology,
+            &mut set.shapes,
+            &defects,
+            shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
+        );
+        let (a, b) = (&set.shapes[0], &set.shapes[1]);
+        let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
+        let options = GeodesicOptions {
+            segments: 8,
+            init,
+            ..Default::default()
+        };
+        group.bench_function(
+            format!("geodesic K = 8, FAUST tr_reg_000 -> tr_reg_003 ({name})"),
+            |bch| {
+                bch.iter(|| {
+                    discrete_geodesic(&energy, a, b, &options, |_, _| {})
+                        .expect("geodesic")
+                        .energy
+                })
+            },
         );
     }
 }
