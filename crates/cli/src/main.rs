@@ -151,12 +151,11 @@ fn rule_note(material: &MaterialArgs) -> String {
 
 /// The suffix of a progress line for the matrix of a Newton step.
 fn hessian_note(it: &shell_pca::newton::Iteration) -> &'static str {
-    use shell_pca::newton::HessianUsed;
-    match (it.hessian, it.reused) {
-        (HessianUsed::Projected, false) => "  (projected Hessian)",
-        (HessianUsed::Projected, true) => "  (projected Hessian, reused)",
-        (HessianUsed::Exact, false) => "",
-        (HessianUsed::Exact, true) => "  (Hessian reused)",
+    // Only exact Hessians are reused (`HessianReuse`).
+    match it.hessian {
+        shell_pca::newton::HessianUsed::Projected => "  (projected Hessian)",
+        shell_pca::newton::HessianUsed::Exact if it.reused => "  (Hessian reused)",
+        shell_pca::newton::HessianUsed::Exact => "",
     }
 }
 

@@ -150,25 +150,12 @@ fn faust_exp2_along_the_geodesic(
     group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     dir: &std::path::Path,
 ) {
-    let faust = dir.join("faust-registrations-subset");
-    let mut set = load_mesh_set(
-        &[faust.join("tr_reg_000.ply"), faust.join("tr_reg_003.ply")],
-        &LoadOptions::default(),
-    )
-    .expect("data");
-    shell_pca::defects::repair_defects(
-        &set.topology,
-        &mut set.shapes,
-        &Default::default(),
-        shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
-    );
-    let (a, b) = (&set.shapes[0], &set.shapes[1]);
-    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
+    let (energy, a, b) = repaired_faust_pair(dir, &Default::default());
     let options = GeodesicOptions {
         segments: 8,
         ..Default::default()
     };
-    let g = discrete_geodesic(&energy, a, b, &options, |_, _| {}).expect("geodesic");
+    let g = discrete_geodesic(&energy, &a, &b, &options, |_, _| {}).expect("geodesic");
     // The sparse LU alone takes seconds per step at this size.
     for (solver_name, options) in exp2_solvers().into_iter().take(2) {
         let mut solver = Exp2Solver::new(&energy, options).expect("solver");
@@ -191,7 +178,6 @@ fn faust_geodesic(
 ) {
     use shell_pca::defects::{DefectOptions, RepairCreases};
     use shell_pca::geodesic::GeodesicInit;
-    let faust = dir.join("faust-registrations-subset");
     for (name, creases, init) in [
         (
             "as repaired by default",
@@ -204,23 +190,11 @@ fn faust_geodesic(
             GeodesicInit::ElasticAveragesFromMidpoints,
         ),
     ] {
-        let mut set = load_mesh_set(
-            &[faust.join("tr_reg_000.ply"), faust.join("tr_reg_003.ply")],
-            &LoadOptions::default(),
-        )
-        .expect("data");
         let defects = DefectOptions {
             creases,
             ..Default::default()
         };
-        shell_pca::defects::repair_defects(
-            &set.topology,
-            &mut set.shapes,
-            &defects,
-            shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
-        );
-        let (a, b) = (&set.shapes[0], &set.shapes[1]);
-        let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
+        let (energy, a, b) = repaired_faust_pair(dir, &defects);
         let options = GeodesicOptions {
             segments: 8,
             init,
@@ -230,13 +204,40 @@ fn faust_geodesic(
             format!("geodesic K = 8, FAUST tr_reg_000 -> tr_reg_003 ({name})"),
             |bch| {
                 bch.iter(|| {
-                    discrete_geodesic(&energy, a, b, &options, |_, _| {})
+                    discrete_geodesic(&energy, &a, &b, &options, |_, _| {})
                         .expect("geodesic")
                         .energy
                 })
             },
         );
     }
+}
+
+/// FAUST `tr_reg_000` and `tr_reg_003` repaired as `--defects repair`
+/// does with `defects`, and the default energy of the first.
+fn repaired_faust_pair(
+    dir: &std::path::Path,
+    defects: &shell_pca::defects::DefectOptions,
+) -> (ShellEnergy, Vec<f64>, Vec<f64>) {
+    let faust = dir.join("faust-registrations-subset");
+    let mut set = load_mesh_set(
+        &[faust.join("tr_reg_000.ply"), faust.join("tr_reg_003.ply")],
+        &LoadOptions::default(),
+    )
+    .expect("data");
+    shell_pca::defects::repair_defects(
+        &set.topology,
+        &mut set.shapes,
+        defects,
+        shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
+    );
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(&set.shapes[0]));
+    let mut shapes = set.shapes.into_iter();
+    let (a, b) = (
+        shapes.next().expect("two shapes"),
+        shapes.next().expect("two shapes"),
+    );
+    (energy, a, b)
 }
 
 /// The `Exp2` solvers compared: the default (the accelerated preconditioner

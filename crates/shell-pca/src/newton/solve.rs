@@ -242,7 +242,6 @@ pub fn minimize<O: Objective>(
         return Ok(report);
     }
 
-    let mut last_shift = 0.0f64;
     let mut flat_steps = 0;
     let mut gnorm = g0;
     // Consecutive failed exact factorisations, and how many iterations are
@@ -313,6 +312,11 @@ pub fn minimize<O: Objective>(
                         hessian = HessianUsed::Projected;
                         report.projected_iterations += 1;
                     } else {
+                        // The last exact Hessian's shift (0 after a stand-in).
+                        let last_shift = match last_matrix {
+                            (HessianUsed::Exact, s) => s,
+                            (HessianUsed::Projected, _) => 0.0,
+                        };
                         shift = (last_shift / options.shift_factor).max(options.initial_shift);
                     }
                 }
@@ -345,11 +349,6 @@ pub fn minimize<O: Objective>(
             report.max_shift = report.max_shift.max(shift);
         }
         if !reused {
-            last_shift = if hessian == HessianUsed::Exact {
-                shift
-            } else {
-                0.0
-            };
             last_matrix = (hessian, shift);
         }
 
