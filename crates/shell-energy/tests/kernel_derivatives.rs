@@ -89,13 +89,40 @@ fn dv<const N: usize>(v: &nalgebra::SVector<f64, N>) -> DVector<f64> {
     DVector::from_column_slice(v.as_slice())
 }
 
+/// Twice the area above 0.3: far from degenerate.
+fn face_is_fat(q: &[Vector3<f64>; 3]) -> bool {
+    (q[1] - q[0]).cross(&(q[2] - q[0])).norm() > 0.3
+}
+
+/// Both wings with twice their area above 0.2.
+fn hinge_is_fat(q: &[Vector3<f64>; 4]) -> bool {
+    let e = q[1] - q[0];
+    e.cross(&(q[2] - q[0])).norm() > 0.2 && (q[3] - q[0]).cross(&e).norm() > 0.2
+}
+
+/// `(previous, middle, next)` of a path through a random element: a
+/// random pair `(middle, previous)` and a second strong deformation of
+/// `middle`, each far from degenerate.
+fn random_triple<const V: usize>(
+    rng: &mut StdRng,
+    pair: impl Fn(&mut StdRng) -> ([Vector3<f64>; V], [Vector3<f64>; V]),
+    fat: impl Fn(&[Vector3<f64>; V]) -> bool,
+) -> [[Vector3<f64>; V]; 3] {
+    let (middle, previous) = pair(rng);
+    loop {
+        let next: [Vector3<f64>; V] = std::array::from_fn(|k| middle[k] + random_point(rng, 0.35));
+        if fat(&next) {
+            return [previous, middle, next];
+        }
+    }
+}
+
 /// A random triangle and a strong random deformation of it.
 fn random_face(rng: &mut StdRng) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
     loop {
         let r: [Vector3<f64>; 3] = std::array::from_fn(|_| random_point(rng, 1.0));
         let d: [Vector3<f64>; 3] = std::array::from_fn(|k| r[k] + random_point(rng, 0.4));
-        let area = |q: &[Vector3<f64>; 3]| (q[1] - q[0]).cross(&(q[2] - q[0])).norm();
-        if area(&r) > 0.3 && area(&d) > 0.3 {
+        if face_is_fat(&r) && face_is_fat(&d) {
             return (r, d);
         }
     }
@@ -111,11 +138,7 @@ fn random_hinge(rng: &mut StdRng) -> ([Vector3<f64>; 4], [Vector3<f64>; 4]) {
         let x3 = x0 + Vector3::new(0.5, -0.8, 0.0) + random_point(rng, 0.3);
         let r = [x0, x1, x2, x3];
         let d: [Vector3<f64>; 4] = std::array::from_fn(|k| r[k] + random_point(rng, 0.35));
-        let ok = |q: &[Vector3<f64>; 4]| {
-            let e = q[1] - q[0];
-            e.cross(&(q[2] - q[0])).norm() > 0.2 && (q[3] - q[0]).cross(&e).norm() > 0.2
-        };
-        if ok(&r) && ok(&d) {
+        if hinge_is_fat(&r) && hinge_is_fat(&d) {
             return (r, d);
         }
     }
@@ -188,6 +211,48 @@ fn bending_derivatives_match_finite_differences() {
     for trial in 0..30 {
         let (r, d) = random_hinge(&mut rng);
         check_kernel!(format!("bending trial {trial}"), BendingKernel, r, d);
+    }
+}
+
+/// The middle shape's block `∂₂²W[p, m] + ∂₁²W[m, n]` of a path, for both
+/// kernels: against finite differences of the two gradients' sum, and equal
+/// to the sum of the single-purpose Hessians.
+macro_rules! check_middle {
+    ($name:expr, $k:expr, $t:expr) => {{
+        let (k, [p, m, n], name) = (&$k, $t, $name);
+        let analytic = k.hessian_middle(&p, &m, &n);
+        check_jacobian(
+            &format!("{name} ∂₂²W[p, m] + ∂₁²W[m, n]"),
+            &to_vec(&m),
+            |x| {
+                let y = from_vec(x);
+                dv(&k.gradient_deformed(&p, &y)) + dv(&k.gradient_reference(&y, &n))
+            },
+            &dm(&analytic),
+        );
+        let sum = k.hessian_deformed(&p, &m) + k.hessian_reference(&m, &n);
+        assert!(
+            (analytic - sum).norm() <= 1e-12 * sum.norm(),
+            "{name}: middle block differs from the sum of its two terms"
+        );
+    }};
+}
+
+#[test]
+fn middle_shape_hessians_match_finite_differences() {
+    let mut rng = StdRng::seed_from_u64(4);
+    for trial in 0..20 {
+        let t = random_triple(&mut rng, random_face, face_is_fat);
+        check_middle!(
+            format!("membrane trial {trial}"),
+            MembraneKernel {
+                mu: 0.7,
+                lambda: 2.5
+            },
+            t
+        );
+        let t = random_triple(&mut rng, random_hinge, hinge_is_fat);
+        check_middle!(format!("bending trial {trial}"), BendingKernel, t);
     }
 }
 

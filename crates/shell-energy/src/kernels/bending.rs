@@ -45,9 +45,11 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use super::local::{spread_gradient, spread_hessian};
 use super::membrane::{ElementDerivatives, JointHessian};
 
+type V6 = SVector<f64, 6>;
 type V9 = SVector<f64, 9>;
 /// An angle as the `(X, Y)` pair of its `atan2(Y, X)`.
 pub(crate) type Xy = (f64, f64);
+type M6 = SMatrix<f64, 6, 6>;
 type M9 = SMatrix<f64, 9, 9>;
 
 /// `[v]×`, the matrix with `[v]× w = v × w`.
@@ -216,32 +218,42 @@ fn angle_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (Xy, V
     ((x, y), grad, hess)
 }
 
-/// Area `½ sqrt(l (u·u) − (e·u)²)` of the triangle spanned by `e` and `u`,
-/// with gradient and Hessian in `(e, a, b)`; `u` sits in block `ub` (1 = a, 2 = b).
-fn wing_area_hessian(e: &Vector3<f64>, u: &Vector3<f64>, ub: usize) -> (f64, V9, M9) {
-    let zero = Vector3::zeros();
+/// Area `A = ½ sqrt(d)`, `d = (e·e)(u·u) − (e·u)²`, of the triangle
+/// spanned by `e` and `u`, with gradient and Hessian in `(e, u)` (6
+/// entries; only these two edge vectors enter):
+///
+/// ```text
+/// ∇d = (2(u·u) e − 2(e·u) u,  2(e·e) u − 2(e·u) e),
+/// ∇²d = [[2(u·u) I − 2uuᵀ,  4euᵀ − 2ueᵀ − 2(e·u) I], [·ᵀ,  2(e·e) I − 2eeᵀ]],
+/// ∇A = ∇d / (4√d),   ∇²A = ∇²d / (4√d) − ∇d∇dᵀ / (8 d^{3/2}).
+/// ```
+fn wing_area_hessian(e: &Vector3<f64>, u: &Vector3<f64>) -> (f64, V6, M6) {
     let (ee, uu, eu) = (e.dot(e), u.dot(u), e.dot(u));
     let d = ee * uu - eu * eu;
-    let place = |ve: &Vector3<f64>, vu: &Vector3<f64>| {
-        if ub == 1 {
-            stack(ve, vu, &zero)
-        } else {
-            stack(ve, &zero, vu)
-        }
-    };
-    let g_ee = place(&(2.0 * e), &zero);
-    let g_uu = place(&zero, &(2.0 * u));
-    let g_eu = place(u, e);
-    let g_d = g_ee * uu + g_uu * ee - g_eu * (2.0 * eu);
-    let mut h_d = sym_outer(&g_ee, &g_uu) - g_eu * g_eu.transpose() * 2.0;
-    add_identity_pair(&mut h_d, 0, 0, 2.0 * uu);
-    add_identity_pair(&mut h_d, ub, ub, 2.0 * ee);
-    add_identity_pair(&mut h_d, 0, ub, -2.0 * eu);
     let sd = d.sqrt();
-    let area = 0.5 * sd;
-    let g = g_d * (0.25 / sd);
-    let h = h_d * (0.25 / sd) - g_d * g_d.transpose() * (0.125 / (sd * d));
-    (area, g, h)
+    let g_d = V6::from_column_slice(&{
+        let (ge, gu) = (
+            e * (2.0 * uu) - u * (2.0 * eu),
+            u * (2.0 * ee) - e * (2.0 * eu),
+        );
+        [ge[0], ge[1], ge[2], gu[0], gu[1], gu[2]]
+    });
+    let c = 0.25 / sd;
+    let mut h = g_d * g_d.transpose() * (-0.125 / (sd * d));
+    let (see, seu, suu) = (
+        (Matrix3::identity() * uu - u * u.transpose()) * (2.0 * c),
+        (e * u.transpose() * 4.0 - u * e.transpose() * 2.0 - Matrix3::identity() * (2.0 * eu)) * c,
+        (Matrix3::identity() * ee - e * e.transpose()) * (2.0 * c),
+    );
+    for col in 0..3 {
+        for row in 0..3 {
+            h[(row, col)] += see[(row, col)];
+            h[(row, col + 3)] += seu[(row, col)];
+            h[(col + 3, row)] += seu[(row, col)];
+            h[(row + 3, col + 3)] += suu[(row, col)];
+        }
+    }
+    (0.5 * sd, g_d * c, h)
 }
 
 fn wing_area_gradient(e: &Vector3<f64>, u: &Vector3<f64>, ub: usize) -> (f64, V9) {
@@ -277,20 +289,47 @@ fn weight_gradient(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64
     (w, (g_ee / sum - (g1 + g2) * (ee / (sum * sum))) * 3.0)
 }
 
+/// `w̄ = 3 (e·e) / S`, `S = A + A'` the two wing areas, with gradient and
+/// Hessian in `(e, a, b)`:
+///
+/// ```text
+/// ∇w̄ = 6 e_E / S − (w̄/S) ∇S,
+/// ∇²w̄ = 6 I_EE / S − (∇w̄∇Sᵀ + ∇S∇w̄ᵀ) / S − (w̄/S) ∇²S,
+/// ```
+///
+/// (`e_E`, `I_EE`: in the `e` block only), `∇²S` the two wings' `6x6`
+/// Hessians of [`wing_area_hessian`] placed on `(e, a)` and `(e, b)`.
 fn weight_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, V9, M9) {
-    let (a1, g1, h1) = wing_area_hessian(e, a, 1);
-    let (a2, g2, h2) = wing_area_hessian(e, b, 2);
-    let (sum, g_s, h_s) = (a1 + a2, g1 + g2, h1 + h2);
-    let zero = Vector3::zeros();
-    let ee = e.dot(e);
-    let g_ee = stack(&(2.0 * e), &zero, &zero);
-    let s2 = sum * sum;
-    let w = 3.0 * ee / sum;
-    let g = (g_ee / sum - g_s * (ee / s2)) * 3.0;
-    let mut h = -sym_outer(&g_ee, &g_s) / s2 + g_s * g_s.transpose() * (2.0 * ee / (s2 * sum))
-        - h_s * (ee / s2);
-    add_identity_pair(&mut h, 0, 0, 2.0 / sum);
-    (w, g, h * 3.0)
+    let (a1, g1, h1) = wing_area_hessian(e, a);
+    let (a2, g2, h2) = wing_area_hessian(e, b);
+    let sum = a1 + a2;
+    let w = 3.0 * e.dot(e) / sum;
+    let mut g_s = V9::zeros();
+    for r in 0..3 {
+        g_s[r] = g1[r] + g2[r];
+        g_s[r + 3] = g1[r + 3];
+        g_s[r + 6] = g2[r + 3];
+    }
+    let mut g = g_s * (-w / sum);
+    for r in 0..3 {
+        g[r] += 6.0 * e[r] / sum;
+    }
+    let mut h = sym_outer(&g, &g_s) * (-1.0 / sum);
+    let k = -w / sum;
+    for col in 0..6 {
+        // Wing `a` on blocks (e, a) = local 0..6, wing `b` on (e, b) =
+        // local 0..3 and 6..9.
+        let cb = if col < 3 { col } else { col + 3 };
+        for row in 0..6 {
+            let rb = if row < 3 { row } else { row + 3 };
+            h[(row, col)] += k * h1[(row, col)];
+            h[(rb, cb)] += k * h2[(row, col)];
+        }
+    }
+    for r in 0..3 {
+        h[(r, r)] += 6.0 / sum;
+    }
+    (w, g, h)
 }
 
 /// The unweighted bending energy of one hinge (the material factor `γ` is
@@ -448,13 +487,56 @@ impl BendingKernel {
         })
     }
 
-    /// `∂²W/∂x̄²` (reference, symmetric 12x12).
+    /// `∂²W/∂x̄²` (reference, symmetric 12x12):
+    /// `2 w̄ ∇θ̄∇θ̄ᵀ + 2 δ (∇θ̄∇w̄ᵀ + ∇w̄∇θ̄ᵀ) + 2 δ w̄ ∇²θ̄ + δ² ∇²w̄` with
+    /// `δ = θ̄ − θ`. Only the deformed angle enters, not its derivatives
+    /// (this block was taken from [`Self::evaluate_all`] before, which
+    /// computes them: the FAUST `∂₁²W` assembly took 47 ms single-threaded
+    /// then, 27 ms with this and the `6x6` wing Hessians).
     pub fn hessian_reference(
         &self,
         reference: &[Vector3<f64>; 4],
         deformed: &[Vector3<f64>; 4],
     ) -> SMatrix<f64, 12, 12> {
-        self.evaluate_all(reference, deformed).hess_reference
+        let (e, a, b) = hinge_vectors(reference);
+        let (xy_ref, g_tb, h_tb) = angle_hessian(&e, &a, &b);
+        let (w, g_w, h_w) = weight_hessian(&e, &a, &b);
+        let (ed, ad, bd) = hinge_vectors(deformed);
+        let delta = angle_difference(xy_ref, angle_xy(&ed, &ad, &bd));
+        let hr = g_tb * g_tb.transpose() * (2.0 * w)
+            + sym_outer(&g_tb, &g_w) * (2.0 * delta)
+            + h_tb * (2.0 * delta * w)
+            + h_w * (delta * delta);
+        spread_hessian(&hr)
+    }
+
+    /// The Hessian in `y` of `W[previous, y] + W[y, next]`: the middle
+    /// shape's diagonal block of a discrete path's Hessian, `∂₂²W` of the
+    /// segment before it plus `∂₁²W` of the one after it, with `y`'s angle
+    /// and weight derivatives computed once. With `θ` and `w̄` of `y`,
+    /// `δ₋ = θ₋ − θ` (previous) and `δ₊ = θ − θ₊` (next):
+    ///
+    /// ```text
+    /// 2 (w̄₋ + w̄) ∇θ∇θᵀ + 2 (δ₊ w̄ − δ₋ w̄₋) ∇²θ + 2 δ₊ (∇θ∇w̄ᵀ + ∇w̄∇θᵀ) + δ₊² ∇²w̄.
+    /// ```
+    pub fn hessian_middle(
+        &self,
+        previous: &[Vector3<f64>; 4],
+        middle: &[Vector3<f64>; 4],
+        next: &[Vector3<f64>; 4],
+    ) -> SMatrix<f64, 12, 12> {
+        let (e, a, b) = hinge_vectors(middle);
+        let (xy, g_t, h_t) = angle_hessian(&e, &a, &b);
+        let (w, g_w, h_w) = weight_hessian(&e, &a, &b);
+        let (xy_prev, w_prev) = self.reference_xy_and_weight(previous);
+        let (en, an, bn) = hinge_vectors(next);
+        let delta_prev = angle_difference(xy_prev, xy);
+        let delta_next = angle_difference(xy, angle_xy(&en, &an, &bn));
+        let h = g_t * g_t.transpose() * (2.0 * (w_prev + w))
+            + h_t * (2.0 * (delta_next * w - delta_prev * w_prev))
+            + sym_outer(&g_t, &g_w) * (2.0 * delta_next)
+            + h_w * (delta_next * delta_next);
+        spread_hessian(&h)
     }
 
     /// `∂²W/∂x̄∂x`: rows reference, columns deformed.

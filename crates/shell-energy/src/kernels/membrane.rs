@@ -395,6 +395,24 @@ impl MembraneKernel {
         spread_hessian(&h)
     }
 
+    /// The Hessian in `q` of `W[previous, q] + W[q, next]` (symmetric 9x9):
+    /// the middle shape's diagonal block of a discrete path's Hessian. Both
+    /// terms are functions of `q`'s metric `g`, so their metric gradients
+    /// and Hessians (`∂W/∂g` of the first, `∂W/∂ḡ` of the second) are added
+    /// before one chain rule to the vertices.
+    pub fn hessian_middle(
+        &self,
+        previous: &[Vector3<f64>; 3],
+        middle: &[Vector3<f64>; 3],
+        next: &[Vector3<f64>; 3],
+    ) -> SMatrix<f64, 9, 9> {
+        let m = FaceMetric::new(middle);
+        let (w, w2) = self.deformed_metric_derivatives(&FaceMetric::new(previous).g, &m.g);
+        let after = self.metric_derivatives(&m.g, &FaceMetric::new(next).g);
+        let (_, h) = metric_chain(&m, &(w + after.gbar), &(w2 + after.gbar_gbar));
+        spread_hessian(&h)
+    }
+
     /// `∂²W/∂q̄∂q`: rows reference DOFs, columns deformed DOFs (not symmetric).
     pub fn hessian_mixed(
         &self,
