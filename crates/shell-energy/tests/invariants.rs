@@ -1,7 +1,8 @@
 //! Structural properties of the energy (DESIGN §2): zero at identity,
 //! rigid-motion invariance, symmetric PSD Hessian at identity with the six
 //! rigid motions in its kernel, scaling laws, determinism across thread
-//! counts, and multi-reference sums equal to the sum of their terms.
+//! counts, multi-reference sums and the middle Hessian of a path equal to
+//! the sum of their terms.
 
 mod common;
 
@@ -476,5 +477,27 @@ fn joint_hessian_stand_in_is_psd_and_exact_at_identity() {
             let (a, b) = (dense(block), dense(&exact));
             assert!((&a - &b).norm() < 1e-9 * b.norm(), "{} {kind:?}", case.name);
         }
+    }
+}
+
+#[test]
+fn the_middle_hessian_of_a_path_is_the_sum_of_its_two_terms() {
+    for case in all_cases() {
+        let x = &case.positions;
+        let previous = deform(x, &case.faces, 60);
+        let next = deform(x, &case.faces, 61);
+        let e: ShellEnergy = case.energy(params(x));
+        let mut middle = e.pattern().zeros();
+        e.hessian_middle(&previous, x, &next, &mut middle).unwrap();
+        let mut h = e.pattern().zeros();
+        e.hessian_deformed(&previous, x, &mut h).unwrap();
+        let mut sum = h.val().to_vec();
+        e.hessian_reference(x, &next, &mut h).unwrap();
+        sum = axpy(&sum, 1.0, h.val());
+        assert!(
+            norm(&axpy(middle.val(), -1.0, &sum)) < 1e-12 * norm(&sum),
+            "{}",
+            case.name
+        );
     }
 }

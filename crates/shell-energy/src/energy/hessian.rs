@@ -120,6 +120,41 @@ impl ShellEnergy {
         Ok(())
     }
 
+    /// The Hessian in `middle` of `W[previous, middle] + W[middle, next]`
+    /// into `out`: `∂₂²W[previous, middle] + ∂₁²W[middle, next]`, the
+    /// diagonal block of an interior shape of a discrete path (its
+    /// segment before and after). Equal to the sum of
+    /// [`Self::hessian_deformed`] and [`Self::hessian_reference`], in one
+    /// pass that evaluates each element's derivatives in `middle` once
+    /// (the bending angle and weight Hessians dominate both).
+    pub fn hessian_middle(
+        &self,
+        previous: &[f64],
+        middle: &[f64],
+        next: &[f64],
+        out: &mut SparseColMat<usize, f64>,
+    ) -> Result<(), EnergyError> {
+        self.check_pair(previous, middle)?;
+        self.check_pair(middle, next)?;
+        self.pattern.check(out)?;
+        let values = out.val_mut();
+        values.fill(0.0);
+        let t = &self.topology;
+        let mem = self.membrane();
+        let bend = self.bending();
+        self.assemble_faces(values, 1.0, |k| {
+            let f = &t.faces()[k];
+            let (p, m, n) = (gather(previous, f), gather(middle, f), gather(next, f));
+            mem.hessian_middle(&p, &m, &n)
+        });
+        self.assemble_hinges(values, self.params.bending_weight, |k| {
+            let h = &t.hinges()[k].vertices;
+            let (p, m, n) = (gather(previous, h), gather(middle, h), gather(next, h));
+            bend.hessian_middle(&p, &m, &n)
+        });
+        Ok(())
+    }
+
     /// Evaluates `local(k)` for every face (in parallel batches) and scatters
     /// `scale · local(k)` in face order.
     pub(crate) fn assemble_faces(

@@ -10,7 +10,9 @@
 //!   [`ShellEnergy::gradient_reference`];
 //! - Hessians `∂₂²W`, `∂₁²W`, `∂₁∂₂W` into a matrix with the topology's fixed
 //!   [`HessianPattern`]: [`ShellEnergy::hessian_deformed`],
-//!   [`ShellEnergy::hessian_reference`], [`ShellEnergy::hessian_mixed`];
+//!   [`ShellEnergy::hessian_reference`], [`ShellEnergy::hessian_mixed`], and
+//!   the middle shape's `∂₂²W[X₋, X] + ∂₁²W[X, X₊]` of a path in one pass,
+//!   [`ShellEnergy::hessian_middle`];
 //! - sums over many reference shapes `Σ_i w_i W[X_i, X]` and their deformed
 //!   derivatives (what the elastic mean minimises):
 //!   [`ShellEnergy::energy_sum`], [`ShellEnergy::gradient_deformed_sum`],

@@ -261,21 +261,19 @@ impl Objective for GeodesicObjective<'_> {
         let values = out.val_mut();
         values.fill(0.0);
         let p = &self.pattern;
-        for s in 1..=self.segments {
+        // Diagonal block of interior shape k: ∂₂²W of the segment before it
+        // plus ∂₁²W of the one after it, in one pass.
+        for k in 1..self.segments {
+            let (a, y, b) = (self.shape(x, k - 1), self.shape(x, k), self.shape(x, k + 1));
+            self.energy.hessian_middle(a, y, b, &mut block)?;
+            p.add(values, (k - 1, k - 1), &block, scale, false);
+        }
+        // Off-diagonal blocks of the segments between two interior shapes.
+        for s in 2..self.segments {
             let (a, b) = (self.shape(x, s - 1), self.shape(x, s));
-            if s >= 2 {
-                self.energy.hessian_reference(a, b, &mut block)?;
-                p.add(values, (s - 2, s - 2), &block, scale, false);
-            }
-            if s < self.segments {
-                self.energy.hessian_deformed(a, b, &mut block)?;
-                p.add(values, (s - 1, s - 1), &block, scale, false);
-            }
-            if s >= 2 && s < self.segments {
-                self.energy.hessian_mixed(a, b, &mut block)?;
-                p.add(values, (s - 2, s - 1), &block, scale, false);
-                p.add(values, (s - 1, s - 2), &block, scale, true);
-            }
+            self.energy.hessian_mixed(a, b, &mut block)?;
+            p.add(values, (s - 2, s - 1), &block, scale, false);
+            p.add(values, (s - 1, s - 2), &block, scale, true);
         }
         Ok(())
     }
