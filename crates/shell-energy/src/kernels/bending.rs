@@ -332,6 +332,25 @@ fn weight_hessian(e: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64,
     (w, g, h)
 }
 
+/// The deformed Hessian of `Σ_i (θ̄_i − θ)² w̄_i` in edge vectors from
+/// `∇θ`, `∇²θ`, `sum_w = Σ w̄_i` and `sum_delta_w = Σ (θ̄_i − θ) w̄_i`:
+/// `2 sum_w ∇θ∇θᵀ − 2 sum_delta_w ∇²θ`.
+#[inline]
+fn deformed_terms(g: &V9, h: &M9, sum_w: f64, sum_delta_w: f64) -> M9 {
+    g * g.transpose() * (2.0 * sum_w) - h * (2.0 * sum_delta_w)
+}
+
+/// The reference Hessian of `(θ̄ − θ)² w̄` in edge vectors from `∇θ̄`,
+/// `∇²θ̄`, `w̄`, `∇w̄`, `∇²w̄` and `δ = θ̄ − θ`:
+/// `2 w̄ ∇θ̄∇θ̄ᵀ + 2 δ (∇θ̄∇w̄ᵀ + ∇w̄∇θ̄ᵀ) + 2 δ w̄ ∇²θ̄ + δ² ∇²w̄`.
+#[inline]
+fn reference_terms(g: &V9, h: &M9, (w, g_w, h_w): (f64, &V9, &M9), delta: f64) -> M9 {
+    g * g.transpose() * (2.0 * w)
+        + sym_outer(g, g_w) * (2.0 * delta)
+        + h * (2.0 * delta * w)
+        + h_w * (delta * delta)
+}
+
 /// The unweighted bending energy of one hinge (the material factor `γ` is
 /// applied by the caller).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -437,8 +456,7 @@ impl BendingKernel {
         let (e, a, b) = hinge_vectors(deformed);
         let (xy, g, h) = angle_hessian(&e, &a, &b);
         let (sum_w, sum_delta_w) = coefficients(xy);
-        let h9 = g * g.transpose() * (2.0 * sum_w) - h * (2.0 * sum_delta_w);
-        spread_hessian(&h9)
+        spread_hessian(&deformed_terms(&g, &h, sum_w, sum_delta_w))
     }
 
     /// The Gauss–Newton part `2 sum_w ∇θ∇θᵀ` of the deformed Hessian of
@@ -503,21 +521,18 @@ impl BendingKernel {
         let (w, g_w, h_w) = weight_hessian(&e, &a, &b);
         let (ed, ad, bd) = hinge_vectors(deformed);
         let delta = angle_difference(xy_ref, angle_xy(&ed, &ad, &bd));
-        let hr = g_tb * g_tb.transpose() * (2.0 * w)
-            + sym_outer(&g_tb, &g_w) * (2.0 * delta)
-            + h_tb * (2.0 * delta * w)
-            + h_w * (delta * delta);
-        spread_hessian(&hr)
+        spread_hessian(&reference_terms(&g_tb, &h_tb, (w, &g_w, &h_w), delta))
     }
 
     /// The Hessian in `y` of `W[previous, y] + W[y, next]`: the middle
     /// shape's diagonal block of a discrete path's Hessian, `∂₂²W` of the
     /// segment before it plus `∂₁²W` of the one after it, with `y`'s angle
     /// and weight derivatives computed once. With `θ` and `w̄` of `y`,
-    /// `δ₋ = θ₋ − θ` (previous) and `δ₊ = θ − θ₊` (next):
+    /// `δ₋ = θ₋ − θ` (previous) and `δ₊ = θ − θ₊` (next), the deformed
+    /// Hessian's terms plus the reference Hessian's:
     ///
     /// ```text
-    /// 2 (w̄₋ + w̄) ∇θ∇θᵀ + 2 (δ₊ w̄ − δ₋ w̄₋) ∇²θ + 2 δ₊ (∇θ∇w̄ᵀ + ∇w̄∇θᵀ) + δ₊² ∇²w̄.
+    /// 2 w̄₋ ∇θ∇θᵀ − 2 δ₋ w̄₋ ∇²θ + 2 w̄ ∇θ∇θᵀ + 2 δ₊ (∇θ∇w̄ᵀ + ∇w̄∇θᵀ) + 2 δ₊ w̄ ∇²θ + δ₊² ∇²w̄.
     /// ```
     pub fn hessian_middle(
         &self,
@@ -532,10 +547,8 @@ impl BendingKernel {
         let (en, an, bn) = hinge_vectors(next);
         let delta_prev = angle_difference(xy_prev, xy);
         let delta_next = angle_difference(xy, angle_xy(&en, &an, &bn));
-        let h = g_t * g_t.transpose() * (2.0 * (w_prev + w))
-            + h_t * (2.0 * (delta_next * w - delta_prev * w_prev))
-            + sym_outer(&g_t, &g_w) * (2.0 * delta_next)
-            + h_w * (delta_next * delta_next);
+        let h = deformed_terms(&g_t, &h_t, w_prev, delta_prev * w_prev)
+            + reference_terms(&g_t, &h_t, (w, &g_w, &h_w), delta_next);
         spread_hessian(&h)
     }
 
@@ -570,11 +583,8 @@ impl BendingKernel {
         let delta = angle_difference(xy_ref, xy);
         let gd = g_t * (-2.0 * delta * w);
         let gr = g_tb * (2.0 * delta * w) + g_w * (delta * delta);
-        let hd = g_t * g_t.transpose() * (2.0 * w) - h_t * (2.0 * delta * w);
-        let hr = g_tb * g_tb.transpose() * (2.0 * w)
-            + sym_outer(&g_tb, &g_w) * (2.0 * delta)
-            + h_tb * (2.0 * delta * w)
-            + h_w * (delta * delta);
+        let hd = deformed_terms(&g_t, &h_t, w, delta * w);
+        let hr = reference_terms(&g_tb, &h_tb, (w, &g_w, &h_w), delta);
         let hm = (g_tb * w + g_w * delta) * g_t.transpose() * -2.0;
         ElementDerivatives {
             value: delta * delta * w,
