@@ -93,31 +93,30 @@ impl ShellEnergy {
         out: &mut SparseColMat<usize, f64>,
     ) -> Result<(), EnergyError> {
         self.check_pair(reference, deformed)?;
-        self.pattern.check(out)?;
-        let values = out.val_mut();
-        values.fill(0.0);
         let t = &self.topology;
         let mem = self.membrane();
         let bend = self.bending();
-        self.assemble_faces(values, 1.0, |k| {
-            let f = &t.faces()[k];
-            let (r, d) = (gather(reference, f), gather(deformed, f));
-            match kind {
-                HessianKind::Deformed => mem.hessian_deformed(&r, &d),
-                HessianKind::Reference => mem.hessian_reference(&r, &d),
-                HessianKind::Mixed => mem.hessian_mixed(&r, &d),
-            }
-        });
-        self.assemble_hinges(values, self.params.bending_weight, |k| {
-            let h = &t.hinges()[k].vertices;
-            let (r, d) = (gather(reference, h), gather(deformed, h));
-            match kind {
-                HessianKind::Deformed => bend.hessian_deformed(&r, &d),
-                HessianKind::Reference => bend.hessian_reference(&r, &d),
-                HessianKind::Mixed => bend.hessian_mixed(&r, &d),
-            }
-        });
-        Ok(())
+        self.assemble_hessian(
+            out,
+            |k| {
+                let f = &t.faces()[k];
+                let (r, d) = (gather(reference, f), gather(deformed, f));
+                match kind {
+                    HessianKind::Deformed => mem.hessian_deformed(&r, &d),
+                    HessianKind::Reference => mem.hessian_reference(&r, &d),
+                    HessianKind::Mixed => mem.hessian_mixed(&r, &d),
+                }
+            },
+            |k| {
+                let h = &t.hinges()[k].vertices;
+                let (r, d) = (gather(reference, h), gather(deformed, h));
+                match kind {
+                    HessianKind::Deformed => bend.hessian_deformed(&r, &d),
+                    HessianKind::Reference => bend.hessian_reference(&r, &d),
+                    HessianKind::Mixed => bend.hessian_mixed(&r, &d),
+                }
+            },
+        )
     }
 
     /// The Hessian in `middle` of `W[previous, middle] + W[middle, next]`
@@ -136,22 +135,38 @@ impl ShellEnergy {
     ) -> Result<(), EnergyError> {
         self.check_pair(previous, middle)?;
         self.check_pair(middle, next)?;
-        self.pattern.check(out)?;
-        let values = out.val_mut();
-        values.fill(0.0);
         let t = &self.topology;
         let mem = self.membrane();
         let bend = self.bending();
-        self.assemble_faces(values, 1.0, |k| {
-            let f = &t.faces()[k];
-            let (p, m, n) = (gather(previous, f), gather(middle, f), gather(next, f));
-            mem.hessian_middle(&p, &m, &n)
-        });
-        self.assemble_hinges(values, self.params.bending_weight, |k| {
-            let h = &t.hinges()[k].vertices;
-            let (p, m, n) = (gather(previous, h), gather(middle, h), gather(next, h));
-            bend.hessian_middle(&p, &m, &n)
-        });
+        self.assemble_hessian(
+            out,
+            |k| {
+                let f = &t.faces()[k];
+                let (p, m, n) = (gather(previous, f), gather(middle, f), gather(next, f));
+                mem.hessian_middle(&p, &m, &n)
+            },
+            |k| {
+                let h = &t.hinges()[k].vertices;
+                let (p, m, n) = (gather(previous, h), gather(middle, h), gather(next, h));
+                bend.hessian_middle(&p, &m, &n)
+            },
+        )
+    }
+
+    /// Overwrites `out` (checked against this energy's pattern) with the
+    /// sum of every face's `face(k)` and every hinge's `γ · hinge(k)`: the
+    /// assembly shared by all Hessians of one shape.
+    pub(crate) fn assemble_hessian(
+        &self,
+        out: &mut SparseColMat<usize, f64>,
+        face: impl Fn(usize) -> SMatrix<f64, 9, 9> + Sync + Send,
+        hinge: impl Fn(usize) -> SMatrix<f64, 12, 12> + Sync + Send,
+    ) -> Result<(), EnergyError> {
+        self.pattern.check(out)?;
+        let values = out.val_mut();
+        values.fill(0.0);
+        self.assemble_faces(values, 1.0, face);
+        self.assemble_hinges(values, self.params.bending_weight, hinge);
         Ok(())
     }
 

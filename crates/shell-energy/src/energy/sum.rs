@@ -193,13 +193,10 @@ impl ShellEnergy {
     ) -> Result<(), EnergyError> {
         let w = self.check_sum(references, weights, deformed)?;
         self.check_deformed(deformed)?;
-        self.pattern.check(out)?;
-        let values = out.val_mut();
-        values.fill(0.0);
         let t = &self.topology;
         let mem = self.membrane();
         let bend = self.bending();
-        self.assemble_faces(values, 1.0, |k| {
+        let face = |k: usize| {
             let f = &t.faces()[k];
             let m = FaceMetric::new(&gather(deformed, f));
             let mut g = Vector3::zeros();
@@ -218,8 +215,8 @@ impl ShellEnergy {
                 Projection::PerElementPsd if metric_hessian_is_psd(&g, &h) => local,
                 Projection::PerElementPsd => project_psd_9_translation_free(&local),
             }
-        });
-        self.assemble_hinges(values, self.params.bending_weight, |k| {
+        };
+        let hinge = |k: usize| {
             let v = &t.hinges()[k].vertices;
             match projection {
                 Projection::Exact => {
@@ -239,7 +236,7 @@ impl ShellEnergy {
                     bend.hessian_deformed_gauss_newton(&gather(deformed, v), sum_w)
                 }
             }
-        });
-        Ok(())
+        };
+        self.assemble_hessian(out, face, hinge)
     }
 }
