@@ -559,6 +559,56 @@ fn issue_4_faust_geodesic_from_the_elastic_average_converges() {
     );
 }
 
+/// Issue 4 (speed): the elastic averages that start the interior shapes
+/// are only starts, so solving them to `average_tolerance` = 1e-3 instead
+/// of 1e-6 saves their last Newton iterations and leaves the geodesic the
+/// same (finger0 → finger1, `K = 8`: 51 against 67 iterations of averages
+/// when measured, the same path energy to 11 digits).
+#[test]
+fn issue_4_loosely_solved_averages_start_the_same_geodesic() {
+    let Some(root) = common::data_dir("issue_4_loosely_solved_averages_start_the_same_geodesic")
+    else {
+        return;
+    };
+    let dir = root.join("goast-finger");
+    let set = shell_pca::io::load_mesh_set(
+        &[dir.join("finger0.ply"), dir.join("finger1.ply")],
+        &Default::default(),
+    )
+    .unwrap();
+    let (a, b) = (&set.shapes[0], &set.shapes[1]);
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
+    let solve = |average_tolerance: f64| {
+        let opts = GeodesicOptions {
+            average_tolerance,
+            ..options(8)
+        };
+        discrete_geodesic(&energy, a, b, &opts, |_, _| {}).unwrap()
+    };
+    let (loose, tight) = (solve(1e-3), solve(1e-6));
+    assert_eq!(GeodesicOptions::default().average_tolerance, 1e-3);
+    let iterations =
+        |g: &shell_pca::geodesic::Geodesic| g.averages.iter().map(|r| r.iterations).sum::<usize>();
+    eprintln!(
+        "finger K = 8: averages {} / {} iterations, E = {:.12e} / {:.12e}",
+        iterations(&loose),
+        iterations(&tight),
+        loose.energy,
+        tight.energy
+    );
+    assert_eq!(loose.averages.len(), 7);
+    for r in &loose.averages {
+        assert!(r.converged(), "{:?}", r.termination);
+        assert!(r.tolerance >= 0.9999e-3 * r.initial_gradient_norm);
+    }
+    assert!(iterations(&loose) < iterations(&tight));
+    assert!((loose.energy - tight.energy).abs() <= 1e-9 * tight.energy);
+    let d = diag(a);
+    for (p, q) in loose.path.iter().zip(&tight.path) {
+        assert!(aligned_rms_distance(p, q) < 1e-6 * d);
+    }
+}
+
 /// Issue 4 (speed): the Newton systems of a path solved by block-Jacobi
 /// CG (inexact Newton, each interior shape's own Cholesky factor as the
 /// preconditioner) give the path of the exact Cholesky solves.

@@ -110,6 +110,10 @@ pub struct GeodesicArgs {
     /// How the interior shapes start.
     #[arg(long, value_enum, default_value_t = InitArg::ElasticAverages)]
     init: InitArg,
+    /// Relative gradient tolerance of the elastic averages that start the
+    /// interior shapes (only starts: the path's own solve refines them).
+    #[arg(long, default_value_t = GeodesicOptions::default().average_tolerance)]
+    average_tolerance: f64,
     /// How each Newton system of the path is solved.
     #[arg(long, value_enum, default_value_t = LinearSolverArg::BlockCg)]
     linear_solver: LinearSolverArg,
@@ -212,6 +216,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         },
         init: args.init.into(),
         multires: args.levels.options(),
+        average_tolerance: args.average_tolerance,
     };
     let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {
         eprintln!(

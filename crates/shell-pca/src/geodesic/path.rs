@@ -35,8 +35,8 @@ pub enum GeodesicInit {
     /// first), every new interior shape an *elastic average* of its two
     /// neighbours: `argmin_y (1 − t) W[y_a, y] + t W[y_b, y]`
     /// ([`crate::mean::elastic_mean`] with weights, started from the
-    /// neighbour of lower weighted energy, to a relative tolerance of
-    /// `max(1e-6, tol)`); the coarsest level's shapes are averages of the
+    /// neighbour of lower weighted energy, to the relative tolerance
+    /// [`GeodesicOptions::average_tolerance`]); the coarsest level's shapes are averages of the
     /// two ends at `t = k/K`, inserted shapes averages of consecutive shapes
     /// at `t = ½` (the averages of one level are independent and solved in
     /// parallel). Unlike a linear blend, an average of two articulated
@@ -102,6 +102,20 @@ pub struct GeodesicOptions {
     /// relative tolerance of `max(1e-6, tol)`, the input mesh to `tol`.
     /// `None` or one level: the input mesh only.
     pub multires: Option<MultiresOptions>,
+    /// Relative gradient tolerance `|∇F| ≤ tol · |∇F(start)|` of the
+    /// elastic averages that start interior shapes
+    /// ([`GeodesicInit::ElasticAverages`],
+    /// [`GeodesicInit::ElasticAveragesFromMidpoints`]; never tighter than
+    /// the geodesic's own `newton.relative_tolerance`). They are only
+    /// starts, and the next level's Newton solve moves every shape anyway,
+    /// so the default `1e-3` stops them where their quadratic convergence
+    /// sets in. Measured against `1e-6` (`K = 8`, `--defects repair`, the
+    /// same path energies to 11 digits): FAUST `tr_reg_000 → tr_reg_003`
+    /// the averages 107 → 80 Newton iterations, the whole geodesic median
+    /// 37.1 → 32.1 s (3 / 4 runs alternated); `→ tr_reg_012` 59 → 35
+    /// iterations, 53.6 → 52.8 s; finger0 → finger1 67 → 51 iterations,
+    /// 2.9 → 2.5 s; cactus0 → cactus1 / cactus10 33 → 17 / 70 → 54.
+    pub average_tolerance: f64,
 }
 
 impl Default for GeodesicOptions {
@@ -115,6 +129,7 @@ impl Default for GeodesicOptions {
             },
             init: GeodesicInit::default(),
             multires: None,
+            average_tolerance: 1e-3,
         }
     }
 }
@@ -390,6 +405,12 @@ fn geodesic_with(
         }
     }
     let mut averages = Vec::new();
+    let average_newton = NewtonOptions {
+        relative_tolerance: options
+            .average_tolerance
+            .max(options.newton.relative_tolerance),
+        ..options.newton
+    };
     let k0 = counts[0];
     let mut path: Vec<Vec<f64>> = (0..=k0)
         .map(|i| blend(start, &end, i as f64 / k0 as f64))
@@ -408,7 +429,7 @@ fn geodesic_with(
                 start,
                 &end,
                 (i + 1) as f64 / k0 as f64,
-                &options.newton,
+                &average_newton,
                 AverageStart::Neighbour,
             )
         })?;
@@ -423,7 +444,7 @@ fn geodesic_with(
         if level > 0 {
             path = match refine_start {
                 Some(from) => {
-                    refine_by_averages(energy, &path, &options.newton, from, &mut averages)?
+                    refine_by_averages(energy, &path, &average_newton, from, &mut averages)?
                 }
                 None => refine(&path),
             };
@@ -567,8 +588,9 @@ enum AverageStart {
 }
 
 /// The elastic average `argmin_y (1 − t) W[a, y] + t W[b, y]` (`b`
-/// aligned to `a`), started as `from` says and solved to a
-/// relative tolerance of `max(1e-6, tol)`, in that start's frame (callers
+/// aligned to `a`), started as `from` says and solved with `newton`
+/// (the geodesic's options at [`GeodesicOptions::average_tolerance`]),
+/// in that start's frame (callers
 /// align it to their gauge). Whatever the solve reached is a start; only a
 /// failed evaluation is an error.
 fn elastic_average(
@@ -580,7 +602,7 @@ fn elastic_average(
     from: AverageStart,
 ) -> Result<(Vec<f64>, NewtonReport), GeodesicError> {
     let options = MeanOptions {
-        newton: Hierarchy::coarse_newton(newton),
+        newton: *newton,
         init: match from {
             AverageStart::Neighbour => MeanInit::Medoid,
             AverageStart::Midpoint => MeanInit::EuclideanAverage,
