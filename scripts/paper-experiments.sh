@@ -16,13 +16,23 @@
 # Needs: ../shared/data (or SHELLPCA_DATA), an X display or Xvfb (the viewer
 # renders through wgpu; Mesa's software rasteriser is enough) and ImageMagick
 # (montage) for the reconstruction figure.
-# Usage: [PROFILE=test] scripts/paper-experiments.sh [all|modes|faces|eval]
+# Usage: [PROFILE=test] scripts/paper-experiments.sh [all|modes|faces|eval] [SET...]
+# (SETs limit the modes part to some of: demo horse10 horse49 cactus faust5 faust10)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${SHELLPCA_DATA:-../shared/data}
 work=target/paper
 figs=docs/figures
 what=${1:-all}
+shift $(($# > 0 ? 1 : 0))
+only=("$@")
+# wanted SET: whether the modes part does SET (all of them without a list).
+wanted() {
+  ((${#only[@]} == 0)) && return 0
+  local s
+  for s in "${only[@]}"; do [ "$s" = "$1" ] && return 0; done
+  return 1
+}
 mkdir -p "$work" "$figs"
 
 # PROFILE=test reuses the optimised test build (target/debug) instead of a
@@ -67,7 +77,7 @@ modes() {
     timed "$set-figure" "$viewer" "$work/$set-shell.npz" "$work/$set-euclidean.npz" \
       --path shot --grid "$figs/${set}_modes.png" --size 1700x560
     # Vertex trajectories of mode 1 (figure 3): only where a shot path exists.
-    if grep -q '"shot_frames_reached":\[[2-9]' "$work/$set-shell.log"; then
+    if grep -q '"shot_frames_reached":\[[3-9]' "$work/$set-shell.log"; then
       timed "$set-trajectories" "$cli" trajectories "$work/$set-shell.npz" "$work/$set-euclidean.npz" \
         --vertices 30 -o "$figs/${set}_trajectories.png"
     fi
@@ -75,17 +85,23 @@ modes() {
 }
 
 if [ "$what" = all ] || [ "$what" = modes ]; then
-  timed demo "$cli" demo -o "$work/demo"
-  timed demo-figure "$viewer" "$work/demo/models/shell.npz" "$work/demo/models/euclidean.npz" \
-    --path shot --grid "$figs/demo_modes.png" --size 1700x560
-  timed demo-trajectories "$cli" trajectories "$work/demo/models/shell.npz" \
-    "$work/demo/models/euclidean.npz" --vertices 30 -o "$figs/demo_trajectories.png"
+  if wanted demo; then
+    timed demo "$cli" demo -o "$work/demo"
+    timed demo-figure "$viewer" "$work/demo/models/shell.npz" "$work/demo/models/euclidean.npz" \
+      --path shot --grid "$figs/demo_modes.png" --size 1700x560
+    timed demo-trajectories "$cli" trajectories "$work/demo/models/shell.npz" \
+      "$work/demo/models/euclidean.npz" --vertices 30 -o "$figs/demo_trajectories.png"
+  fi
   horse=$data/sumner-horse-gallop
-  modes horse10 "$horse"/00{01..10}.obj
-  modes cactus "$data"/goast-cactus
   faust=$data/faust-registrations-subset
-  modes faust5 "$faust"/tr_reg_000.ply "$faust"/tr_reg_003.ply "$faust"/tr_reg_012.off \
-    "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off
+  if wanted horse10; then modes horse10 "$horse"/00{01..10}.obj; fi
+  if wanted horse49; then modes horse49 "$horse"; fi
+  if wanted cactus; then modes cactus "$data"/goast-cactus; fi
+  if wanted faust5; then
+    modes faust5 "$faust"/tr_reg_000.ply "$faust"/tr_reg_003.ply "$faust"/tr_reg_012.off \
+      "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off
+  fi
+  if wanted faust10; then modes faust10 "$faust"; fi
 fi
 
 if [ "$what" = all ] || [ "$what" = faces ]; then
