@@ -80,7 +80,10 @@ fn where_it_grew(energy: &shell_energy::ShellEnergy, frames: &[Vec<f64>]) {
     energy
         .hinge_bending_energies_into(&frames[n - 2], &frames[n - 1], &mut b1)
         .unwrap();
-    let (s0, s1): (f64, f64) = (m0.iter().chain(&b0).sum(), m1.iter().chain(&b1).sum());
+    // The hinge energies come unweighted: W = membrane + γ · bending.
+    let gamma = energy.params().bending_weight;
+    let total = |m: &[f64], b: &[f64]| m.iter().sum::<f64>() + gamma * b.iter().sum::<f64>();
+    let (s0, s1) = (total(&m0, &b0), total(&m1, &b1));
     println!(
         "segment energy first {s0:.3e}, last {s1:.3e} (membrane {:.3e} -> {:.3e})",
         m0.iter().sum::<f64>(),
@@ -104,10 +107,10 @@ fn where_it_grew(energy: &shell_energy::ShellEnergy, frames: &[Vec<f64>]) {
     h.sort_by(|a, b| (b1[*b] - b0[*b]).total_cmp(&(b1[*a] - b0[*a])));
     for &k in h.iter().take(5) {
         println!(
-            "  hinge {k} {:?}: bending {:.3e} -> {:.3e}, theta along the path {:?}",
+            "  hinge {k} {:?}: bending (times γ) {:.3e} -> {:.3e}, theta along the path {:?}",
             topo.hinges()[k].vertices,
-            b0[k],
-            b1[k],
+            gamma * b0[k],
+            gamma * b1[k],
             th.iter()
                 .map(|t| (t[k] * 100.0).round() / 100.0)
                 .collect::<Vec<_>>()
