@@ -385,16 +385,9 @@ fn issue_4_accelerated_exp2_step_matches_the_newton_step() {
     let (b, _) = tube(1.2, 0.5);
     check(&energy_for(&a, &faces), &a, &b, true);
 
-    let Some(root) = common::data_dir("issue_4_accelerated_exp2_step_matches_the_newton_step")
-    else {
+    let Some(set) = finger_pair("issue_4_accelerated_exp2_step_matches_the_newton_step") else {
         return;
     };
-    let dir = root.join("goast-finger");
-    let set = shell_pca::io::load_mesh_set(
-        &[dir.join("finger0.ply"), dir.join("finger1.ply")],
-        &Default::default(),
-    )
-    .unwrap();
     let y0 = &set.shapes[0];
     let y1 = align_to(&set.shapes[1], y0);
     let near: Vec<f64> = y0.iter().zip(&y1).map(|(p, q)| p + 0.1 * (q - p)).collect();
@@ -559,6 +552,14 @@ fn issue_4_faust_geodesic_from_the_elastic_average_converges() {
     );
 }
 
+/// `goast-finger`'s finger0 and finger1, or `None` (with `test` named as
+/// skipped) without the shared data.
+fn finger_pair(test: &str) -> Option<shell_pca::io::MeshSet> {
+    let dir = common::data_dir(test)?.join("goast-finger");
+    let files = [dir.join("finger0.ply"), dir.join("finger1.ply")];
+    Some(shell_pca::io::load_mesh_set(&files, &Default::default()).unwrap())
+}
+
 /// Issue 4 (speed): the elastic averages that start the interior shapes
 /// are only starts, so solving them to `average_tolerance` = 1e-3 instead
 /// of 1e-6 saves their last Newton iterations and leaves the geodesic the
@@ -566,16 +567,9 @@ fn issue_4_faust_geodesic_from_the_elastic_average_converges() {
 /// when measured, the same path energy to 11 digits).
 #[test]
 fn issue_4_loosely_solved_averages_start_the_same_geodesic() {
-    let Some(root) = common::data_dir("issue_4_loosely_solved_averages_start_the_same_geodesic")
-    else {
+    let Some(set) = finger_pair("issue_4_loosely_solved_averages_start_the_same_geodesic") else {
         return;
     };
-    let dir = root.join("goast-finger");
-    let set = shell_pca::io::load_mesh_set(
-        &[dir.join("finger0.ply"), dir.join("finger1.ply")],
-        &Default::default(),
-    )
-    .unwrap();
     let (a, b) = (&set.shapes[0], &set.shapes[1]);
     let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
     let solve = |average_tolerance: f64| {
