@@ -36,10 +36,10 @@ pub enum GeodesicInit {
     /// neighbours: `argmin_y (1 − t) W[y_a, y] + t W[y_b, y]`
     /// ([`crate::mean::elastic_mean`] with weights, started from the
     /// neighbour of lower weighted energy, to the relative tolerance
-    /// [`GeodesicOptions::average_tolerance`]); the coarsest level's shapes are averages of the
-    /// two ends at `t = k/K`, inserted shapes averages of consecutive shapes
-    /// at `t = ½` (the averages of one level are independent and solved in
-    /// parallel). Unlike a linear blend, an average of two articulated
+    /// [`GeodesicOptions::average_tolerance`]); the coarsest level's shapes
+    /// are averages of the two ends at `t = k/K`, inserted shapes averages
+    /// of consecutive shapes at `t = ½` (the averages of one level are
+    /// independent and solved in parallel). Unlike a linear blend, an average of two articulated
     /// poses keeps its limbs and hands intact: measured on FAUST
     /// `tr_reg_000 → tr_reg_003` (repaired), the `K = 2` level converges in
     /// 14 iterations from the average and not at all from the blend (its
@@ -588,11 +588,10 @@ enum AverageStart {
 }
 
 /// The elastic average `argmin_y (1 − t) W[a, y] + t W[b, y]` (`b`
-/// aligned to `a`), started as `from` says and solved with `newton`
-/// (the geodesic's options at [`GeodesicOptions::average_tolerance`]),
-/// in that start's frame (callers
-/// align it to their gauge). Whatever the solve reached is a start; only a
-/// failed evaluation is an error.
+/// aligned to `a`), started as `from` says and solved with `newton` (the
+/// geodesic's options at [`GeodesicOptions::average_tolerance`]), in that
+/// start's frame (callers align it to their gauge). Whatever the solve
+/// reached is a start; only a failed evaluation is an error.
 fn elastic_average(
     energy: &ShellEnergy,
     a: &[f64],
