@@ -194,6 +194,11 @@ pub(crate) fn write_frames(
 pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
     let t = Instant::now();
     anyhow::ensure!(args.steps >= 1, "--steps must be at least 1");
+    anyhow::ensure!(
+        args.average_tolerance > 0.0 && args.average_tolerance < 1.0,
+        "--average-tolerance must be in (0, 1), got {}",
+        args.average_tolerance
+    );
     let (set, a, b) = load_pair(&args.start, &args.end, &args.defects)?;
     let params = args.material.params(&a);
     eprintln!(

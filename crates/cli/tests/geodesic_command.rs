@@ -57,6 +57,30 @@ fn geodesic_writes_k_plus_one_frames_and_beats_the_linear_blend() {
 }
 
 #[test]
+fn an_average_tolerance_outside_zero_to_one_is_an_error_before_any_work() {
+    let d = tempfile::tempdir().unwrap();
+    write_tubes(d.path());
+    let out_dir = d.path().join("geo");
+    for bad in ["0", "1", "-1e-3", "NaN"] {
+        let flag = format!("--average-tolerance={bad}");
+        let (out, stderr) = run(&[
+            "geodesic",
+            d.path().join("t0.ply").to_str().unwrap(),
+            d.path().join("t1.ply").to_str().unwrap(),
+            &flag,
+            "-o",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert!(!out.status.success(), "{bad}: {stderr}");
+        assert!(
+            stderr.contains("--average-tolerance must be in (0, 1)"),
+            "{bad}: {stderr}"
+        );
+        assert!(!out_dir.exists(), "{bad}: nothing is written");
+    }
+}
+
+#[test]
 fn shoot_extrapolates_and_reports_each_step() {
     let d = tempfile::tempdir().unwrap();
     let (shapes, faces) = write_tubes(d.path());
