@@ -76,7 +76,8 @@ modes() {
   if [ -f "$work/$set-shell.npz" ] && [ -f "$work/$set-euclidean.npz" ]; then
     timed "$set-figure" "$viewer" "$work/$set-shell.npz" "$work/$set-euclidean.npz" \
       --path shot --grid "$figs/${set}_modes.png" --size 1700x560
-    # Vertex trajectories of mode 1 (figure 3): only where a shot path exists.
+    # Vertex trajectories of mode 1 (figure 3): only where the shot path has
+    # at least two frames besides the mean (shot_frames_reached counts it).
     if grep -q '"shot_frames_reached":\[[3-9]' "$work/$set-shell.log"; then
       timed "$set-trajectories" "$cli" trajectories "$work/$set-shell.npz" "$work/$set-euclidean.npz" \
         --vertices 30 -o "$figs/${set}_trajectories.png"

@@ -39,8 +39,9 @@ pub enum GeodesicInit {
     /// [`GeodesicOptions::average_tolerance`]); the coarsest level's shapes
     /// are averages of the two ends at `t = k/K`, inserted shapes averages
     /// of consecutive shapes at `t = ½` (the averages of one level are
-    /// independent and solved in parallel). Unlike a linear blend, an average of two articulated
-    /// poses keeps its limbs and hands intact: measured on FAUST
+    /// independent and solved in parallel). Unlike a linear blend, an
+    /// average of two articulated poses keeps its limbs and hands intact:
+    /// measured on FAUST
     /// `tr_reg_000 → tr_reg_003` (repaired), the `K = 2` level converges in
     /// 14 iterations from the average and not at all from the blend (its
     /// hands crumple into folded triangles). The
