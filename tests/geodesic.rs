@@ -515,17 +515,7 @@ fn issue_4_faust_geodesic_from_the_elastic_average_converges() {
         return;
     };
     let dir = root.join("faust-registrations-subset");
-    let mut set = shell_pca::io::load_mesh_set(
-        &[dir.join("tr_reg_000.ply"), dir.join("tr_reg_003.ply")],
-        &Default::default(),
-    )
-    .unwrap();
-    shell_pca::defects::repair_defects(
-        &set.topology,
-        &mut set.shapes,
-        &Default::default(),
-        shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
-    );
+    let set = common::load_repaired(&[dir.join("tr_reg_000.ply"), dir.join("tr_reg_003.ply")]);
     let (a, b) = (&set.shapes[0], &set.shapes[1]);
     let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
     let t = std::time::Instant::now();

@@ -237,13 +237,7 @@ fn issue_8_multiresolution_means_of_horse_and_faust_reach_the_single_level_minim
         .map(|f| dir.join(format!("faust-registrations-subset/tr_reg_{f}")))
         .collect();
     for (name, files) in [("horse (10)", horse), ("faust (5)", faust)] {
-        let mut set = load_mesh_set(&files, &LoadOptions::default()).unwrap();
-        shell_pca::defects::repair_defects(
-            &set.topology,
-            &mut set.shapes,
-            &shell_pca::defects::DefectOptions::default(),
-            shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
-        );
+        let set = common::load_repaired(&files);
         let shapes = set.shape_slices();
         let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(shapes[0]));
         let (single, multi) = single_and_two_level_means(name, &energy, &shapes);

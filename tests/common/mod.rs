@@ -17,6 +17,19 @@ pub fn data_dir(test: &str) -> Option<PathBuf> {
     found
 }
 
+/// The mesh set of `files`, loaded with the default options and repaired
+/// as `--defects repair` does (default thresholds and rounds).
+pub fn load_repaired(files: &[PathBuf]) -> shell_pca::io::MeshSet {
+    let mut set = shell_pca::io::load_mesh_set(files, &Default::default()).unwrap();
+    shell_pca::defects::repair_defects(
+        &set.topology,
+        &mut set.shapes,
+        &shell_pca::defects::DefectOptions::default(),
+        shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
+    );
+    set
+}
+
 pub fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
