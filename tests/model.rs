@@ -4,9 +4,13 @@ mod common;
 
 use nalgebra::DMatrix;
 use shell_energy::ShellParams;
+use shell_pca::geodesic::{GeodesicOptions, discrete_exp, discrete_log};
 use shell_pca::model::file::{ModelFileError, load_model, save_model};
 use shell_pca::model::synth::{ModePathOptions, Synthesis, Units};
-use shell_pca::model::{BuildOptions, ModelKind, ShapeModel, build_model, procrustes_mean};
+use shell_pca::model::{
+    BuildOptions, ModelError, ModelKind, ShapeModel, TangentOptions, Tangents, build_model,
+    procrustes_mean,
+};
 
 use common::norm;
 
@@ -121,7 +125,7 @@ fn check_model_identities(model: &ShapeModel, shapes: &[Vec<f64>]) {
     assert!((c[k - 1] - 1.0).abs() < 1e-12);
     // A training shape projected with all modes comes back (linear).
     for (i, s) in shapes.iter().enumerate() {
-        let p = model.project(&metric, s, k).unwrap();
+        let p = model.project(&energy, &metric, s, k).unwrap();
         let rec = model
             .shape_of(&energy, &p.tangent, &Synthesis::Linear)
             .unwrap();
@@ -363,3 +367,146 @@ fn shot_frames_with_several_steps_per_frame_are_the_finer_exp_of_the_same_veloci
         );
     }
 }
+
+/// The largest first-order shrinking rate `−(d|T|/dt)/|T|` over the faces
+/// when the mean moves along `σ_1 W_1` (per σ).
+fn mode_1_shrink_rate(model: &ShapeModel) -> f64 {
+    let topo = model.topology().unwrap();
+    let sigma = model.sigmas()[0];
+    let h = 1e-6;
+    let moved = |t: f64| -> Vec<f64> {
+        let x: Vec<f64> = model
+            .mean
+            .iter()
+            .zip(&model.modes[0])
+            .map(|(x, w)| x + t * sigma * w)
+            .collect();
+        shell_energy::geometry::face_areas(&topo, &x)
+    };
+    let (plus, minus, at) = (moved(h), moved(-h), moved(0.0));
+    (0..at.len())
+        .map(|f| -(plus[f] - minus[f]) / (2.0 * h) / at[f])
+        .fold(f64::MIN, f64::max)
+}
+
+/// Issue 7: a model built from logarithms (`U_i = LOG^K_X̂(X_i)`): every
+/// training shape is the end of the shot path of its own coefficients,
+/// projecting it computes the same coefficients, and the file keeps the
+/// tangents.
+#[test]
+fn issue_7_logarithm_tangents_shoot_back_to_every_training_shape() {
+    let (shapes, faces) = tubes(5);
+    let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+    let params = ShellParams::for_shape(&shapes[0]);
+    let geodesic = GeodesicOptions {
+        segments: 4,
+        ..GeodesicOptions::default()
+    };
+    let mut options = BuildOptions::new(ModelKind::Shell, params);
+    options.tangents = TangentOptions::Logarithms(geodesic.clone());
+    let (mut logs, mut done) = (0, Vec::new());
+    let model = build_model(&refs, &faces, &options, |p| match p {
+        shell_pca::model::BuildProgress::Logarithm { .. } => logs += 1,
+        shell_pca::model::BuildProgress::LogarithmDone { shape, .. } => done.push(shape),
+        shell_pca::model::BuildProgress::Mean(_) => {}
+    })
+    .unwrap();
+    assert_eq!(model.tangents, Tangents::Logarithms { segments: 4 });
+    assert!(logs > 0);
+    assert_eq!(done, vec![0, 1, 2, 3, 4]);
+    let displaced = build(ModelKind::Shell, &shapes, &faces);
+    assert_eq!(displaced.tangents, Tangents::Displacements);
+    assert_eq!(
+        model.mean, displaced.mean,
+        "the mean does not depend on the tangents"
+    );
+
+    let energy = model.energy().unwrap();
+    let metric = model.metric(&energy).unwrap();
+    let size = shell_energy::geometry::bounding_box_diagonal(&model.mean);
+    let k = model.mode_count();
+    assert_eq!(k, 5);
+    for (i, s) in refs.iter().enumerate() {
+        // The training coefficients are those of the logarithm …
+        let aligned = shell_pca::align::align_to(s, &model.mean);
+        let (log, _) = discrete_log(&energy, &model.mean, &aligned, &geodesic, |_, _| {}).unwrap();
+        let v = model.tangent(&model.coefficients[i], Units::Raw).unwrap();
+        let err: Vec<f64> = v.iter().zip(&log).map(|(a, b)| a - b).collect();
+        assert!(
+            norm(&err) <= 1e-8 * norm(&log),
+            "shape {i}: sum c W differs from LOG by {:e}",
+            norm(&err) / norm(&log)
+        );
+        // … and projecting the shape computes it again.
+        let p = model.project(&energy, &metric, s, k).unwrap();
+        for (a, b) in p.coefficients.iter().zip(&model.coefficients[i]) {
+            assert!(
+                (a - b).abs() <= 1e-6 * (1.0 + b.abs()),
+                "shape {i}: {a} vs {b}"
+            );
+        }
+        // EXP^K of it returns the training shape.
+        let end = discrete_exp(&energy, &model.mean, &v, 4, &Default::default(), |_, _| {})
+            .unwrap()
+            .end()
+            .to_vec();
+        let d =
+            shell_pca::align::rms_distance(&shell_pca::align::align_to(&end, &aligned), &aligned);
+        assert!(
+            d <= 1e-5 * size,
+            "shape {i}: EXP(LOG) is {:e} of the size away",
+            d / size
+        );
+    }
+
+    // The file keeps the tangents (and a projected shape is treated the same).
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("log.npz");
+    save_model(&model, &path).unwrap();
+    assert_eq!(load_model(&path).unwrap().tangents, model.tangents);
+
+    // A Euclidean model has no geodesics.
+    let mut euclidean = BuildOptions::new(ModelKind::Euclidean, params);
+    euclidean.tangents = TangentOptions::Logarithms(geodesic);
+    assert!(matches!(
+        build_model(&refs, &faces, &euclidean, |_| {}),
+        Err(ModelError::LogarithmsNeedShell)
+    ));
+}
+
+/// Issue 7: on articulated data the displacement `X_i − X̂` of a rotated
+/// limb is its chord, which shrinks the limb's faces to first order; the
+/// modes inherit it, and a shot mode keeps shrinking them (straight in
+/// `√|T|`) until they collapse at a finite multiple of σ (FAUST 5: an arm
+/// at ≈ 1σ). Logarithms are initial velocities of the paths that reach the
+/// inputs: on the first horse frames mode 1 shrinks no face nearly as fast.
+#[test]
+fn issue_7_logarithm_modes_of_the_horse_do_not_shrink_its_legs() {
+    let Some(dir) = common::data_dir("issue_7_logarithm_modes_of_the_horse") else {
+        return;
+    };
+    let files: Vec<_> = (1..=HORSE_FRAMES)
+        .map(|k| dir.join(format!("sumner-horse-gallop/{k:04}.obj")))
+        .collect();
+    let set = common::load_repaired(&files);
+    let refs = set.shape_slices();
+    let mut options = BuildOptions::new(ModelKind::Shell, ShellParams::for_shape(refs[0]));
+    let displaced = build_model(&refs, &set.faces, &options, |_| {}).unwrap();
+    options.tangents = TangentOptions::Logarithms(GeodesicOptions {
+        segments: 4,
+        ..GeodesicOptions::default()
+    });
+    options.mean.init = shell_pca::mean::MeanInit::Given(displaced.mean.clone());
+    let logarithms = build_model(&refs, &set.faces, &options, |_| {}).unwrap();
+    let (log_rate, disp_rate) = (
+        mode_1_shrink_rate(&logarithms),
+        mode_1_shrink_rate(&displaced),
+    );
+    eprintln!(
+        "mode 1 shrink rate per sigma: logarithms {log_rate:.3}, displacements {disp_rate:.3}"
+    );
+    assert!(disp_rate > 1.0, "displacements: {disp_rate}");
+    assert!(log_rate < 0.75 * disp_rate, "{log_rate} vs {disp_rate}");
+}
+
+const HORSE_FRAMES: usize = 10;

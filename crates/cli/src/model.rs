@@ -5,14 +5,16 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use shell_pca::geodesic::Exp2Options;
+use shell_pca::geodesic::{Exp2Options, GeodesicOptions};
 use shell_pca::io::{LoadOptions, load_mesh_set, write_atomically, write_mesh};
 use shell_pca::model::eval::{
     ErrorCurve, FoldErrors, generalisation, mean_vertex_distance, specificity,
 };
 use shell_pca::model::file::{load_model, save_model};
 use shell_pca::model::synth::{ModePathOptions, Synthesis, Units};
-use shell_pca::model::{BuildOptions, ModelKind, ShapeModel, build_model};
+use shell_pca::model::{
+    BuildOptions, BuildProgress, ModelKind, ShapeModel, TangentOptions, build_model,
+};
 
 use crate::MaterialArgs;
 use crate::geodesic::{FrameFormat, write_frames};
@@ -33,6 +35,16 @@ impl From<KindArg> for ModelKind {
             KindArg::Euclidean => ModelKind::Euclidean,
         }
     }
+}
+
+/// The tangent vectors a model is built from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TangentsArg {
+    /// Displacements `X_i − mean` (the paper's).
+    Displacements,
+    /// Discrete logarithms `LOG^K_mean(X_i)`, one `K`-segment geodesic
+    /// per input (Shell only).
+    Logarithms,
 }
 
 /// Which mode paths to store.
@@ -82,9 +94,51 @@ pub struct BuildArgs {
     /// Coarse-to-fine elastic mean (Shell).
     #[command(flatten)]
     levels: crate::LevelArgs,
+    /// Tangent vectors at the mean the modes are built from (Shell):
+    /// displacements, or discrete logarithms, slower (one geodesic per
+    /// input) but a rotated limb's chord no longer shrinks its faces, so
+    /// shot modes of articulated data reach further
+    #[arg(long, value_enum, default_value = "displacements")]
+    tangents: TangentsArg,
+    /// Segments K of each logarithm's geodesic (`--tangents logarithms`).
+    #[arg(long, default_value_t = 4)]
+    log_segments: usize,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
+}
+
+/// Prints a logarithm's geodesic iterations and its end.
+fn log_progress(p: BuildProgress<'_>, t: &Instant) {
+    match p {
+        BuildProgress::Mean(it) => mean_progress(it),
+        BuildProgress::Logarithm {
+            shape,
+            of,
+            segments,
+            iteration: it,
+        } => eprintln!(
+            "log {}/{of}  K = {segments}  iter {:3}  E = {:.10e}  |grad E| = {:.3e}  step = {:.3e}{}",
+            shape + 1,
+            it.iteration,
+            it.value,
+            it.gradient_norm,
+            it.step_size,
+            crate::hessian_note(it)
+        ),
+        BuildProgress::LogarithmDone {
+            shape,
+            of,
+            geodesic,
+        } => eprintln!(
+            "log {}/{of} done: path energy {:.6e} ({} iterations at K = {}), {:.1} s",
+            shape + 1,
+            geodesic.energy,
+            geodesic.report.iterations,
+            geodesic.segment_energies.len(),
+            t.elapsed().as_secs_f64()
+        ),
+    }
 }
 
 pub fn load_set(inputs: &[PathBuf]) -> Result<shell_pca::io::MeshSet> {
@@ -118,6 +172,23 @@ fn mean_progress(it: &shell_pca::newton::Iteration) {
 pub fn build(args: &BuildArgs) -> Result<()> {
     let t = Instant::now();
     let kind: ModelKind = args.kind.into();
+    let tangents = match args.tangents {
+        TangentsArg::Displacements => TangentOptions::Displacements,
+        TangentsArg::Logarithms => {
+            if kind != ModelKind::Shell {
+                anyhow::bail!(
+                    "--tangents logarithms needs --kind shell (a Euclidean model has no geodesics)"
+                );
+            }
+            if args.log_segments == 0 {
+                anyhow::bail!("--log-segments must be at least 1");
+            }
+            TangentOptions::Logarithms(GeodesicOptions {
+                segments: args.log_segments,
+                ..GeodesicOptions::default()
+            })
+        }
+    };
     let usage = match kind {
         ModelKind::Shell => crate::defects::SetUse::Shell,
         ModelKind::Euclidean => crate::defects::SetUse::Euclidean,
@@ -137,14 +208,16 @@ pub fn build(args: &BuildArgs) -> Result<()> {
     );
     let mut options = BuildOptions::new(kind, params);
     options.mean.multires = args.levels.options();
-    let mut model = build_model(&shapes, &set.faces, &options, mean_progress)?;
+    options.tangents = tangents;
+    let mut model = build_model(&shapes, &set.faces, &options, |p| log_progress(p, &t))?;
     let mean_defects = (kind == ModelKind::Shell)
         .then(|| crate::defects::warn_mean_defects(&set, &model.mean, &args.defects));
     model.provenance = format!(
-        "shellpca {} build --kind {} --defects {}; inputs: {}",
+        "shellpca {} build --kind {} --defects {} --tangents {}; inputs: {}",
         env!("CARGO_PKG_VERSION"),
         kind.name(),
         args.defects.policy(usage).name(),
+        model.tangents.name(),
         set.paths
             .iter()
             .map(|p| p.display().to_string())
@@ -207,6 +280,11 @@ pub fn build(args: &BuildArgs) -> Result<()> {
         let v = serde_json::json!({
             "output": args.output,
             "kind": kind.name(),
+            "tangents": model.tangents.name(),
+            "log_segments": match model.tangents {
+                shell_pca::model::Tangents::Logarithms { segments } => Some(segments),
+                shell_pca::model::Tangents::Displacements => None,
+            },
             "shapes": model.training_count,
             "modes": model.mode_count(),
             "dropped": model.dropped,
@@ -415,7 +493,7 @@ pub fn project(args: &ProjectArgs) -> Result<()> {
     )?;
     let metric = model.metric(&energy)?;
     let k = args.k.unwrap_or(model.mode_count());
-    let p = model.project(&metric, &shape, k)?;
+    let p = model.project(&energy, &metric, &shape, k)?;
     let rec = model.shape_of(&energy, &p.tangent, &args.synthesis.synthesis())?;
     write_mesh(&args.output, &rec, &model.faces)?;
     let dist = mean_vertex_distance(&rec, &p.aligned);
@@ -828,6 +906,8 @@ pub fn demo_models(shapes_dir: &Path, out: &Path) -> Result<()> {
             steps_per_frame: 2,
             defects: crate::defects::DefectArgs::default(),
             levels: crate::LevelArgs::default(),
+            tangents: TangentsArg::Displacements,
+            log_segments: 4,
             json: false,
         })?;
         modes(&ModesArgs {

@@ -16,15 +16,23 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-#[test]
-fn build_then_use_a_shell_model_end_to_end() {
-    let d = tempfile::tempdir().unwrap();
-    let shapes_dir = d.path().join("shapes");
+/// `count` demo tubes written as `shapes/t{k}.ply` under `dir`; the folder.
+fn write_tubes(dir: &Path, count: usize) -> std::path::PathBuf {
+    let shapes_dir = dir.join("shapes");
     std::fs::create_dir_all(&shapes_dir).unwrap();
-    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(5);
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(count);
     for (k, x) in shapes.iter().enumerate() {
         shell_pca::io::write_mesh(&shapes_dir.join(format!("t{k}.ply")), x, &faces).unwrap();
     }
+    shapes_dir
+}
+
+#[test]
+fn build_then_use_a_shell_model_end_to_end() {
+    let d = tempfile::tempdir().unwrap();
+    let shapes_dir = write_tubes(d.path(), 5);
+    // The same tubes, to damage one below.
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(5);
     let model = d.path().join("out/shell.npz");
     let (out, stderr) = run(&[
         "build",
@@ -171,12 +179,9 @@ fn build_then_use_a_shell_model_end_to_end() {
 #[test]
 fn eval_writes_tables_for_both_models() {
     let d = tempfile::tempdir().unwrap();
-    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(4);
-    for (k, x) in shapes.iter().enumerate() {
-        shell_pca::io::write_mesh(&d.path().join(format!("t{k}.ply")), x, &faces).unwrap();
-    }
+    let shapes_dir = write_tubes(d.path(), 4);
     let report = d.path().join("report");
-    let (out, stderr) = run(&["eval", s(d.path()), "-o", s(&report), "--samples", "20"]);
+    let (out, stderr) = run(&["eval", s(&shapes_dir), "-o", s(&report), "--samples", "20"]);
     assert!(out.status.success(), "{stderr}");
     let errors = std::fs::read_to_string(report.join("errors.csv")).unwrap();
     for needle in [
@@ -211,7 +216,7 @@ fn eval_writes_tables_for_both_models() {
     }
     // Resuming: with the folds kept, a second run reuses all of them and
     // writes the same tables.
-    let (out, stderr) = run(&["eval", s(d.path()), "-o", s(&report), "--samples", "20"]);
+    let (out, stderr) = run(&["eval", s(&shapes_dir), "-o", s(&report), "--samples", "20"]);
     assert!(out.status.success(), "{stderr}");
     assert!(
         stderr.contains("resuming, 4 of 4 folds already done"),
@@ -227,7 +232,7 @@ fn eval_writes_tables_for_both_models() {
     // Another setup (a different bending weight) must not reuse them.
     let (out, stderr) = run(&[
         "eval",
-        s(d.path()),
+        s(&shapes_dir),
         "-o",
         s(&report),
         "--samples",
@@ -238,4 +243,75 @@ fn eval_writes_tables_for_both_models() {
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("resuming"), "{stderr}");
     assert!(stderr.contains("generalisation fold 4/4"), "{stderr}");
+}
+
+/// Issue 7: `build --tangents logarithms` solves one geodesic per input,
+/// says so, records the tangents, and `project` of a training shape gives
+/// back its coefficients; a Euclidean model refuses them before any work.
+#[test]
+fn issue_7_build_with_logarithm_tangents_and_project_onto_it() {
+    let d = tempfile::tempdir().unwrap();
+    let shapes_dir = write_tubes(d.path(), 4);
+    let model = d.path().join("log.npz");
+    let (out, stderr) = run(&[
+        "build",
+        s(&shapes_dir),
+        "-o",
+        s(&model),
+        "--tangents",
+        "logarithms",
+        "--log-segments",
+        "2",
+        "--paths",
+        "none",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("log 4/4 done: path energy"), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["tangents"], "logarithms");
+    assert_eq!(v["log_segments"], 2);
+    let loaded = shell_pca::model::file::load_model(&model).unwrap();
+    assert_eq!(
+        loaded.tangents,
+        shell_pca::model::Tangents::Logarithms { segments: 2 }
+    );
+    let rec = d.path().join("rec.ply");
+    let (out, stderr) = run(&[
+        "project",
+        s(&model),
+        s(&shapes_dir.join("t1.ply")),
+        "-o",
+        s(&rec),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    let p: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let got: Vec<f64> = p["coefficients"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_f64().unwrap())
+        .collect();
+    for (a, b) in got.iter().zip(&loaded.coefficients[1]) {
+        assert!(
+            (a - b).abs() <= 1e-6 * (1.0 + b.abs()),
+            "{got:?} vs {:?}",
+            loaded.coefficients[1]
+        );
+    }
+
+    let (out, stderr) = run(&[
+        "build",
+        s(&shapes_dir),
+        "--kind",
+        "euclidean",
+        "-o",
+        s(&d.path().join("e.npz")),
+        "--tangents",
+        "logarithms",
+    ]);
+    assert!(!out.status.success());
+    assert!(stderr.contains("needs --kind shell"), "{stderr}");
+    assert!(!d.path().join("e.npz").exists());
 }

@@ -51,6 +51,7 @@ pub fn single_mesh_model(
         modes: Vec::new(),
         eigenvalues: Vec::new(),
         training_count: 1,
+        tangents: shell_pca::model::Tangents::Displacements,
         coefficients: Vec::new(),
         dropped: 0,
         params,

@@ -123,8 +123,11 @@ pub fn generalisation(
                     vertex_distance: Vec::with_capacity(kmax),
                     energy: Vec::with_capacity(kmax),
                 };
+                // The held-out shape's tangent once (a logarithm is a
+                // geodesic solve), projected onto 1 … kmax modes.
+                let (aligned, u) = model.tangent_of(&energy, shapes[i])?;
                 for k in 1..=kmax {
-                    let p = model.project(&metric, shapes[i], k)?;
+                    let p = model.project_tangent(&metric, aligned.clone(), &u, k)?;
                     let rec = model.shape_of(&energy, &p.tangent, synthesis)?;
                     fold.vertex_distance
                         .push(mean_vertex_distance(&rec, shapes[i]));

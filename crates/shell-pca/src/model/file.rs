@@ -11,6 +11,8 @@
 //! | `eigenvalues` | `(k,)` | `<f8` | Gram eigenvalues `λ_k` (metric units) |
 //! | `variances` | `(k,)` | `<f8` | `λ_k / m`, variance of coefficient `k` |
 //! | `coefficients` | `(m, k)` | `<f8` | training coefficients `g(W_k, U_i)` |
+//! | `tangents` | `()` | `<U` | `"displacements"` (`U_i = X_i − X̂`) or `"logarithms"` (`U_i = LOG^K_X̂(X_i)`); absent in older files: displacements |
+//! | `log_segments` | `()` | `<i8` | `K` of the logarithms (with `"logarithms"` only) |
 //! | `training_count` | `()` | `<i8` | `m` |
 //! | `dropped` | `()` | `<i8` | numerically zero eigenvalues dropped |
 //! | `mu`, `lambda`, `bending_weight` | `()` | `<f8` | material (γ in length²) |
@@ -35,7 +37,7 @@ use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipArchive, ZipWriter};
 
 use super::synth::ModePaths;
-use super::{ModelKind, ShapeModel};
+use super::{ModelKind, ShapeModel, Tangents};
 use shell_energy::ShellParams;
 
 /// The version written by this crate; loading another is an error.
@@ -267,7 +269,11 @@ pub fn save_model(model: &ShapeModel, path: &Path) -> Result<(), ModelFileError>
             ),
         ),
         ("provenance", text(&model.provenance)),
+        ("tangents", text(model.tangents.name())),
     ];
+    if let Tangents::Logarithms { segments } = model.tangents {
+        arrays.push(("log_segments", i64_array(vec![], [segments as i64])));
+    }
     if let Some(p) = &model.mode_paths {
         let frames = p.sigma_values.len();
         let modes = p.linear.len();
@@ -527,6 +533,22 @@ pub fn load_model_from_bytes(bytes: Vec<u8>, path: &Path) -> Result<ShapeModel, 
         bending_weight: a.scalar_f64("bending_weight")?,
     };
     let provenance = a.text("provenance")?;
+    let tangents = if a.arrays.contains_key("tangents") {
+        match a.text("tangents")?.as_str() {
+            "displacements" => Tangents::Displacements,
+            "logarithms" => {
+                let k = a.scalar_i64("log_segments")?;
+                let segments = usize::try_from(k)
+                    .ok()
+                    .filter(|&k| k >= 1)
+                    .ok_or_else(|| a.bad("log_segments", format!("{k} < 1")))?;
+                Tangents::Logarithms { segments }
+            }
+            other => return Err(a.bad("tangents", format!("unknown tangents {other:?}"))),
+        }
+    } else {
+        Tangents::Displacements
+    };
     let mode_paths = if a.arrays.contains_key("mode_paths_linear") {
         let (_, sigma_values) = a.f64s("mode_sigmas", &[None])?;
         let frames = sigma_values.len();
@@ -575,6 +597,7 @@ pub fn load_model_from_bytes(bytes: Vec<u8>, path: &Path) -> Result<ShapeModel, 
         modes: nested(&modes, k, 3 * n),
         eigenvalues,
         training_count: m,
+        tangents,
         coefficients: nested(&coefficients, m, k),
         dropped,
         params,

@@ -5,8 +5,10 @@
 //!
 //! 1. the mean `X̂`: the Procrustes mean (Euclidean) or the elastic mean
 //!    `argmin Σ W[X_i, X]` ([`crate::mean`], Shell);
-//! 2. every input rigidly aligned to `X̂` (Kabsch), displacements
-//!    `U_i = X_i − X̂` (no re-centring);
+//! 2. every input rigidly aligned to `X̂` (Kabsch), tangent vectors
+//!    `U_i = X_i − X̂` (displacements, no re-centring; the paper's choice)
+//!    or `U_i = LOG^K_X̂(X_i)` (discrete logarithms, Shell only; see
+//!    [`Tangents`]);
 //! 3. the metric `g(U, V) = UᵀV` (Euclidean) or `½ Uᵀ ∂₂²W[X̂, X̂] V`
 //!    (Shell; [`Metric`]);
 //! 4. Gram matrix `C_ij = g(U_i, U_j)`, `C = O Λ Oᵀ` (symmetric
@@ -32,7 +34,7 @@ use shell_energy::{EnergyError, ShellEnergy, ShellParams, Topology};
 use thiserror::Error;
 
 use crate::align::align_to;
-use crate::geodesic::GeodesicError;
+use crate::geodesic::{Geodesic, GeodesicError, GeodesicOptions, discrete_log};
 use crate::mean::{MeanError, MeanOptions, elastic_mean};
 use crate::newton::{Iteration, NewtonReport};
 
@@ -66,6 +68,101 @@ impl ModelKind {
     }
 }
 
+/// What a model's tangent vectors `U_i` at the mean are (recorded in the
+/// model and its file, so a new shape is projected the same way).
+///
+/// **Why logarithms.** A displacement `X_i − X̂` of a limb rotated by an
+/// angle `φ` is the chord `(R − I) x`, which shrinks the limb's triangles
+/// to first order (by `2 (1 − cos φ)` of their area for a rotation about
+/// their normal). The principal modes inherit that, and a mode shot from
+/// the mean keeps shrinking them: near its own rest state the membrane
+/// metric of a triangle scaled by `s` is `∝ (ds)²`, flat in `√|T|`, so
+/// the shot path is straight in `√|T|` and the triangle collapses at a
+/// finite multiple of σ. Measured (mode 1, first-order rate
+/// `d|T|/|T|` per σ at the mean; the multiple of σ where a shot step
+/// first failed, 16 steps to ±2σ): horse frames 1–10, displacements: 60
+/// faces faster than −1 per σ, shot to +1.5σ / −0.875σ; logarithms
+/// (`K = 4`): none, shot to +2σ / −1.25σ. FAUST 5 (full resolution):
+/// 3883 of 13 776 faces (an arm) against 30 (an armpit whose faces have
+/// 0.4–4.4× the mean's area across the five bodies), shot to
+/// +0.625σ / −0.875σ and +0.375σ / −0.75σ (the armpit collapses first).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Tangents {
+    /// `U_i = X_i − X̂` (paper §4).
+    #[default]
+    Displacements,
+    /// `U_i = LOG^K_X̂(X_i) = K (y_1 − X̂)`, `y_1` the first inner shape of
+    /// the discrete geodesic of `segments = K` segments from the mean to
+    /// the input ([`discrete_log`]): the initial velocity of the path that
+    /// reaches the input, so `EXP^K_X̂(U_i) = X_i`. Shell models only.
+    Logarithms {
+        /// Segments `K` of each logarithm's geodesic.
+        segments: usize,
+    },
+}
+
+impl Tangents {
+    /// `"displacements"` or `"logarithms"` (the name in model files and
+    /// the CLI).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Displacements => "displacements",
+            Self::Logarithms { .. } => "logarithms",
+        }
+    }
+}
+
+/// How [`build_model`] computes the tangent vectors ([`Tangents`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum TangentOptions {
+    /// [`Tangents::Displacements`].
+    #[default]
+    Displacements,
+    /// [`Tangents::Logarithms`], every geodesic solved with these settings
+    /// (`segments` is the `K` of the logarithm).
+    Logarithms(GeodesicOptions),
+}
+
+impl TangentOptions {
+    /// What the model records.
+    pub fn tangents(&self) -> Tangents {
+        match self {
+            Self::Displacements => Tangents::Displacements,
+            Self::Logarithms(g) => Tangents::Logarithms {
+                segments: g.segments,
+            },
+        }
+    }
+}
+
+/// What [`build_model`] reports while it works.
+#[derive(Debug, Clone, Copy)]
+pub enum BuildProgress<'a> {
+    /// An iteration of the elastic mean (Shell).
+    Mean(&'a Iteration),
+    /// A Newton iteration of the geodesic of training shape `shape`'s
+    /// logarithm (0-based, of `of`), on its level of `segments` segments.
+    Logarithm {
+        /// The training shape.
+        shape: usize,
+        /// How many there are.
+        of: usize,
+        /// Segments of the level being solved.
+        segments: usize,
+        /// The iteration.
+        iteration: &'a Iteration,
+    },
+    /// Training shape `shape`'s logarithm is done; `geodesic` is its path.
+    LogarithmDone {
+        /// The training shape.
+        shape: usize,
+        /// How many there are.
+        of: usize,
+        /// The geodesic from the mean to the shape.
+        geodesic: &'a Geodesic,
+    },
+}
+
 /// Settings of [`build_model`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct BuildOptions {
@@ -81,6 +178,8 @@ pub struct BuildOptions {
     /// Procrustes iterations of the Euclidean mean (stops earlier when the
     /// mean moves by less than `1e-12 ·` its size).
     pub procrustes_iterations: usize,
+    /// Displacements or logarithms at the mean.
+    pub tangents: TangentOptions,
 }
 
 impl BuildOptions {
@@ -92,6 +191,7 @@ impl BuildOptions {
             mean: MeanOptions::default(),
             drop_tolerance: 1e-10,
             procrustes_iterations: 50,
+            tangents: TangentOptions::Displacements,
         }
     }
 }
@@ -111,6 +211,8 @@ pub struct ShapeModel {
     pub eigenvalues: Vec<f64>,
     /// Number of training shapes `m`.
     pub training_count: usize,
+    /// What the tangent vectors `U_i` are.
+    pub tangents: Tangents,
     /// Training coefficients `c_ik = g(W_k, U_i)` (`m` rows of `k`).
     pub coefficients: Vec<Vec<f64>>,
     /// Eigenvalues dropped as numerically zero.
@@ -152,6 +254,20 @@ pub enum ModelError {
     /// Shooting failed.
     #[error(transparent)]
     Geodesic(#[from] GeodesicError),
+    /// The logarithm of a training (or projected) shape failed.
+    #[error("the logarithm of shape {shape} at the mean: {source}")]
+    Logarithm {
+        /// The shape (0-based, in input order; 0 for a projected shape).
+        shape: usize,
+        /// Why its geodesic failed.
+        #[source]
+        source: Box<GeodesicError>,
+    },
+    /// Logarithms need the shell energy's geodesics.
+    #[error(
+        "logarithm tangents need a Shell model (a Euclidean model's tangents are displacements)"
+    )]
+    LogarithmsNeedShell,
     /// Wrong number of coefficients or wrong shape size.
     #[error("{0}")]
     Dimension(String),
@@ -243,16 +359,20 @@ fn average(shapes: &[Vec<f64>]) -> Vec<f64> {
 }
 
 /// Builds a model of `shapes` (see the module docs); `progress` receives
-/// the elastic mean's Newton iterations (Shell).
+/// the elastic mean's Newton iterations (Shell) and those of the
+/// logarithms' geodesics ([`Tangents::Logarithms`]).
 pub fn build_model(
     shapes: &[&[f64]],
     faces: &[[usize; 3]],
     options: &BuildOptions,
-    progress: impl FnMut(&Iteration),
+    mut progress: impl FnMut(BuildProgress<'_>),
 ) -> Result<ShapeModel, ModelError> {
     let m = shapes.len();
     if m < 2 {
         return Err(ModelError::TooFewShapes(m));
+    }
+    if options.kind == ModelKind::Euclidean && options.tangents != TangentOptions::Displacements {
+        return Err(ModelError::LogarithmsNeedShell);
     }
     let topology = Topology::new(shapes[0].len() / 3, faces)?;
     let energy = ShellEnergy::new(topology, options.params);
@@ -262,7 +382,9 @@ pub fn build_model(
             (mean, aligned, None)
         }
         ModelKind::Shell => {
-            let result = elastic_mean(&energy, shapes, &options.mean, progress)?;
+            let result = elastic_mean(&energy, shapes, &options.mean, |it| {
+                progress(BuildProgress::Mean(it))
+            })?;
             if !result.report.converged_to_round_off() {
                 return Err(ModelError::MeanNotConverged(Box::new(result.report)));
             }
@@ -272,16 +394,37 @@ pub fn build_model(
         }
     };
     let metric = Metric::new(options.kind, &energy, &mean)?;
-    let displacements: Vec<Vec<f64>> = aligned
-        .iter()
-        .map(|s| s.iter().zip(&mean).map(|(a, b)| a - b).collect())
-        .collect();
+    let tangents: Vec<Vec<f64>> = match &options.tangents {
+        TangentOptions::Displacements => aligned.iter().map(|s| displacement(s, &mean)).collect(),
+        TangentOptions::Logarithms(geodesic) => (0..m)
+            .map(|shape| {
+                let (v, path) = discrete_log(&energy, &mean, &aligned[shape], geodesic, |k, it| {
+                    progress(BuildProgress::Logarithm {
+                        shape,
+                        of: m,
+                        segments: k,
+                        iteration: it,
+                    })
+                })
+                .map_err(|e| ModelError::Logarithm {
+                    shape,
+                    source: Box::new(e),
+                })?;
+                progress(BuildProgress::LogarithmDone {
+                    shape,
+                    of: m,
+                    geodesic: &path,
+                });
+                Ok(v)
+            })
+            .collect::<Result<_, ModelError>>()?,
+    };
     let PrincipalModes {
         modes,
         eigenvalues,
         coefficients,
         dropped,
-    } = principal_modes(&metric, &displacements, options.drop_tolerance)?;
+    } = principal_modes(&metric, &tangents, options.drop_tolerance)?;
     Ok(ShapeModel {
         kind: options.kind,
         faces: faces.to_vec(),
@@ -289,6 +432,7 @@ pub fn build_model(
         modes,
         eigenvalues,
         training_count: m,
+        tangents: options.tangents.tangents(),
         coefficients,
         dropped,
         params: options.params,
@@ -312,15 +456,16 @@ pub struct PrincipalModes {
 }
 
 /// Modes, eigenvalues, training coefficients and the number of dropped
-/// eigenvalues of displacements `U_i` in `metric` (DESIGN §3).
+/// eigenvalues of tangent vectors `U_i` (tangents or logarithms,
+/// [`Tangents`]) in `metric` (DESIGN §3).
 pub fn principal_modes(
     metric: &Metric,
-    displacements: &[Vec<f64>],
+    tangents: &[Vec<f64>],
     drop_tolerance: f64,
 ) -> Result<PrincipalModes, ModelError> {
-    let m = displacements.len();
-    let applied: Vec<Vec<f64>> = displacements.iter().map(|u| metric.apply(u)).collect();
-    let gram = DMatrix::from_fn(m, m, |i, j| dot(&displacements[i], &applied[j]));
+    let m = tangents.len();
+    let applied: Vec<Vec<f64>> = tangents.iter().map(|u| metric.apply(u)).collect();
+    let gram = DMatrix::from_fn(m, m, |i, j| dot(&tangents[i], &applied[j]));
     // Symmetrise against round-off in the sparse products.
     let gram = (&gram + gram.transpose()) * 0.5;
     let eig = SymmetricEigen::new(gram);
@@ -349,14 +494,14 @@ pub fn principal_modes(
             if big < 0.0 { -1.0 } else { 1.0 }
         })
         .collect();
-    let dim = displacements[0].len();
+    let dim = tangents[0].len();
     let mut modes = Vec::with_capacity(kept.len());
     let mut eigenvalues = Vec::with_capacity(kept.len());
     for (&k, sign) in kept.iter().zip(&signs) {
         let l = eig.eigenvalues[k];
         let scale = sign * l.sqrt().recip();
         let mut w = vec![0.0; dim];
-        for (i, u) in displacements.iter().enumerate() {
+        for (i, u) in tangents.iter().enumerate() {
             let c = scale * eig.eigenvectors[(i, k)];
             for (a, b) in w.iter_mut().zip(u) {
                 *a += c * b;
@@ -379,6 +524,11 @@ pub fn principal_modes(
         coefficients,
         dropped: m - kept.len(),
     })
+}
+
+/// `shape − mean`.
+pub(crate) fn displacement(shape: &[f64], mean: &[f64]) -> Vec<f64> {
+    shape.iter().zip(mean).map(|(a, b)| a - b).collect()
 }
 
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -6,9 +6,9 @@ use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 use shell_energy::ShellEnergy;
 
-use super::{Metric, ModelError, ShapeModel};
+use super::{Metric, ModelError, ShapeModel, Tangents, displacement};
 use crate::align::align_to;
-use crate::geodesic::{Exp2Options, GeodesicError, discrete_exp};
+use crate::geodesic::{Exp2Options, GeodesicError, GeodesicOptions, discrete_exp, discrete_log};
 
 /// Units of coefficients.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -86,14 +86,27 @@ impl ShapeModel {
         self.shape_of(energy, &v, synthesis)
     }
 
-    /// Projects `shape` onto the first `modes` modes: aligned to the mean,
-    /// `U = X − X̂`, `c_k = g(W_k, U)`, `P U = Σ c_k W_k`.
+    /// Projects `shape` onto the first `modes` modes:
+    /// [`Self::tangent_of`], then [`Self::project_tangent`].
     pub fn project(
         &self,
+        energy: &ShellEnergy,
         metric: &Metric,
         shape: &[f64],
         modes: usize,
     ) -> Result<Projection, ModelError> {
+        let (aligned, u) = self.tangent_of(energy, shape)?;
+        self.project_tangent(metric, aligned, &u, modes)
+    }
+
+    /// `shape` rigidly aligned to the mean, and its tangent vector `U` at
+    /// the mean as the model's ([`Tangents`]): `X − X̂`, or `LOG^K_X̂(X)`
+    /// by a geodesic with the default settings and the model's `K`.
+    pub fn tangent_of(
+        &self,
+        energy: &ShellEnergy,
+        shape: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
         if shape.len() != self.mean.len() {
             return Err(ModelError::Dimension(format!(
                 "the shape has {} coordinates, the model {}",
@@ -101,10 +114,43 @@ impl ShapeModel {
                 self.mean.len()
             )));
         }
-        let k = modes.min(self.mode_count());
         let aligned = align_to(shape, &self.mean);
-        let u: Vec<f64> = aligned.iter().zip(&self.mean).map(|(a, b)| a - b).collect();
-        let gu = metric.apply(&u);
+        let u = match self.tangents {
+            Tangents::Displacements => displacement(&aligned, &self.mean),
+            Tangents::Logarithms { segments } => {
+                let options = GeodesicOptions {
+                    segments,
+                    ..GeodesicOptions::default()
+                };
+                discrete_log(energy, &self.mean, &aligned, &options, |_, _| {})
+                    .map_err(|e| ModelError::Logarithm {
+                        shape: 0,
+                        source: Box::new(e),
+                    })?
+                    .0
+            }
+        };
+        Ok((aligned, u))
+    }
+
+    /// The projection of tangent vector `u` (of the shape `aligned`) onto
+    /// the first `modes` modes: `c_k = g(W_k, U)`, `P U = Σ c_k W_k`.
+    pub fn project_tangent(
+        &self,
+        metric: &Metric,
+        aligned: Vec<f64>,
+        u: &[f64],
+        modes: usize,
+    ) -> Result<Projection, ModelError> {
+        if u.len() != self.mean.len() {
+            return Err(ModelError::Dimension(format!(
+                "the tangent vector has {} coordinates, the model {}",
+                u.len(),
+                self.mean.len()
+            )));
+        }
+        let k = modes.min(self.mode_count());
+        let gu = metric.apply(u);
         let coefficients: Vec<f64> = self.modes[..k].iter().map(|w| super::dot(w, &gu)).collect();
         let tangent = self.tangent(&coefficients, Units::Raw)?;
         Ok(Projection {
