@@ -17,7 +17,9 @@
 # renders through wgpu; Mesa's software rasteriser is enough) and ImageMagick
 # (montage) for the reconstruction figure.
 # Usage: [PROFILE=test] scripts/paper-experiments.sh [all|modes|faces|eval] [SET...]
-# (SETs limit the modes part to some of: demo horse10 horse49 cactus faust5 faust10)
+# (SETs limit the modes part to some of: demo horse10 horse49 cactus faust5 faust10
+#  horse10-log faust5-log; the -log sets build the Shell model from discrete
+#  logarithms, --tangents logarithms, instead of displacements)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${SHELLPCA_DATA:-../shared/data}
@@ -65,13 +67,16 @@ timed() {
 }
 
 paths=(--path-modes 2 --max-sigma 2 --frames-per-side 4 --steps-per-frame 2)
+# Extra flags of the Shell build (the -log sets).
+shell_flags=()
 
 # modes SET INPUTS...: both models of a set and the figure of their modes.
 modes() {
   local set=$1
   shift
   "$cli" check "$@" > "$work/$set-check.log" || true   # exit 1: defects found
-  timed "$set-shell" "$cli" build "$@" --kind shell --defects repair "${paths[@]}" --json -o "$work/$set-shell.npz"
+  timed "$set-shell" "$cli" build "$@" --kind shell --defects repair "${paths[@]}" \
+    ${shell_flags[@]+"${shell_flags[@]}"} --json -o "$work/$set-shell.npz"
   timed "$set-euclidean" "$cli" build "$@" --kind euclidean --defects repair "${paths[@]}" -o "$work/$set-euclidean.npz"
   if [ -f "$work/$set-shell.npz" ] && [ -f "$work/$set-euclidean.npz" ]; then
     timed "$set-figure" "$viewer" "$work/$set-shell.npz" "$work/$set-euclidean.npz" \
@@ -103,6 +108,13 @@ if [ "$what" = all ] || [ "$what" = modes ]; then
       "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off
   fi
   if wanted faust10; then modes faust10 "$faust"; fi
+  shell_flags=(--tangents logarithms)
+  if wanted horse10-log; then modes horse10_log "$horse"/00{01..10}.obj; fi
+  if wanted faust5-log; then
+    modes faust5_log "$faust"/tr_reg_000.ply "$faust"/tr_reg_003.ply "$faust"/tr_reg_012.off \
+      "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off
+  fi
+  shell_flags=()
 fi
 
 if [ "$what" = all ] || [ "$what" = faces ]; then
