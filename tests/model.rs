@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 use shell_energy::ShellParams;
 use shell_pca::geodesic::{GeodesicOptions, discrete_exp, discrete_log};
 use shell_pca::model::file::{ModelFileError, load_model, save_model};
-use shell_pca::model::synth::{ModePathOptions, Synthesis, Units};
+use shell_pca::model::synth::{ModePathOptions, ModePaths, Synthesis, Units};
 use shell_pca::model::{
     BuildOptions, ModelError, ModelKind, ShapeModel, TangentOptions, Tangents, build_model,
     procrustes_mean,
@@ -510,3 +510,54 @@ fn issue_7_logarithm_modes_of_the_horse_do_not_shrink_its_legs() {
 }
 
 const HORSE_FRAMES: usize = 10;
+
+/// Issue 7: a shot path that stops names the face that was collapsing in
+/// the last frame it reached, on the side where it stopped.
+#[test]
+fn issue_7_a_stopped_shot_path_names_its_collapsing_face() {
+    let (mean, faces) = shell_pca::synthetic::grid(5, 5, 1.0, 1.0);
+    let topology = shell_energy::Topology::new(mean.len() / 3, &faces).unwrap();
+    // Frame +½σ: vertex `a` of face 12 moved 95 % of the way to the
+    // midpoint of the face's other edge, so face 12 keeps 5 % of its area.
+    let [a, b, c] = faces[12];
+    let mut squeezed = mean.clone();
+    for d in 0..3 {
+        let mid = 0.5 * (mean[3 * b + d] + mean[3 * c + d]);
+        squeezed[3 * a + d] = mean[3 * a + d] + 0.95 * (mid - mean[3 * a + d]);
+    }
+    let frames = vec![
+        mean.clone(),
+        mean.clone(),
+        mean.clone(),
+        squeezed.clone(),
+        squeezed.clone(),
+    ];
+    let paths = ModePaths {
+        sigma_values: vec![-1.0, -0.5, 0.0, 0.5, 1.0],
+        linear: vec![frames.clone(); 2],
+        shot: Some(vec![frames; 2]),
+        // Mode 1 stops after +½σ; mode 2 reaches −½σ only.
+        shot_converged: Some(vec![
+            vec![true, true, true, true, false],
+            vec![false, true, true, false, false],
+        ]),
+    };
+    let stops = paths.shot_stops(&topology, &mean);
+    assert_eq!(stops.len(), 2);
+    assert!(stops[0][0].is_none(), "mode 1 reached every negative frame");
+    let plus = stops[0][1].expect("mode 1 stopped on the positive side");
+    assert_eq!(plus.reached_sigma, 0.5);
+    // Face 12 keeps 5 %; on the grid a neighbour of `a` may go further.
+    assert!(faces[plus.face].contains(&a), "face {}", plus.face);
+    assert!(plus.area_ratio <= 0.05 + 1e-9, "{}", plus.area_ratio);
+    let areas = |x: &[f64]| shell_energy::geometry::face_areas(&topology, x);
+    let (a0, a1) = (areas(&mean), areas(&squeezed));
+    assert!((plus.area_ratio - a1[plus.face] / a0[plus.face]).abs() < 1e-12);
+    let minus = stops[1][0].expect("mode 2 stopped on the negative side");
+    assert_eq!(minus.reached_sigma, -0.5);
+    assert!((minus.area_ratio - 1.0).abs() < 1e-12);
+    // Not even +½σ reached: the stop is at the mean.
+    let at_mean = stops[1][1].expect("mode 2 stopped on the positive side");
+    assert_eq!(at_mean.reached_sigma, 0.0);
+    assert!((at_mean.area_ratio - 1.0).abs() < 1e-12);
+}

@@ -259,13 +259,26 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             }
         })?;
         if let Some(ok) = &paths.shot_converged {
-            for (k, frames) in ok.iter().enumerate() {
+            let stops = paths.shot_stops(energy.topology(), &model.mean);
+            for ((k, frames), sides) in ok.iter().enumerate().zip(&stops) {
                 let missing = frames.iter().filter(|b| !**b).count();
                 if missing > 0 {
                     eprintln!(
                         "warning: mode {}: {missing} shot frames not reached (shooting did not converge); they repeat the last frame reached",
                         k + 1
                     );
+                    for stop in sides.iter().flatten() {
+                        let f = model.faces[stop.face];
+                        eprintln!(
+                            "  stopped after {:+.2}σ, where face {} (vertices {} {} {}) had {:.1} % of its area in the mean (shooting ends where a face collapses)",
+                            stop.reached_sigma,
+                            stop.face,
+                            f[0],
+                            f[1],
+                            f[2],
+                            100.0 * stop.area_ratio
+                        );
+                    }
                 }
             }
         }
@@ -276,6 +289,11 @@ pub fn build(args: &BuildArgs) -> Result<()> {
     }
     save_model(&model, &args.output)?;
     let seconds = t.elapsed().as_secs_f64();
+    // Where each shot path stopped, per side (none without shot paths).
+    let shot_stops = match &model.mode_paths {
+        Some(p) if args.json => p.shot_stops(&model.topology()?, &model.mean),
+        _ => Vec::new(),
+    };
     if args.json {
         let v = serde_json::json!({
             "output": args.output,
@@ -297,6 +315,11 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             "shot_frames_reached": model.mode_paths.as_ref().and_then(|p| p.shot_converged.as_ref()).map(|ok| {
                 ok.iter().map(|f| f.iter().filter(|b| **b).count()).collect::<Vec<_>>()
             }),
+            "shot_stops": shot_stops.iter().map(|sides| sides.map(|s| s.map(|s| serde_json::json!({
+                "reached_sigma": s.reached_sigma,
+                "face": s.face,
+                "area_ratio": s.area_ratio,
+            })))).collect::<Vec<_>>(),
             "seconds": seconds,
         });
         println!("{v}");

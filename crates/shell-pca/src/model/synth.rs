@@ -4,7 +4,7 @@
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
-use shell_energy::ShellEnergy;
+use shell_energy::{ShellEnergy, Topology};
 
 use super::{Metric, ModelError, ShapeModel, Tangents, displacement};
 use crate::align::align_to;
@@ -318,4 +318,66 @@ pub struct ModePaths {
     pub shot: Option<Vec<Vec<Vec<f64>>>>,
     /// `[mode][frame]`: whether the shot frame was reached.
     pub shot_converged: Option<Vec<Vec<bool>>>,
+}
+
+/// Where a shot mode path stops on one side of the mean.
+///
+/// Shooting stops where a face collapses (the membrane metric lets a
+/// geodesic shrink a face straight in `√|T|` to zero area at finite
+/// length; see [`super::Tangents`]), so the last frame reached names the
+/// face that is going.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShotStop {
+    /// The outermost frame reached on this side (σ units, signed; 0 when
+    /// not even the first frame was).
+    pub reached_sigma: f64,
+    /// The face with the smallest area relative to the mean in that frame.
+    pub face: usize,
+    /// Its area there over its area in the mean.
+    pub area_ratio: f64,
+}
+
+impl ModePaths {
+    /// For every shot path, its stop on the negative and on the positive
+    /// side (`None` where every frame of that side was reached); empty
+    /// without shot paths. `topology` and `mean` are the model's.
+    pub fn shot_stops(&self, topology: &Topology, mean: &[f64]) -> Vec<[Option<ShotStop>; 2]> {
+        let (Some(shot), Some(ok)) = (&self.shot, &self.shot_converged) else {
+            return Vec::new();
+        };
+        let centre = self.sigma_values.len() / 2;
+        let areas = shell_energy::geometry::face_areas(topology, mean);
+        let stop =
+            |frames: &[Vec<f64>], reached: &[bool], side: &mut dyn Iterator<Item = usize>| {
+                let mut last = centre;
+                for j in side {
+                    if !reached[j] {
+                        let x = frames.get(last).map_or(mean, Vec::as_slice);
+                        let (face, area_ratio) = shell_energy::geometry::face_areas(topology, x)
+                            .iter()
+                            .zip(&areas)
+                            .map(|(a, a0)| a / a0)
+                            .enumerate()
+                            .min_by(|a, b| a.1.total_cmp(&b.1))
+                            .unwrap_or((0, 1.0));
+                        return Some(ShotStop {
+                            reached_sigma: self.sigma_values[last],
+                            face,
+                            area_ratio,
+                        });
+                    }
+                    last = j;
+                }
+                None
+            };
+        shot.iter()
+            .zip(ok)
+            .map(|(frames, reached)| {
+                [
+                    stop(frames, reached, &mut (0..centre).rev()),
+                    stop(frames, reached, &mut (centre + 1..self.sigma_values.len())),
+                ]
+            })
+            .collect()
+    }
 }
