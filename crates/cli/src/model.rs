@@ -97,7 +97,7 @@ pub struct BuildArgs {
     /// Tangent vectors at the mean the modes are built from (Shell):
     /// displacements, or discrete logarithms, slower (one geodesic per
     /// input) but a rotated limb's chord no longer shrinks its faces, so
-    /// shot modes of articulated data reach further
+    /// shot modes of articulated data reach further.
     #[arg(long, value_enum, default_value = "displacements")]
     tangents: TangentsArg,
     /// Segments K of each logarithm's geodesic (`--tangents logarithms`).
@@ -108,8 +108,9 @@ pub struct BuildArgs {
     json: bool,
 }
 
-/// Prints a logarithm's geodesic iterations and its end.
-fn log_progress(p: BuildProgress<'_>, t: &Instant) {
+/// Prints the elastic mean's and the logarithms' Newton iterations, and
+/// each finished logarithm.
+fn build_progress(p: BuildProgress<'_>, t: &Instant) {
     match p {
         BuildProgress::Mean(it) => mean_progress(it),
         BuildProgress::Logarithm {
@@ -209,7 +210,7 @@ pub fn build(args: &BuildArgs) -> Result<()> {
     let mut options = BuildOptions::new(kind, params);
     options.mean.multires = args.levels.options();
     options.tangents = tangents;
-    let mut model = build_model(&shapes, &set.faces, &options, |p| log_progress(p, &t))?;
+    let mut model = build_model(&shapes, &set.faces, &options, |p| build_progress(p, &t))?;
     let mean_defects = (kind == ModelKind::Shell)
         .then(|| crate::defects::warn_mean_defects(&set, &model.mean, &args.defects));
     model.provenance = format!(

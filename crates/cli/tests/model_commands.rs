@@ -314,4 +314,21 @@ fn issue_7_build_with_logarithm_tangents_and_project_onto_it() {
     assert!(!out.status.success());
     assert!(stderr.contains("needs --kind shell"), "{stderr}");
     assert!(!d.path().join("e.npz").exists());
+    // Nor is a logarithm of no segments solved.
+    let (out, stderr) = run(&[
+        "build",
+        s(&shapes_dir),
+        "-o",
+        s(&d.path().join("z.npz")),
+        "--tangents",
+        "logarithms",
+        "--log-segments",
+        "0",
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("--log-segments must be at least 1"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("mean iter"), "{stderr}");
 }
