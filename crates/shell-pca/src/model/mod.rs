@@ -254,15 +254,18 @@ pub enum ModelError {
     /// Shooting failed.
     #[error(transparent)]
     Geodesic(#[from] GeodesicError),
-    /// The logarithm of a training (or projected) shape failed.
-    #[error("the logarithm of shape {shape} at the mean: {source}")]
+    /// The logarithm of a training shape failed.
+    #[error("the logarithm of training shape {shape} (0-based) at the mean: {source}")]
     Logarithm {
-        /// The shape (0-based, in input order; 0 for a projected shape).
+        /// The shape (0-based, in input order).
         shape: usize,
         /// Why its geodesic failed.
         #[source]
         source: Box<GeodesicError>,
     },
+    /// The logarithm of a shape to project failed.
+    #[error("the logarithm at the mean of the shape to project: {0}")]
+    ProjectedLogarithm(#[source] Box<GeodesicError>),
     /// Logarithms need the shell energy's geodesics.
     #[error(
         "logarithm tangents need a Shell model (a Euclidean model's tangents are displacements)"

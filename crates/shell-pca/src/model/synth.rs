@@ -123,10 +123,7 @@ impl ShapeModel {
                     ..GeodesicOptions::default()
                 };
                 discrete_log(energy, &self.mean, &aligned, &options, |_, _| {})
-                    .map_err(|e| ModelError::Logarithm {
-                        shape: 0,
-                        source: Box::new(e),
-                    })?
+                    .map_err(|e| ModelError::ProjectedLogarithm(Box::new(e)))?
                     .0
             }
         };
@@ -322,10 +319,11 @@ pub struct ModePaths {
 
 /// Where a shot mode path stops on one side of the mean.
 ///
-/// Shooting stops where a face collapses (the membrane metric lets a
-/// geodesic shrink a face straight in `√|T|` to zero area at finite
-/// length; see [`super::Tangents`]), so the last frame reached names the
-/// face that is going.
+/// At every stop measured (FAUST 5 and horse frames 1–10, modes 1) a face
+/// was collapsing: the membrane metric lets a geodesic shrink a face
+/// straight in `√|T|` to zero area at finite length (see
+/// [`super::Tangents`]). The last frame reached names the face that has
+/// shrunk most.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShotStop {
     /// The outermost frame reached on this side (σ units, signed; 0 when
