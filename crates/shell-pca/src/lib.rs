@@ -11,8 +11,10 @@
 //! - [`geodesic`]: discrete geodesics, Exp2 shooting, EXP and LOG.
 //! - [`multires`]: groupwise simplification, prolongation, coarse-to-fine
 //!   means.
-//! - [`model`]: Euclidean and Shell PCA models, synthesis, projection,
-//!   sampling, mode paths, evaluation, the `.npz` model file, GLB export.
+//! - [`model`]: Euclidean and Shell PCA models (Shell modes from
+//!   displacements or from discrete logarithms, [`model::Tangents`]),
+//!   synthesis, projection, sampling, mode paths, evaluation, the `.npz`
+//!   model file, GLB export.
 //! - [`synthetic`]: meshes made by code (spheres, grids, cylinders).
 //!
 //! ```
