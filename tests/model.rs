@@ -459,7 +459,7 @@ fn issue_7_logarithm_tangents_shoot_back_to_every_training_shape() {
         );
     }
 
-    // The file keeps the tangents (and a projected shape is treated the same).
+    // The file keeps the tangents.
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("log.npz");
     save_model(&model, &path).unwrap();
