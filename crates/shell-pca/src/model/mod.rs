@@ -83,7 +83,7 @@ impl ModelKind {
 /// first failed, 16 steps to ±2σ): horse frames 1–10, displacements: 60
 /// faces faster than −1 per σ, shot to +1.5σ / −0.875σ; logarithms
 /// (`K = 4`): none, shot to +2σ / −1.25σ. FAUST 5 (full resolution):
-/// 3883 of 13 776 faces (an arm) against 30 (an armpit whose faces have
+/// 3883 of 13 776 faces against 30 (in an armpit, whose faces have
 /// 0.4–4.4× the mean's area across the five bodies), shot to
 /// +0.625σ / −0.875σ and +0.375σ / −0.75σ (the armpit collapses first).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
