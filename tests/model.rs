@@ -548,16 +548,18 @@ fn issue_7_a_stopped_shot_path_names_its_collapsing_face() {
     let plus = stops[0][1].expect("mode 1 stopped on the positive side");
     assert_eq!(plus.reached_sigma, 0.5);
     // Face 12 keeps 5 %; on the grid a neighbour of `a` may go further.
-    assert!(faces[plus.face].contains(&a), "face {}", plus.face);
-    assert!(plus.area_ratio <= 0.05 + 1e-9, "{}", plus.area_ratio);
+    let (face, ratio) = plus.smallest_face.expect("a frame was reached");
+    assert!(faces[face].contains(&a), "face {face}");
+    assert!(ratio <= 0.05 + 1e-9, "{ratio}");
     let areas = |x: &[f64]| shell_energy::geometry::face_areas(&topology, x);
     let (a0, a1) = (areas(&mean), areas(&squeezed));
-    assert!((plus.area_ratio - a1[plus.face] / a0[plus.face]).abs() < 1e-12);
+    assert!((ratio - a1[face] / a0[face]).abs() < 1e-12);
     let minus = stops[1][0].expect("mode 2 stopped on the negative side");
     assert_eq!(minus.reached_sigma, -0.5);
-    assert!((minus.area_ratio - 1.0).abs() < 1e-12);
-    // Not even +½σ reached: the stop is at the mean.
+    let (_, unchanged) = minus.smallest_face.expect("a frame was reached");
+    assert!((unchanged - 1.0).abs() < 1e-12);
+    // Not even +½σ reached: the stop is at the mean, with no face to name.
     let at_mean = stops[1][1].expect("mode 2 stopped on the positive side");
     assert_eq!(at_mean.reached_sigma, 0.0);
-    assert!((at_mean.area_ratio - 1.0).abs() < 1e-12);
+    assert_eq!(at_mean.smallest_face, None);
 }

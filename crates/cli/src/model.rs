@@ -268,17 +268,24 @@ pub fn build(args: &BuildArgs) -> Result<()> {
                         "warning: mode {}: {missing} shot frames not reached (shooting did not converge); they repeat the last frame reached",
                         k + 1
                     );
-                    for stop in sides.iter().flatten() {
-                        let f = model.faces[stop.face];
-                        eprintln!(
-                            "  stopped after {:+.2}σ, where face {} (vertices {} {} {}) had {:.1} % of its area in the mean (shooting ends where a face collapses)",
-                            stop.reached_sigma,
-                            stop.face,
-                            f[0],
-                            f[1],
-                            f[2],
-                            100.0 * stop.area_ratio
-                        );
+                    for (side, stop) in ["negative", "positive"].iter().zip(sides) {
+                        let Some(stop) = stop else { continue };
+                        match stop.smallest_face {
+                            Some((face, ratio)) => {
+                                let f = model.faces[face];
+                                eprintln!(
+                                    "  {side} side: stopped after {:+.2}σ, where face {face} (vertices {} {} {}) had {:.1} % of its area in the mean",
+                                    stop.reached_sigma,
+                                    f[0],
+                                    f[1],
+                                    f[2],
+                                    100.0 * ratio
+                                );
+                            }
+                            None => {
+                                eprintln!("  {side} side: not even the first frame was reached")
+                            }
+                        }
                     }
                 }
             }
@@ -318,8 +325,8 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             }),
             "shot_stops": shot_stops.iter().map(|sides| sides.map(|s| s.map(|s| serde_json::json!({
                 "reached_sigma": s.reached_sigma,
-                "face": s.face,
-                "area_ratio": s.area_ratio,
+                "face": s.smallest_face.map(|(f, _)| f),
+                "area_ratio": s.smallest_face.map(|(_, r)| r),
             })))).collect::<Vec<_>>(),
             "seconds": seconds,
         });

@@ -329,10 +329,9 @@ pub struct ShotStop {
     /// The outermost frame reached on this side (σ units, signed; 0 when
     /// not even the first frame was).
     pub reached_sigma: f64,
-    /// The face with the smallest area relative to the mean in that frame.
-    pub face: usize,
-    /// Its area there over its area in the mean.
-    pub area_ratio: f64,
+    /// The face with the smallest area relative to the mean in that frame,
+    /// and that ratio; `None` when no frame but the mean was reached.
+    pub smallest_face: Option<(usize, f64)>,
 }
 
 impl ModePaths {
@@ -345,23 +344,25 @@ impl ModePaths {
         };
         let centre = self.sigma_values.len() / 2;
         let areas = shell_energy::geometry::face_areas(topology, mean);
+        let smallest = |x: &[f64]| {
+            shell_energy::geometry::face_areas(topology, x)
+                .iter()
+                .zip(&areas)
+                .map(|(a, a0)| a / a0)
+                .enumerate()
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+        };
         let stop =
             |frames: &[Vec<f64>], reached: &[bool], side: &mut dyn Iterator<Item = usize>| {
                 let mut last = centre;
                 for j in side {
                     if !reached[j] {
-                        let x = frames.get(last).map_or(mean, Vec::as_slice);
-                        let (face, area_ratio) = shell_energy::geometry::face_areas(topology, x)
-                            .iter()
-                            .zip(&areas)
-                            .map(|(a, a0)| a / a0)
-                            .enumerate()
-                            .min_by(|a, b| a.1.total_cmp(&b.1))
-                            .unwrap_or((0, 1.0));
+                        let smallest_face = (last != centre)
+                            .then(|| frames.get(last).and_then(|x| smallest(x)))
+                            .flatten();
                         return Some(ShotStop {
                             reached_sigma: self.sigma_values[last],
-                            face,
-                            area_ratio,
+                            smallest_face,
                         });
                     }
                     last = j;
