@@ -18,7 +18,7 @@
 # (montage) for the reconstruction figure.
 # Usage: [PROFILE=test] scripts/paper-experiments.sh [all|modes|faces|eval] [SET...]
 # (SETs limit the modes part to some of: demo horse10 horse49 cactus faust5 faust10
-#  horse10-log horse49-log faust5-log; the -log sets build the Shell model from discrete
+#  horse10-log horse49-log faust5-log faust10-log; the -log sets build the Shell model from discrete
 #  logarithms, --tangents logarithms, instead of displacements)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -115,6 +115,7 @@ if [ "$what" = all ] || [ "$what" = modes ]; then
     modes faust5_log "$faust"/tr_reg_000.ply "$faust"/tr_reg_003.ply "$faust"/tr_reg_012.off \
       "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off
   fi
+  if wanted faust10-log; then modes faust10_log "$faust"; fi
   shell_flags=()
 fi
 
