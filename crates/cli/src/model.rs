@@ -242,6 +242,8 @@ pub fn build(args: &BuildArgs) -> Result<()> {
         PathsArg::Both => true,
         PathsArg::Linear | PathsArg::None => false,
     };
+    // Where each shot path stopped, per side (empty without shot paths).
+    let mut shot_stops = Vec::new();
     if args.paths != PathsArg::None {
         let energy = model.energy()?;
         let options = ModePathOptions {
@@ -260,8 +262,8 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             }
         })?;
         if let Some(ok) = &paths.shot_converged {
-            let stops = paths.shot_stops(energy.topology(), &model.mean);
-            for ((k, frames), sides) in ok.iter().enumerate().zip(&stops) {
+            shot_stops = paths.shot_stops(energy.topology(), &model.mean);
+            for ((k, frames), sides) in ok.iter().enumerate().zip(&shot_stops) {
                 let missing = frames.iter().filter(|b| !**b).count();
                 if missing > 0 {
                     eprintln!(
@@ -297,11 +299,6 @@ pub fn build(args: &BuildArgs) -> Result<()> {
     }
     save_model(&model, &args.output)?;
     let seconds = t.elapsed().as_secs_f64();
-    // Where each shot path stopped, per side (none without shot paths).
-    let shot_stops = match &model.mode_paths {
-        Some(p) if args.json => p.shot_stops(&model.topology()?, &model.mean),
-        _ => Vec::new(),
-    };
     if args.json {
         let v = serde_json::json!({
             "output": args.output,
