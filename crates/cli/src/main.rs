@@ -4,6 +4,7 @@ mod defects;
 mod geodesic;
 mod model;
 mod plot;
+mod simplify;
 mod trajectories;
 
 use std::path::PathBuf;
@@ -47,6 +48,9 @@ enum Command {
     Sample(model::SampleArgs),
     /// Compactness, generalisation and specificity of both models of a set.
     Eval(model::EvalArgs),
+    /// Simplifies a set of shapes together (one collapse sequence, so the
+    /// coarse meshes stay in correspondence) and writes the coarse set.
+    Simplify(simplify::SimplifyArgs),
     /// Draws where vertices travel along a mode of one or two models
     /// (shot paths curve, linear ones are straight), as PNG and SVG.
     Trajectories(trajectories::TrajectoriesArgs),
@@ -570,6 +574,7 @@ fn main() -> ExitCode {
         Command::Project(a) => model::project(a).map(|()| ExitCode::SUCCESS),
         Command::Sample(a) => model::sample(a).map(|()| ExitCode::SUCCESS),
         Command::Eval(a) => model::eval(a).map(|()| ExitCode::SUCCESS),
+        Command::Simplify(a) => simplify::simplify(a).map(|()| ExitCode::SUCCESS),
         Command::Trajectories(a) => trajectories::trajectories(a).map(|()| ExitCode::SUCCESS),
         Command::Demo(a) => demo(a).map(|()| ExitCode::SUCCESS),
     };

@@ -1,0 +1,151 @@
+//! `shellpca simplify` on demo tubes.
+
+use std::path::Path;
+use std::process::Command;
+
+use shell_pca::io::{LoadOptions, load_mesh_set, read_mesh};
+
+fn run(args: &[&str]) -> (std::process::Output, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
+        .args(args)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    (out, stderr)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The coarse vertex → input vertex map written next to the meshes.
+fn kept_vertices(dir: &Path) -> Vec<usize> {
+    std::fs::read_to_string(dir.join("kept-vertices.txt"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn simplify_writes_a_coarse_set_in_correspondence_and_held_out_shapes_follow() {
+    let d = tempfile::tempdir().unwrap();
+    let shapes_dir = d.path().join("shapes");
+    std::fs::create_dir_all(&shapes_dir).unwrap();
+    let held_dir = d.path().join("held");
+    std::fs::create_dir_all(&held_dir).unwrap();
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(5);
+    for (k, x) in shapes.iter().enumerate().take(4) {
+        shell_pca::io::write_mesh(&shapes_dir.join(format!("t{k}.ply")), x, &faces).unwrap();
+    }
+    let held = held_dir.join("t4.ply");
+    shell_pca::io::write_mesh(&held, &shapes[4], &faces).unwrap();
+    let n = shapes[0].len() / 3;
+    let target = (0.3 * n as f64).round() as usize;
+
+    let out_dir = d.path().join("coarse");
+    let (out, stderr) = run(&[
+        "simplify",
+        s(&shapes_dir),
+        "--also",
+        s(&held),
+        "--fraction",
+        "0.3",
+        "--format",
+        "ply",
+        "-o",
+        s(&out_dir),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["shapes"], 5);
+    assert_eq!(summary["chosen_by"], 4);
+    assert_eq!(summary["vertices"][0], n);
+    assert_eq!(summary["vertices"][1], target, "{summary}");
+
+    // One coarse mesh per input, named after it, sharing one valid
+    // connectivity; each coarse vertex is its input vertex, unmoved.
+    let kept = kept_vertices(&out_dir);
+    assert_eq!(kept.len(), target);
+    assert!(kept.windows(2).all(|w| w[0] < w[1]));
+    let files: Vec<_> = (0..5).map(|k| out_dir.join(format!("t{k}.ply"))).collect();
+    let coarse = load_mesh_set(&files, &LoadOptions::default()).unwrap();
+    assert_eq!(coarse.vertex_count(), target);
+    assert!(coarse.faces.len() < faces.len());
+    for (x, fine) in coarse.shapes.iter().zip(&shapes) {
+        for (c, &v) in kept.iter().enumerate() {
+            assert_eq!(x[3 * c..3 * c + 3], fine[3 * v..3 * v + 3]);
+        }
+    }
+
+    // The held-out shape follows the collapses but does not choose them.
+    let alone = d.path().join("alone");
+    let (out, stderr) = run(&[
+        "simplify",
+        s(&shapes_dir),
+        "--vertices",
+        &target.to_string(),
+        "--format",
+        "ply",
+        "-o",
+        s(&alone),
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(kept_vertices(&alone), kept);
+    let a = read_mesh(&alone.join("t0.ply"), &LoadOptions::default()).unwrap();
+    assert_eq!(a.faces, coarse.faces);
+    assert!(!alone.join("t4.ply").exists());
+}
+
+#[test]
+fn simplify_refuses_bad_requests_before_writing_anything() {
+    let d = tempfile::tempdir().unwrap();
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(3);
+    let a = d.path().join("a");
+    let b = d.path().join("b");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    shell_pca::io::write_mesh(&a.join("t.ply"), &shapes[0], &faces).unwrap();
+    shell_pca::io::write_mesh(&b.join("t.ply"), &shapes[1], &faces).unwrap();
+    shell_pca::io::write_mesh(&a.join("u.ply"), &shapes[2], &faces).unwrap();
+    // A different connectivity: one face dropped.
+    let other = d.path().join("other.ply");
+    shell_pca::io::write_mesh(&other, &shapes[2], &faces[1..]).unwrap();
+    let out_dir = d.path().join("out");
+    let cases: [(Vec<String>, &str); 4] = [
+        (
+            vec![s(&a.join("t.ply")).into(), s(&b.join("t.ply")).into()],
+            "would both be written to",
+        ),
+        (
+            vec![s(&a).into(), "--fraction".into(), "1.5".into()],
+            "--fraction must lie in (0, 1]",
+        ),
+        (
+            vec![s(&a).into(), "--vertices".into(), "2".into()],
+            "at least 4 vertices",
+        ),
+        (
+            vec![s(&a).into(), "--also".into(), s(&other).into()],
+            "other.ply",
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut full: Vec<&str> = vec!["simplify"];
+        full.extend(args.iter().map(String::as_str));
+        if !args.iter().any(|x| x == "--fraction" || x == "--vertices") {
+            full.extend(["--vertices", "40"]);
+        }
+        full.extend(["-o", s(&out_dir)]);
+        let (out, stderr) = run(&full);
+        assert!(!out.status.success(), "{full:?} succeeded");
+        assert!(stderr.contains(expected), "{full:?}: {stderr}");
+        assert!(!out_dir.exists(), "{full:?} wrote {}", out_dir.display());
+    }
+    // Neither --vertices nor --fraction.
+    let (out, stderr) = run(&["simplify", s(&a), "-o", s(&out_dir)]);
+    assert!(!out.status.success());
+    assert!(stderr.contains("--vertices"), "{stderr}");
+}
