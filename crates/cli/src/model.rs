@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use shell_pca::align::align_to;
 use shell_pca::geodesic::{Exp2Options, GeodesicOptions};
 use shell_pca::io::{LoadOptions, load_mesh_set, write_atomically, write_mesh};
 use shell_pca::model::eval::{
@@ -482,11 +483,23 @@ pub struct ProjectArgs {
     /// Output reconstruction.
     #[arg(short, long)]
     output: PathBuf,
+    /// Where the written reconstruction lies.
+    #[arg(long, value_enum, default_value = "shape")]
+    frame: FrameArg,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
     #[command(flatten)]
     defects: crate::defects::DefectArgs,
+}
+
+/// The rigid placement of a written reconstruction (`project --frame`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FrameArg {
+    /// Rigidly aligned onto the projected shape as given, so the two overlay.
+    Shape,
+    /// Where the model puts it: in the frame of the model's mean.
+    Model,
 }
 
 fn check_faces(model: &ShapeModel, mesh: &shell_pca::io::Mesh, path: &Path) -> Result<()> {
@@ -523,7 +536,10 @@ pub fn project(args: &ProjectArgs) -> Result<()> {
     let k = args.k.unwrap_or(model.mode_count());
     let p = model.project(&energy, &metric, &shape, k)?;
     let rec = model.shape_of(&energy, &p.tangent, &args.synthesis.synthesis())?;
-    write_mesh(&args.output, &rec, &model.faces)?;
+    match args.frame {
+        FrameArg::Model => write_mesh(&args.output, &rec, &model.faces)?,
+        FrameArg::Shape => write_mesh(&args.output, &align_to(&rec, &shape), &model.faces)?,
+    }
     let dist = mean_vertex_distance(&rec, &p.aligned);
     let w = energy.energy(&p.aligned, &rec)?.total;
     let sigmas = model.sigmas();

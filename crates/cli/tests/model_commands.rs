@@ -104,6 +104,27 @@ fn build_then_use_a_shell_model_end_to_end() {
     // All modes: a training shape comes back (linear reconstruction).
     assert!(v["mean_vertex_distance"].as_f64().unwrap() < 1e-8, "{v}");
     let clean = v["coefficients_sigma"].as_array().unwrap().clone();
+    // Written where the projected shape lies (`--frame shape`, the
+    // default): it overlays t2.ply itself; `--frame model` leaves it in the
+    // mean's frame, a rigid motion away.
+    let size = shell_pca::align::rms_distance(&shapes[2], &vec![0.0; shapes[2].len()]);
+    let written = shell_pca::io::read_mesh(&rec, &Default::default()).unwrap();
+    let off = shell_pca::align::rms_distance(&written.positions, &shapes[2]);
+    assert!(off < 1e-8 * size, "{off}");
+    let rec_model = d.path().join("rec-model.ply");
+    let (out, stderr) = run(&[
+        "project",
+        s(&model),
+        s(&shapes_dir.join("t2.ply")),
+        "-o",
+        s(&rec_model),
+        "--frame",
+        "model",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    let in_model = shell_pca::io::read_mesh(&rec_model, &Default::default()).unwrap();
+    let back = shell_pca::align::align_to(&in_model.positions, &shapes[2]);
+    assert!(shell_pca::align::rms_distance(&back, &shapes[2]) < 1e-8 * size);
 
     // The same shape with a collapsed face: refused against the model's
     // mean by default (it would dominate the projection), projected as the
