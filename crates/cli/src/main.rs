@@ -581,8 +581,85 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_message(&e));
             ExitCode::FAILURE
         }
+    }
+}
+
+/// The error and its causes joined by ": ", each cause left out where the
+/// message so far already says it (library errors that name their source
+/// in their own text would otherwise print it twice).
+fn error_message(e: &anyhow::Error) -> String {
+    let mut message = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if message.is_empty() {
+            message = text;
+        } else if !message.contains(&text) {
+            message.push_str(": ");
+            message.push_str(&text);
+        }
+    }
+    message
+}
+
+#[cfg(test)]
+mod tests {
+    use std::fmt;
+
+    use super::error_message;
+
+    #[derive(Debug)]
+    struct Inner;
+
+    impl fmt::Display for Inner {
+        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            f.write_str("inner failed at 3")
+        }
+    }
+
+    impl std::error::Error for Inner {}
+
+    /// An error with `Inner` as its source, whose own text does or does not
+    /// repeat it.
+    #[derive(Debug)]
+    struct Outer {
+        says_source: bool,
+        source: Inner,
+    }
+
+    impl fmt::Display for Outer {
+        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            if self.says_source {
+                write!(f, "outer: {}", self.source)
+            } else {
+                f.write_str("outer")
+            }
+        }
+    }
+
+    impl std::error::Error for Outer {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.source)
+        }
+    }
+
+    #[test]
+    fn a_cause_is_printed_once_whether_or_not_its_parent_names_it() {
+        let named = anyhow::Error::new(Outer {
+            says_source: true,
+            source: Inner,
+        })
+        .context("reading a.ply");
+        assert_eq!(
+            error_message(&named),
+            "reading a.ply: outer: inner failed at 3"
+        );
+        let chained = anyhow::Error::new(Outer {
+            says_source: false,
+            source: Inner,
+        });
+        assert_eq!(error_message(&chained), "outer: inner failed at 3");
     }
 }
