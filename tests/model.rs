@@ -563,3 +563,56 @@ fn issue_7_a_stopped_shot_path_names_its_collapsing_face() {
     assert_eq!(at_mean.reached_sigma, 0.0);
     assert_eq!(at_mean.smallest_face, None);
 }
+
+/// Issue 7 at the paper's resolution: the face poses simplified together to
+/// 3000 vertices (the held-out `9.obj` following the collapses), a Shell
+/// model from discrete logarithms, and the held-out face reconstructed with
+/// all 8 modes by shooting (`EXP`, 8 steps). With displacements that shot
+/// fails at step 5 of 8 (a face collapses); from logarithms it converges and
+/// lands nearer the held-out face than the mean it starts from.
+#[test]
+fn issue_7_held_out_face_is_shot_from_logarithms_at_3000_vertices() {
+    let Some(dir) = common::data_dir("issue_7_held_out_face_is_shot_from_logarithms") else {
+        return;
+    };
+    let faces_dir = dir.join("sumner-face-poses");
+    let mut files = vec![faces_dir.join("face-poses.obj")];
+    files.extend((1..=9).map(|k| faces_dir.join(format!("{k}.obj"))));
+    let fine = shell_pca::io::load_mesh_set(&files, &Default::default()).unwrap();
+    let slices = fine.shape_slices();
+    let coarse = shell_pca::multires::simplify_groupwise(
+        &fine.faces,
+        &slices[..9],
+        &shell_pca::multires::SimplifyOptions::to_vertices(3000),
+    )
+    .unwrap();
+    assert_eq!(coarse.kept.len(), 3000);
+    let topology = shell_energy::Topology::new(3000, &coarse.faces).unwrap();
+    let mut shapes: Vec<Vec<f64>> = fine.shapes.iter().map(|x| coarse.restrict(x)).collect();
+    let mut held = shapes.pop().unwrap();
+    let defects = shell_pca::defects::DefectOptions::default();
+    let rounds = shell_pca::defects::DEFAULT_REPAIR_ROUNDS;
+    shell_pca::defects::repair_defects(&topology, &mut shapes, &defects, rounds);
+
+    let refs: Vec<&[f64]> = shapes.iter().map(Vec::as_slice).collect();
+    let mut options = BuildOptions::new(ModelKind::Shell, ShellParams::for_shape(refs[0]));
+    options.tangents = TangentOptions::Logarithms(GeodesicOptions {
+        segments: 4,
+        ..GeodesicOptions::default()
+    });
+    let model = build_model(&refs, &coarse.faces, &options, |_| {}).unwrap();
+    shell_pca::defects::repair_relative_to(&topology, &[&model.mean], &mut held, &defects, rounds);
+    let energy = model.energy().unwrap();
+    let metric = model.metric(&energy).unwrap();
+    let p = model.project(&energy, &metric, &held, 8).unwrap();
+    let synthesis = Synthesis::Shot {
+        steps: 8,
+        exp2: Default::default(),
+    };
+    let shot = model.shape_of(&energy, &p.tangent, &synthesis).unwrap();
+    let from_mean = shell_pca::model::eval::mean_vertex_distance(&model.mean, &p.aligned);
+    let from_shot = shell_pca::model::eval::mean_vertex_distance(&shot, &p.aligned);
+    eprintln!("mean vertex distance to 9.obj: mean {from_mean:.4}, shot K = 8 {from_shot:.4}");
+    // Measured: 0.224 and 0.108 (diagonal 2.71).
+    assert!(from_shot < 0.7 * from_mean, "{from_shot} vs {from_mean}");
+}
