@@ -3,7 +3,9 @@
 #   figures 2/3 analogue  mode paths of Shell (shot) vs Euclidean (linear)
 #                         PCA, modes 1-2 at -2..2 sigma, rendered by the viewer
 #   figure 5 analogue     a held-out face expression reconstructed with 1, 5
-#                         and all modes by both models
+#                         and all modes by both models (faces: full resolution;
+#                         faces-3k: simplified to the paper's 3000 vertices,
+#                         with shot reconstructions)
 #   figures 6-8 analogue  compactness, generalisation, specificity (shellpca eval)
 # Writes docs/figures/*.png|svg and target/paper/ (models, logs, times.tsv,
 # JSON of every projection); docs/results.md is written from these by hand.
@@ -16,10 +18,11 @@
 # Needs: ../shared/data (or SHELLPCA_DATA), an X display or Xvfb (the viewer
 # renders through wgpu; Mesa's software rasteriser is enough) and ImageMagick
 # (montage) for the reconstruction figure.
-# Usage: [PROFILE=test] scripts/paper-experiments.sh [all|modes|faces|eval] [SET...]
+# Usage: [PROFILE=test] scripts/paper-experiments.sh [all|modes|faces|faces-3k|eval] [SET...]
 # (SETs limit the modes part to some of: demo horse10 horse49 cactus faust5 faust10
-#  horse10-log horse49-log faust5-log faust10-log; the -log sets build the Shell model from discrete
-#  logarithms, --tangents logarithms, instead of displacements)
+#  horse10-log horse49-log faust5-log faust10-log faust5-6k faust5-6k-log; the -log sets build
+#  the Shell model from discrete logarithms, --tangents logarithms, instead of displacements;
+#  the -6k sets first simplify FAUST 5 together to the paper's 6000 vertices)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${SHELLPCA_DATA:-../shared/data}
@@ -108,6 +111,13 @@ if [ "$what" = all ] || [ "$what" = modes ]; then
       "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off
   fi
   if wanted faust10; then modes faust10 "$faust"; fi
+  # FAUST 5 at the paper's resolution: simplified together to 6000 vertices.
+  faust6k=$work/faust5-6k-shapes
+  if wanted faust5-6k || wanted faust5-6k-log; then
+    timed faust5-6k-simplify "$cli" simplify "$faust"/tr_reg_000.ply "$faust"/tr_reg_003.ply \
+      "$faust"/tr_reg_012.off "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off --vertices 6000 -o "$faust6k"
+  fi
+  if wanted faust5-6k; then modes faust5_6k "$faust6k"/tr_reg_{000,003,012,018,019}.obj; fi
   shell_flags=(--tangents logarithms)
   if wanted horse10-log; then modes horse10_log "$horse"/00{01..10}.obj; fi
   if wanted horse49-log; then modes horse49_log "$horse"; fi
@@ -116,6 +126,7 @@ if [ "$what" = all ] || [ "$what" = modes ]; then
       "$faust"/tr_reg_018.off "$faust"/tr_reg_019.off
   fi
   if wanted faust10-log; then modes faust10_log "$faust"; fi
+  if wanted faust5-6k-log; then modes faust5_6k_log "$faust6k"/tr_reg_{000,003,012,018,019}.obj; fi
   shell_flags=()
 fi
 
@@ -146,6 +157,61 @@ if [ "$what" = all ] || [ "$what" = faces ]; then
   done
   if ((${#rows[@]})); then
     montage "${rows[@]}" -tile 4x -geometry +4+4 -background '#111' "$figs/faces_reconstruction.png"
+  fi
+fi
+
+# Figure 5 at the paper's resolution: the faces simplified together to 3000
+# vertices (`shellpca simplify`, the held-out face follows the collapses
+# without choosing them), reconstructed linearly by both models and shot
+# (EXP, 8 steps) by a Shell model built from discrete logarithms.
+if [ "$what" = all ] || [ "$what" = faces-3k ]; then
+  faces=$data/sumner-face-poses
+  coarse=$work/faces3k-shapes
+  timed faces3k-simplify "$cli" simplify "$faces"/face-poses.obj "$faces"/{1..8}.obj \
+    --also "$faces"/9.obj --vertices 3000 -o "$coarse"
+  held=$coarse/9.obj
+  train=("$coarse"/face-poses.obj "$coarse"/{1..8}.obj)
+  rm -f "$work"/faces3k-*.npz
+  tile3k() {
+    convert "$1" -crop 560x560+330+30 +repage -gravity North -fill white \
+      -pointsize 20 -annotate +0+8 "$2" "$3"
+  }
+  "$viewer" "$held" --screenshot "$work/faces3k-truth.png" --size 900x600 > /dev/null 2>&1
+  tile3k "$work/faces3k-truth.png" "held out (9.obj), 3000 vertices" "$work/tile3k-truth.png"
+  rows=()
+  # model: NAME KIND TANGENTS SYNTHESIS-FLAGS LABEL
+  for spec in "euclidean euclidean displacements linear Euclidean" \
+    "shell shell displacements linear Shell,_linear" \
+    "shell-shot shell displacements shot Shell,_shot" \
+    "shell-log shell logarithms shot Shell_from_logarithms,_shot"; do
+    read -r name kind tangents synthesis label <<< "$spec"
+    label=${label//_/ }
+    npz=$work/faces3k-$kind-$tangents.npz
+    # (shell-shot projects onto the model shell built.)
+    [ -f "$npz" ] || timed "faces3k-$kind-$tangents" "$cli" build "${train[@]}" --kind "$kind" \
+      --tangents "$tangents" --defects repair --paths none -o "$npz"
+    [ -f "$npz" ] || continue
+    flags=()
+    [ "$synthesis" = shot ] && flags=(--shot)
+    row=("$work/tile3k-truth.png")
+    for k in 1 5 8; do
+      rec=$work/faces3k-$name-k$k.ply
+      rm -f "$rec"
+      timed "faces3k-$name-k$k" "$cli" project "$npz" "$held" -k "$k" ${flags[@]+"${flags[@]}"} \
+        --defects repair -o "$rec" --json
+      if [ -f "$rec" ]; then
+        "$viewer" "$rec" --screenshot "$work/faces3k-$name-k$k.png" --size 900x600 > /dev/null 2>&1
+        tile3k "$work/faces3k-$name-k$k.png" "$label, K = $k" "$work/tile3k-$name-$k.png"
+      else
+        convert -size 560x560 xc:'#111' -gravity Center -fill white -pointsize 20 \
+          -annotate +0+0 "$label, K = $k:\nshooting did not converge" "$work/tile3k-$name-$k.png"
+      fi
+      row+=("$work/tile3k-$name-$k.png")
+    done
+    rows+=("${row[@]}")
+  done
+  if ((${#rows[@]})); then
+    montage "${rows[@]}" -tile 4x -geometry +4+4 -background '#111' "$figs/faces3k_reconstruction.png"
   fi
 fi
 
