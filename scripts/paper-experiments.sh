@@ -6,7 +6,8 @@
 #                         and all modes by both models (faces: full resolution;
 #                         faces-3k: simplified to the paper's 3000 vertices,
 #                         with shot reconstructions)
-#   figures 6-8 analogue  compactness, generalisation, specificity (shellpca eval)
+#   figures 6-8 analogue  compactness, generalisation, specificity (shellpca eval;
+#                         eval-3k: crane and faces simplified to 3000 vertices)
 # Writes docs/figures/*.png|svg and target/paper/ (models, logs, times.tsv,
 # JSON of every projection); docs/results.md is written from these by hand.
 # One parameter rule for every set: mu = lambda = 1, gamma = (1e-5/3) diag^2
@@ -18,7 +19,7 @@
 # Needs: ../shared/data (or SHELLPCA_DATA), an X display or Xvfb (the viewer
 # renders through wgpu; Mesa's software rasteriser is enough) and ImageMagick
 # (montage) for the reconstruction figure.
-# Usage: [PROFILE=test] scripts/paper-experiments.sh [all|modes|faces|faces-3k|eval] [SET...]
+# Usage: [PROFILE=test] scripts/paper-experiments.sh [all|modes|faces|faces-3k|eval|eval-3k] [SET...]
 # (SETs limit the modes part to some of: demo horse10 horse49 cactus faust5 faust10
 #  horse10-log horse49-log faust5-log faust10-log faust5-6k faust5-6k-log; the -log sets build
 #  the Shell model from discrete logarithms, --tangents logarithms, instead of displacements;
@@ -219,6 +220,19 @@ if [ "$what" = all ] || [ "$what" = eval ]; then
   timed eval-crane "$cli" eval "$data/vlasic-crane-40" -o "$work/eval-crane" --samples 1000 --defects repair
   timed eval-faces "$cli" eval "$data/sumner-face-poses" -o "$work/eval-faces" --samples 1000 --defects repair
   for set in crane faces; do
+    for f in "$work/eval-$set"/*.svg "$work/eval-$set"/*.png; do
+      [ -f "$f" ] && cp "$f" "$figs/${set}_$(basename "$f")"
+    done
+  done
+fi
+# Figures 6-8 at the paper's resolution: the crane (40 frames) and the faces
+# simplified together to 3000 vertices first.
+if [ "$what" = all ] || [ "$what" = eval-3k ]; then
+  timed crane3k-simplify "$cli" simplify "$data/vlasic-crane-40" --vertices 3000 -o "$work/crane3k-shapes"
+  timed faces3k-all-simplify "$cli" simplify "$data/sumner-face-poses" --vertices 3000 -o "$work/faces3k-all-shapes"
+  timed eval-crane3k "$cli" eval "$work/crane3k-shapes" -o "$work/eval-crane3k" --samples 1000 --defects repair
+  timed eval-faces3k "$cli" eval "$work/faces3k-all-shapes" -o "$work/eval-faces3k" --samples 1000 --defects repair
+  for set in crane3k faces3k; do
     for f in "$work/eval-$set"/*.svg "$work/eval-$set"/*.png; do
       [ -f "$f" ] && cp "$f" "$figs/${set}_$(basename "$f")"
     done
