@@ -23,9 +23,9 @@ pub struct SimplifyArgs {
     /// one of them shapes the collapse sequence.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
-    /// Further shapes in the same correspondence (for example held-out test
-    /// shapes) that are simplified with the same collapses but do not
-    /// choose them.
+    /// Further shapes (files or folders) in the same correspondence, for
+    /// example held-out test shapes, that are simplified with the same
+    /// collapses but do not choose them.
     #[arg(long, num_args = 1..)]
     also: Vec<PathBuf>,
     /// Target number of vertices.
@@ -81,7 +81,9 @@ pub fn simplify(args: &SimplifyArgs) -> Result<()> {
     let t = Instant::now();
     let mut files = resolve_inputs(&args.inputs)?;
     let chosen_by = files.len();
-    files.extend(args.also.iter().cloned());
+    if !args.also.is_empty() {
+        files.extend(resolve_inputs(&args.also)?);
+    }
     let outputs = output_paths(&files, &args.output, args.format)?;
     let set = load_set(&files)?;
     let n = set.vertex_count();

@@ -39,8 +39,8 @@ fn simplify_writes_a_coarse_set_in_correspondence_and_held_out_shapes_follow() {
     for (k, x) in shapes.iter().enumerate().take(4) {
         shell_pca::io::write_mesh(&shapes_dir.join(format!("t{k}.ply")), x, &faces).unwrap();
     }
-    let held = held_dir.join("t4.ply");
-    shell_pca::io::write_mesh(&held, &shapes[4], &faces).unwrap();
+    // A folder of held-out shapes (here one).
+    shell_pca::io::write_mesh(&held_dir.join("t4.ply"), &shapes[4], &faces).unwrap();
     let n = shapes[0].len() / 3;
     let target = (0.3 * n as f64).round() as usize;
 
@@ -49,7 +49,7 @@ fn simplify_writes_a_coarse_set_in_correspondence_and_held_out_shapes_follow() {
         "simplify",
         s(&shapes_dir),
         "--also",
-        s(&held),
+        s(&held_dir),
         "--fraction",
         "0.3",
         "--format",
