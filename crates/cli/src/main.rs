@@ -4,6 +4,7 @@ mod defects;
 mod geodesic;
 mod model;
 mod plot;
+mod prolong;
 mod simplify;
 mod trajectories;
 
@@ -51,6 +52,10 @@ enum Command {
     /// Simplifies a set of shapes together (one collapse sequence, so the
     /// coarse meshes stay in correspondence) and writes the coarse set.
     Simplify(simplify::SimplifyArgs),
+    /// Brings shapes computed on a simplified set back to the input
+    /// resolution (each coarse one-ring's rotation carries a fine
+    /// reference's detail).
+    Prolong(prolong::ProlongArgs),
     /// Draws where vertices travel along a mode of one or two models
     /// (shot paths curve, linear ones are straight), as PNG and SVG.
     Trajectories(trajectories::TrajectoriesArgs),
@@ -575,6 +580,7 @@ fn main() -> ExitCode {
         Command::Sample(a) => model::sample(a).map(|()| ExitCode::SUCCESS),
         Command::Eval(a) => model::eval(a).map(|()| ExitCode::SUCCESS),
         Command::Simplify(a) => simplify::simplify(a).map(|()| ExitCode::SUCCESS),
+        Command::Prolong(a) => prolong::prolong(a).map(|()| ExitCode::SUCCESS),
         Command::Trajectories(a) => trajectories::trajectories(a).map(|()| ExitCode::SUCCESS),
         Command::Demo(a) => demo(a).map(|()| ExitCode::SUCCESS),
     };

@@ -34,8 +34,10 @@ pub struct SimplifyArgs {
     /// Target fraction of the vertices (0 < F <= 1).
     #[arg(long)]
     fraction: Option<f64>,
-    /// Output folder (created): one mesh per input, named after it, and
-    /// `kept-vertices.txt`, the input vertex index of each coarse vertex.
+    /// Output folder (created): one mesh per input, named after it,
+    /// `kept-vertices.txt` (the input vertex index of each coarse vertex)
+    /// and `representatives.txt` (the coarse vertex each input vertex was
+    /// collapsed into), which `shellpca prolong` reads.
     #[arg(short, long)]
     output: PathBuf,
     /// Format of the written meshes.
@@ -53,9 +55,50 @@ pub struct SimplifyArgs {
     json: bool,
 }
 
+/// The input vertex index of each coarse vertex, one per line.
+pub const KEPT_FILE: &str = "kept-vertices.txt";
+const KEPT_HEADER: &str = "# input vertex index (0-based) of each coarse vertex";
+/// The coarse vertex each input vertex was collapsed into, one per line.
+pub const REPRESENTATIVES_FILE: &str = "representatives.txt";
+const REPRESENTATIVES_HEADER: &str =
+    "# coarse vertex (0-based) that each input vertex was collapsed into (a kept vertex: itself)";
+
+fn write_indices(path: &Path, header: &str, indices: &[usize]) -> Result<()> {
+    let mut text = format!("{header}\n");
+    for v in indices {
+        text.push_str(&format!("{v}\n"));
+    }
+    write_file(path, text.as_bytes())
+}
+
+/// Reads a file of [`write_indices`]: one 0-based index per line, `#`
+/// comments and blank lines skipped.
+pub fn read_indices(path: &Path) -> Result<Vec<usize>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+        .map(|(k, l)| {
+            l.trim().parse().with_context(|| {
+                format!(
+                    "{} line {}: {:?} is not a vertex index",
+                    path.display(),
+                    k + 1,
+                    l.trim()
+                )
+            })
+        })
+        .collect()
+}
+
 /// The output file of each input: its file stem with the new extension.
 /// Two inputs with the same stem would overwrite each other: refused.
-fn output_paths(inputs: &[PathBuf], dir: &Path, format: FrameFormat) -> Result<Vec<PathBuf>> {
+pub(crate) fn output_paths(
+    inputs: &[PathBuf],
+    dir: &Path,
+    format: FrameFormat,
+) -> Result<Vec<PathBuf>> {
     let mut seen: HashMap<PathBuf, &Path> = HashMap::new();
     inputs
         .iter()
@@ -145,12 +188,13 @@ pub fn simplify(args: &SimplifyArgs) -> Result<()> {
     for (x, path) in set.shapes.iter().zip(&outputs) {
         write_mesh(path, &coarse.restrict(x), &coarse.faces)?;
     }
-    let kept_path = args.output.join("kept-vertices.txt");
-    let mut text = String::from("# input vertex index (0-based) of each coarse vertex\n");
-    for v in &coarse.kept {
-        text.push_str(&format!("{v}\n"));
-    }
-    write_file(&kept_path, text.as_bytes())?;
+    let kept_path = args.output.join(KEPT_FILE);
+    write_indices(&kept_path, KEPT_HEADER, &coarse.kept)?;
+    write_indices(
+        &args.output.join(REPRESENTATIVES_FILE),
+        REPRESENTATIVES_HEADER,
+        &coarse.representative,
+    )?;
     let seconds = t.elapsed().as_secs_f64();
     if args.json {
         let v = serde_json::json!({

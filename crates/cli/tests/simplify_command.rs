@@ -149,3 +149,112 @@ fn simplify_refuses_bad_requests_before_writing_anything() {
     assert!(!out.status.success());
     assert!(stderr.contains("--vertices"), "{stderr}");
 }
+
+fn rms(a: &[f64], b: &[f64]) -> f64 {
+    let n = (a.len() / 3) as f64;
+    (a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / n).sqrt()
+}
+
+#[test]
+fn prolong_brings_a_simplified_set_back_to_the_input_resolution() {
+    let d = tempfile::tempdir().unwrap();
+    let shapes_dir = d.path().join("shapes");
+    std::fs::create_dir_all(&shapes_dir).unwrap();
+    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(4);
+    for (k, x) in shapes.iter().enumerate() {
+        shell_pca::io::write_mesh(&shapes_dir.join(format!("t{k}.ply")), x, &faces).unwrap();
+    }
+    let coarse_dir = d.path().join("coarse");
+    let (out, stderr) = run(&[
+        "simplify",
+        s(&shapes_dir),
+        "--fraction",
+        "0.3",
+        "--format",
+        "ply",
+        "-o",
+        s(&coarse_dir),
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    // A coarse shape that is a rigid motion of t0's (a quarter turn about z
+    // and a shift) must come back as t0 moved the same way.
+    let t0 = read_mesh(&coarse_dir.join("t0.ply"), &LoadOptions::default()).unwrap();
+    let turn = |x: &[f64]| -> Vec<f64> {
+        x.chunks_exact(3)
+            .flat_map(|p| [-p[1] + 0.5, p[0] - 0.25, p[2] + 1.0])
+            .collect()
+    };
+    shell_pca::io::write_mesh(
+        &coarse_dir.join("moved.ply"),
+        &turn(&t0.positions),
+        &t0.faces,
+    )
+    .unwrap();
+
+    let fine_dir = d.path().join("fine");
+    let mut args: Vec<String> = vec!["prolong".into()];
+    args.extend((0..4).map(|k| s(&coarse_dir.join(format!("t{k}.ply"))).to_string()));
+    args.push(s(&coarse_dir.join("moved.ply")).into());
+    args.extend([
+        "--simplification".into(),
+        s(&coarse_dir).into(),
+        "--reference".into(),
+        s(&shapes_dir.join("t0.ply")).into(),
+        "-o".into(),
+        s(&fine_dir).into(),
+    ]);
+    let (out, stderr) = run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{stderr}");
+    let fine = |name: &str| {
+        let m = read_mesh(&fine_dir.join(name), &LoadOptions::default()).unwrap();
+        assert_eq!(m.faces, faces, "{name}");
+        m.positions
+    };
+    let size = rms(&shapes[0], &vec![0.0; shapes[0].len()]);
+    // The reference itself, and its rigid motion, exactly.
+    assert!(rms(&fine("t0.obj"), &shapes[0]) < 1e-9 * size);
+    assert!(rms(&fine("moved.obj"), &turn(&shapes[0])) < 1e-9 * size);
+    // A bent tube gets t0's detail on its own coarse shape: far closer to
+    // the true fine tube than the two tubes are to each other.
+    for k in 1..4 {
+        let error = rms(&fine(&format!("t{k}.obj")), &shapes[k]);
+        let apart = rms(&shapes[k], &shapes[0]);
+        assert!(error < 0.02 * apart, "t{k}: {error} vs {apart}");
+    }
+
+    // A shape of another resolution, and a broken record, are named.
+    let (out, stderr) = run(&[
+        "prolong",
+        s(&shapes_dir.join("t1.ply")),
+        "--simplification",
+        s(&coarse_dir),
+        "--reference",
+        s(&shapes_dir.join("t0.ply")),
+        "-o",
+        s(&d.path().join("x")),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("t1.ply") && stderr.contains("coarse vertices"),
+        "{stderr}"
+    );
+    let reps = coarse_dir.join("representatives.txt");
+    let text = std::fs::read_to_string(&reps).unwrap();
+    std::fs::write(&reps, text.replacen("\n0\n", "\nzero\n", 1)).unwrap();
+    let (out, stderr) = run(&[
+        "prolong",
+        s(&coarse_dir.join("t1.ply")),
+        "--simplification",
+        s(&coarse_dir),
+        "--reference",
+        s(&shapes_dir.join("t0.ply")),
+        "-o",
+        s(&d.path().join("x")),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("representatives.txt line") && stderr.contains("\"zero\""),
+        "{stderr}"
+    );
+    assert!(!d.path().join("x").exists());
+}
