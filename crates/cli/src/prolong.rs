@@ -35,6 +35,9 @@ pub struct ProlongArgs {
     /// Format of the written meshes.
     #[arg(long, value_enum, default_value = "obj")]
     format: FrameFormat,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
 }
 
 /// The simplification recorded in `dir`, checked against the fine vertex
@@ -122,14 +125,25 @@ pub fn prolong(args: &ProlongArgs) -> Result<()> {
     for (x, path) in coarse.shapes.iter().zip(&outputs) {
         write_mesh(path, &prolongation.apply_rigid_blend(x), &reference.faces)?;
     }
-    println!(
-        "{} → {} vertices (detail of {}); wrote {} meshes to {} in {:.2} s",
-        level.kept.len(),
-        reference.vertex_count(),
-        args.reference.display(),
-        outputs.len(),
-        args.output.display(),
-        t.elapsed().as_secs_f64()
-    );
+    let seconds = t.elapsed().as_secs_f64();
+    if args.json {
+        let v = serde_json::json!({
+            "output": args.output,
+            "reference": args.reference,
+            "vertices": [level.kept.len(), reference.vertex_count()],
+            "files": outputs,
+            "seconds": seconds,
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "{} → {} vertices (detail of {}); wrote {} meshes to {} in {seconds:.2} s",
+            level.kept.len(),
+            reference.vertex_count(),
+            args.reference.display(),
+            outputs.len(),
+            args.output.display(),
+        );
+    }
     Ok(())
 }

@@ -202,9 +202,13 @@ fn prolong_brings_a_simplified_set_back_to_the_input_resolution() {
         s(&shapes_dir.join("t0.ply")).into(),
         "-o".into(),
         s(&fine_dir).into(),
+        "--json".into(),
     ]);
     let (out, stderr) = run(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(out.status.success(), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["vertices"][1], shapes[0].len() / 3, "{summary}");
+    assert_eq!(summary["files"].as_array().unwrap().len(), 5);
     let fine = |name: &str| {
         let m = read_mesh(&fine_dir.join(name), &LoadOptions::default()).unwrap();
         assert_eq!(m.faces, faces, "{name}");
