@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, ensure};
 use clap::Args;
-use shell_pca::io::{LoadOptions, read_mesh, resolve_inputs, write_mesh};
+use shell_pca::io::{LoadOptions, list_mesh_files, read_mesh, resolve_inputs, write_mesh};
 use shell_pca::multires::{Prolongation, Simplified};
 
 use crate::geodesic::FrameFormat;
@@ -21,7 +21,8 @@ pub struct ProlongArgs {
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
     /// The folder `shellpca simplify` wrote (its `kept-vertices.txt` and
-    /// `representatives.txt` are read).
+    /// `representatives.txt` are read, and the coarse shapes must have the
+    /// faces of its meshes).
     #[arg(long)]
     simplification: PathBuf,
     /// A shape of the input resolution whose detail the fine shapes get
@@ -118,6 +119,23 @@ pub fn prolong(args: &ProlongArgs) -> Result<()> {
         coarse.vertex_count(),
         args.simplification.join(KEPT_FILE).display(),
         level.kept.len()
+    );
+    // The record files do not hold the coarse faces: the coarse shapes must
+    // share the connectivity of the meshes `simplify` wrote beside them.
+    let recorded = list_mesh_files(&args.simplification)?;
+    let first = recorded.first().with_context(|| {
+        format!(
+            "{} holds no coarse mesh to check the coarse shapes' faces against",
+            args.simplification.display()
+        )
+    })?;
+    let written = read_mesh(first, &LoadOptions::default())?;
+    ensure!(
+        written.faces == coarse.faces,
+        "{}: its faces differ from those of {}, which the simplification in {} wrote",
+        files[0].display(),
+        first.display(),
+        args.simplification.display()
     );
     let prolongation = Prolongation::new(&level, &reference.positions);
     std::fs::create_dir_all(&args.output)

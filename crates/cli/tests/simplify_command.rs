@@ -242,6 +242,27 @@ fn prolong_brings_a_simplified_set_back_to_the_input_resolution() {
         stderr.contains("t1.ply") && stderr.contains("coarse vertices"),
         "{stderr}"
     );
+    // The right vertex count but other faces (here the same triangles in
+    // another order, as another simplification would give).
+    let t1 = read_mesh(&coarse_dir.join("t1.ply"), &LoadOptions::default()).unwrap();
+    let reordered: Vec<[usize; 3]> = t1.faces.iter().rev().copied().collect();
+    let elsewhere = d.path().join("elsewhere.ply");
+    shell_pca::io::write_mesh(&elsewhere, &t1.positions, &reordered).unwrap();
+    let (out, stderr) = run(&[
+        "prolong",
+        s(&elsewhere),
+        "--simplification",
+        s(&coarse_dir),
+        "--reference",
+        s(&shapes_dir.join("t0.ply")),
+        "-o",
+        s(&d.path().join("x")),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("elsewhere.ply") && stderr.contains("faces differ"),
+        "{stderr}"
+    );
     let reps = coarse_dir.join("representatives.txt");
     let text = std::fs::read_to_string(&reps).unwrap();
     std::fs::write(&reps, text.replacen("\n0\n", "\nzero\n", 1)).unwrap();
