@@ -128,23 +128,12 @@ pub fn simplify(args: &SimplifyArgs) -> Result<()> {
         files.extend(resolve_inputs(&args.also)?);
     }
     let outputs = output_paths(&files, &args.output, args.format)?;
-    let set = load_set(&files)?;
-    let n = set.vertex_count();
-    let target = match (args.vertices, args.fraction) {
-        (Some(v), _) => v,
-        (None, Some(f)) => {
-            ensure!(
-                f > 0.0 && f <= 1.0,
-                "--fraction must lie in (0, 1], not {f}"
-            );
-            (f * n as f64).round() as usize
-        }
-        (None, None) => unreachable!("clap requires --vertices or --fraction"),
-    };
-    ensure!(
-        target >= 4,
-        "--vertices {target}: the coarse mesh needs at least 4 vertices"
-    );
+    if let Some(f) = args.fraction {
+        ensure!(
+            f > 0.0 && f <= 1.0,
+            "--fraction must lie in (0, 1], not {f}"
+        );
+    }
     ensure!(
         args.max_normal_turn > 0.0 && args.max_normal_turn <= 180.0,
         "--max-normal-turn must lie in (0, 180] degrees, not {}",
@@ -155,6 +144,26 @@ pub fn simplify(args: &SimplifyArgs) -> Result<()> {
         "--min-quality must lie in [0, 1], not {}",
         args.min_quality
     );
+    let set = load_set(&files)?;
+    let n = set.vertex_count();
+    let target = match (args.vertices, args.fraction) {
+        (Some(v), _) => {
+            ensure!(
+                v >= 4,
+                "--vertices {v}: the coarse mesh needs at least 4 vertices"
+            );
+            v
+        }
+        (None, Some(f)) => {
+            let v = (f * n as f64).round() as usize;
+            ensure!(
+                v >= 4,
+                "--fraction {f} of {n} vertices leaves {v}: the coarse mesh needs at least 4 vertices"
+            );
+            v
+        }
+        (None, None) => unreachable!("clap requires --vertices or --fraction"),
+    };
     eprintln!(
         "simplifying {} shapes of {n} vertices and {} faces to {target} vertices{}",
         chosen_by,

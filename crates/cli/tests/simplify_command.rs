@@ -114,7 +114,7 @@ fn simplify_refuses_bad_requests_before_writing_anything() {
     let other = d.path().join("other.ply");
     shell_pca::io::write_mesh(&other, &shapes[2], &faces[1..]).unwrap();
     let out_dir = d.path().join("out");
-    let cases: [(Vec<String>, &str); 4] = [
+    let cases: [(Vec<String>, &str); 5] = [
         (
             vec![s(&a.join("t.ply")).into(), s(&b.join("t.ply")).into()],
             "would both be written to",
@@ -125,7 +125,11 @@ fn simplify_refuses_bad_requests_before_writing_anything() {
         ),
         (
             vec![s(&a).into(), "--vertices".into(), "2".into()],
-            "at least 4 vertices",
+            "--vertices 2: the coarse mesh needs at least 4 vertices",
+        ),
+        (
+            vec![s(&a).into(), "--fraction".into(), "0.001".into()],
+            "--fraction 0.001 of 842 vertices leaves 1",
         ),
         (
             vec![s(&a).into(), "--also".into(), s(&other).into()],
