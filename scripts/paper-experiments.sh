@@ -70,6 +70,13 @@ timed() {
   echo "$name: $status in $(tail -1 "$work/times.tsv" | cut -f2) s"
 }
 
+# tile IMAGE LABEL OUT: the model view of a single-mesh screenshot, labelled
+# (the face reconstruction figures).
+tile() {
+  convert "$1" -crop 560x560+330+30 +repage -gravity North -fill white \
+    -pointsize 20 -annotate +0+8 "$2" "$3"
+}
+
 paths=(--path-modes 2 --max-sigma 2 --frames-per-side 4 --steps-per-frame 2)
 # Extra flags of the Shell build (the -log sets).
 shell_flags=()
@@ -135,11 +142,6 @@ if [ "$what" = all ] || [ "$what" = faces ]; then
   faces=$data/sumner-face-poses
   held=$faces/9.obj
   train=("$faces"/face-poses.obj "$faces"/{1..8}.obj)
-  # tile IMAGE LABEL OUT: the model view of a single-mesh screenshot, labelled.
-  tile() {
-    convert "$1" -crop 560x560+330+30 +repage -gravity North -fill white \
-      -pointsize 20 -annotate +0+8 "$2" "$3"
-  }
   "$viewer" "$held" --screenshot "$work/faces-truth.png" --size 900x600 > /dev/null 2>&1
   tile "$work/faces-truth.png" "held out (9.obj)" "$work/tile-truth.png"
   rows=()
@@ -173,12 +175,8 @@ if [ "$what" = all ] || [ "$what" = faces-3k ]; then
   held=$coarse/9.obj
   train=("$coarse"/face-poses.obj "$coarse"/{1..8}.obj)
   rm -f "$work"/faces3k-*.npz
-  tile3k() {
-    convert "$1" -crop 560x560+330+30 +repage -gravity North -fill white \
-      -pointsize 20 -annotate +0+8 "$2" "$3"
-  }
   "$viewer" "$held" --screenshot "$work/faces3k-truth.png" --size 900x600 > /dev/null 2>&1
-  tile3k "$work/faces3k-truth.png" "held out (9.obj), 3000 vertices" "$work/tile3k-truth.png"
+  tile "$work/faces3k-truth.png" "held out (9.obj), 3000 vertices" "$work/tile3k-truth.png"
   rows=()
   # model: NAME KIND TANGENTS SYNTHESIS-FLAGS LABEL
   for spec in "euclidean euclidean displacements linear Euclidean" \
@@ -202,7 +200,7 @@ if [ "$what" = all ] || [ "$what" = faces-3k ]; then
         --defects repair -o "$rec" --json
       if [ -f "$rec" ]; then
         "$viewer" "$rec" --screenshot "$work/faces3k-$name-k$k.png" --size 900x600 > /dev/null 2>&1
-        tile3k "$work/faces3k-$name-k$k.png" "$label, K = $k" "$work/tile3k-$name-$k.png"
+        tile "$work/faces3k-$name-k$k.png" "$label, K = $k" "$work/tile3k-$name-$k.png"
       else
         convert -size 560x560 xc:'#111' -gravity Center -fill white -pointsize 20 \
           -annotate +0+0 "$label, K = $k:\nshooting did not converge" "$work/tile3k-$name-$k.png"
