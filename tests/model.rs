@@ -411,7 +411,10 @@ fn issue_7_logarithm_tangents_shoot_back_to_every_training_shape() {
         shell_pca::model::BuildProgress::Mean(_) => {}
     })
     .unwrap();
-    assert_eq!(model.tangents, Tangents::Logarithms { segments: 4 });
+    assert_eq!(
+        model.tangents,
+        Tangents::Logarithms(shell_pca::model::LogarithmSettings::of(&geodesic))
+    );
     assert!(logs > 0);
     assert_eq!(done, vec![0, 1, 2, 3, 4]);
     let displaced = build(ModelKind::Shell, &shapes, &faces);
@@ -459,11 +462,45 @@ fn issue_7_logarithm_tangents_shoot_back_to_every_training_shape() {
         );
     }
 
-    // The file keeps the tangents.
+    // The file keeps the tangents, with settings other than the defaults …
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("log.npz");
     save_model(&model, &path).unwrap();
     assert_eq!(load_model(&path).unwrap().tangents, model.tangents);
+    let custom = shell_pca::model::LogarithmSettings {
+        init: shell_pca::geodesic::GeodesicInit::LinearBlend,
+        average_tolerance: 1e-2,
+        relative_tolerance: 1e-9,
+        absolute_tolerance: 1e-11,
+        levels: 2,
+        coarsest_fraction: 0.5,
+        ..shell_pca::model::LogarithmSettings::with_segments(3)
+    };
+    assert_eq!(
+        shell_pca::model::LogarithmSettings::of(&custom.geodesic_options()),
+        custom
+    );
+    let mut recorded = model.clone();
+    recorded.tangents = Tangents::Logarithms(custom);
+    save_model(&recorded, &path).unwrap();
+    let recorded = load_model(&path).unwrap();
+    assert_eq!(recorded.tangents, Tangents::Logarithms(custom));
+    // … and a projected shape's logarithm is solved with them.
+    let aligned = shell_pca::align::align_to(refs[1], &model.mean);
+    let (_, u) = recorded.tangent_of(&energy, refs[1]).unwrap();
+    let with = |options: &GeodesicOptions| {
+        discrete_log(&energy, &model.mean, &aligned, options, |_, _| {})
+            .unwrap()
+            .0
+    };
+    assert_eq!(u, with(&custom.geodesic_options()));
+    assert_ne!(
+        u,
+        with(&GeodesicOptions {
+            segments: 3,
+            ..GeodesicOptions::default()
+        })
+    );
 
     // A Euclidean model has no geodesics.
     let mut euclidean = BuildOptions::new(ModelKind::Euclidean, params);

@@ -425,3 +425,22 @@ fn step_json(r: &shell_pca::geodesic::Exp2Report, milliseconds: f64) -> serde_js
         "milliseconds": milliseconds,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::ValueEnum;
+
+    use super::*;
+
+    /// `--init` spells every start as model files do (`log_init`), and
+    /// every name reads back.
+    #[test]
+    fn init_names_match_the_model_files() {
+        for arg in InitArg::value_variants() {
+            let init = GeodesicInit::from(*arg);
+            let name = arg.to_possible_value().unwrap().get_name().to_string();
+            assert_eq!(init.name(), name);
+            assert_eq!(GeodesicInit::from_name(&name), Some(init));
+        }
+    }
+}

@@ -306,7 +306,7 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             "kind": kind.name(),
             "tangents": model.tangents.name(),
             "log_segments": match model.tangents {
-                shell_pca::model::Tangents::Logarithms { segments } => Some(segments),
+                shell_pca::model::Tangents::Logarithms(log) => Some(log.segments),
                 shell_pca::model::Tangents::Displacements => None,
             },
             "shapes": model.training_count,

@@ -295,7 +295,9 @@ fn issue_7_build_with_logarithm_tangents_and_project_onto_it() {
     let loaded = shell_pca::model::file::load_model(&model).unwrap();
     assert_eq!(
         loaded.tangents,
-        shell_pca::model::Tangents::Logarithms { segments: 2 }
+        shell_pca::model::Tangents::Logarithms(shell_pca::model::LogarithmSettings::with_segments(
+            2
+        ))
     );
     let rec = d.path().join("rec.ply");
     let (out, stderr) = run(&[

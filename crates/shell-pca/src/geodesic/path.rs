@@ -75,6 +75,32 @@ pub enum GeodesicInit {
     LinearBlend,
 }
 
+impl GeodesicInit {
+    /// The name in model files and the CLI (`"elastic-averages"`,
+    /// `"elastic-averages-from-midpoints"`, `"linear-midpoints"`,
+    /// `"linear-blend"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ElasticAverages => "elastic-averages",
+            Self::ElasticAveragesFromMidpoints => "elastic-averages-from-midpoints",
+            Self::LinearMidpoints => "linear-midpoints",
+            Self::LinearBlend => "linear-blend",
+        }
+    }
+
+    /// The start named `name` (see [`Self::name`]).
+    pub fn from_name(name: &str) -> Option<Self> {
+        [
+            Self::ElasticAverages,
+            Self::ElasticAveragesFromMidpoints,
+            Self::LinearMidpoints,
+            Self::LinearBlend,
+        ]
+        .into_iter()
+        .find(|i| i.name() == name)
+    }
+}
+
 /// Settings of [`discrete_geodesic`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeodesicOptions {

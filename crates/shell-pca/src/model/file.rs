@@ -13,6 +13,13 @@
 //! | `coefficients` | `(m, k)` | `<f8` | training coefficients `g(W_k, U_i)` |
 //! | `tangents` | `()` | `<U` | `"displacements"` (`U_i = X_i − X̂`) or `"logarithms"` (`U_i = LOG^K_X̂(X_i)`); absent in older files: displacements |
 //! | `log_segments` | `()` | `<i8` | `K` of the logarithms (with `"logarithms"` only) |
+//! | `log_init` | `()` | `<U` | how their geodesics start (`GeodesicInit::name`) |
+//! | `log_average_tolerance`, `log_relative_tolerance`, `log_absolute_tolerance` | `()` | `<f8` | where their solves stop |
+//! | `log_levels`, `log_coarsest_fraction` | `()` | `<i8`, `<f8` | their multiresolution levels (1: none) |
+//!
+//! The `log_*` arrays after `log_segments` ([`super::LogarithmSettings`])
+//! are absent in files written before session 16: those logarithms were
+//! solved with the defaults, which loading then assumes.
 //! | `training_count` | `()` | `<i8` | `m` |
 //! | `dropped` | `()` | `<i8` | numerically zero eigenvalues dropped |
 //! | `mu`, `lambda`, `bending_weight` | `()` | `<f8` | material (γ in length²) |
@@ -37,7 +44,8 @@ use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipArchive, ZipWriter};
 
 use super::synth::ModePaths;
-use super::{ModelKind, ShapeModel, Tangents};
+use super::{LogarithmSettings, ModelKind, ShapeModel, Tangents};
+use crate::geodesic::GeodesicInit;
 use shell_energy::ShellParams;
 
 /// The version written by this crate; loading another is an error.
@@ -271,8 +279,28 @@ pub fn save_model(model: &ShapeModel, path: &Path) -> Result<(), ModelFileError>
         ("provenance", text(&model.provenance)),
         ("tangents", text(model.tangents.name())),
     ];
-    if let Tangents::Logarithms { segments } = model.tangents {
-        arrays.push(("log_segments", i64_array(vec![], [segments as i64])));
+    if let Tangents::Logarithms(log) = model.tangents {
+        arrays.extend([
+            ("log_segments", i64_array(vec![], [log.segments as i64])),
+            ("log_init", text(log.init.name())),
+            (
+                "log_average_tolerance",
+                f64_array(vec![], [log.average_tolerance]),
+            ),
+            (
+                "log_relative_tolerance",
+                f64_array(vec![], [log.relative_tolerance]),
+            ),
+            (
+                "log_absolute_tolerance",
+                f64_array(vec![], [log.absolute_tolerance]),
+            ),
+            ("log_levels", i64_array(vec![], [log.levels as i64])),
+            (
+                "log_coarsest_fraction",
+                f64_array(vec![], [log.coarsest_fraction]),
+            ),
+        ]);
     }
     if let Some(p) = &model.mode_paths {
         let frames = p.sigma_values.len();
@@ -436,6 +464,52 @@ impl Arrays {
     }
 }
 
+/// The [`LogarithmSettings`] of a `"logarithms"` file: `log_segments`,
+/// and each later `log_*` array where present (the defaults where not:
+/// files written before they were recorded).
+fn logarithm_settings(a: &Arrays) -> Result<LogarithmSettings, ModelFileError> {
+    let k = a.scalar_i64("log_segments")?;
+    let segments = usize::try_from(k)
+        .ok()
+        .filter(|&k| k >= 1)
+        .ok_or_else(|| a.bad("log_segments", format!("{k} < 1")))?;
+    let mut log = LogarithmSettings::with_segments(segments);
+    let present = |name: &str| a.arrays.contains_key(name);
+    if present("log_init") {
+        let name = a.text("log_init")?;
+        log.init = GeodesicInit::from_name(&name)
+            .ok_or_else(|| a.bad("log_init", format!("unknown start {name:?}")))?;
+    }
+    for (name, value) in [
+        ("log_average_tolerance", &mut log.average_tolerance),
+        ("log_relative_tolerance", &mut log.relative_tolerance),
+        ("log_absolute_tolerance", &mut log.absolute_tolerance),
+    ] {
+        if present(name) {
+            let v = a.scalar_f64(name)?;
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(a.bad(name, format!("{v} is not a tolerance (finite, ≥ 0)")));
+            }
+            *value = v;
+        }
+    }
+    if present("log_levels") {
+        let l = a.scalar_i64("log_levels")?;
+        log.levels = usize::try_from(l)
+            .ok()
+            .filter(|&l| l >= 1)
+            .ok_or_else(|| a.bad("log_levels", format!("{l} < 1")))?;
+    }
+    if present("log_coarsest_fraction") {
+        let f = a.scalar_f64("log_coarsest_fraction")?;
+        if !(f > 0.0 && f <= 1.0) {
+            return Err(a.bad("log_coarsest_fraction", format!("{f} is not in (0, 1]")));
+        }
+        log.coarsest_fraction = f;
+    }
+    Ok(log)
+}
+
 fn nested(values: &[f64], outer: usize, inner: usize) -> Vec<Vec<f64>> {
     (0..outer)
         .map(|i| values[i * inner..(i + 1) * inner].to_vec())
@@ -536,14 +610,7 @@ pub fn load_model_from_bytes(bytes: Vec<u8>, path: &Path) -> Result<ShapeModel, 
     let tangents = if a.arrays.contains_key("tangents") {
         match a.text("tangents")?.as_str() {
             "displacements" => Tangents::Displacements,
-            "logarithms" => {
-                let k = a.scalar_i64("log_segments")?;
-                let segments = usize::try_from(k)
-                    .ok()
-                    .filter(|&k| k >= 1)
-                    .ok_or_else(|| a.bad("log_segments", format!("{k} < 1")))?;
-                Tangents::Logarithms { segments }
-            }
+            "logarithms" => Tangents::Logarithms(logarithm_settings(&a)?),
             other => return Err(a.bad("tangents", format!("unknown tangents {other:?}"))),
         }
     } else {
@@ -605,4 +672,51 @@ pub fn load_model_from_bytes(bytes: Vec<u8>, path: &Path) -> Result<ShapeModel, 
         mode_paths,
         provenance,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn arrays(entries: Vec<(&str, NpyArray)>) -> Arrays {
+        Arrays {
+            path: PathBuf::from("m.npz"),
+            arrays: entries
+                .into_iter()
+                .map(|(n, a)| (n.to_string(), a))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn logarithms_of_files_without_their_settings_were_solved_with_the_defaults() {
+        let a = arrays(vec![("log_segments", i64_array(vec![], [6]))]);
+        assert_eq!(
+            logarithm_settings(&a).unwrap(),
+            LogarithmSettings::with_segments(6)
+        );
+    }
+
+    #[test]
+    fn bad_logarithm_settings_name_their_array() {
+        let cases: Vec<(&str, NpyArray)> = vec![
+            ("log_segments", i64_array(vec![], [0])),
+            ("log_init", text("geodesic-please")),
+            ("log_average_tolerance", f64_array(vec![], [f64::NAN])),
+            ("log_relative_tolerance", f64_array(vec![], [-1e-8])),
+            ("log_absolute_tolerance", f64_array(vec![], [f64::INFINITY])),
+            ("log_levels", i64_array(vec![], [0])),
+            ("log_coarsest_fraction", f64_array(vec![], [1.5])),
+        ];
+        for (bad_name, bad) in cases {
+            let mut entries = vec![(bad_name, bad)];
+            if bad_name != "log_segments" {
+                entries.push(("log_segments", i64_array(vec![], [4])));
+            }
+            match logarithm_settings(&arrays(entries)) {
+                Err(ModelFileError::BadArray { name, .. }) => assert_eq!(name, bad_name),
+                other => panic!("{bad_name}: expected BadArray, got {other:?}"),
+            }
+        }
+    }
 }

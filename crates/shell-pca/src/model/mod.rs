@@ -34,9 +34,10 @@ use shell_energy::{EnergyError, ShellEnergy, ShellParams, Topology};
 use thiserror::Error;
 
 use crate::align::align_to;
-use crate::geodesic::{Geodesic, GeodesicError, GeodesicOptions, discrete_log};
+use crate::geodesic::{Geodesic, GeodesicError, GeodesicInit, GeodesicOptions, discrete_log};
 use crate::mean::{MeanError, MeanOptions, elastic_mean};
-use crate::newton::{Iteration, NewtonReport};
+use crate::multires::MultiresOptions;
+use crate::newton::{Iteration, NewtonOptions, NewtonReport};
 
 pub use metric::Metric;
 
@@ -86,19 +87,91 @@ impl ModelKind {
 /// 3883 of 13 776 faces against 30 (in an armpit, whose faces have
 /// 0.4–4.4× the mean's area across the five bodies), shot to
 /// +0.625σ / −0.875σ and +0.375σ / −0.75σ (the armpit collapses first).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Tangents {
     /// `U_i = X_i − X̂` (paper §4).
     #[default]
     Displacements,
     /// `U_i = LOG^K_X̂(X_i) = K (y_1 − X̂)`, `y_1` the first inner shape of
-    /// the discrete geodesic of `segments = K` segments from the mean to
-    /// the input ([`discrete_log`]): the initial velocity of the path that
-    /// reaches the input, so `EXP^K_X̂(U_i) = X_i`. Shell models only.
-    Logarithms {
-        /// Segments `K` of each logarithm's geodesic.
-        segments: usize,
-    },
+    /// the discrete geodesic of `K` segments from the mean to the input
+    /// ([`discrete_log`]), solved with the recorded settings: the initial
+    /// velocity of the path that reaches the input, so
+    /// `EXP^K_X̂(U_i) = X_i`. Shell models only.
+    Logarithms(LogarithmSettings),
+}
+
+/// The settings a model's logarithms were solved with, recorded in the
+/// model and its file so that a shape projected later gets its logarithm
+/// from the same problem: the geodesic's `K`, its start, and where its
+/// solves stop. Not recorded (their defaults are used when the settings
+/// are turned back into [`GeodesicOptions`]): the Newton solver's iteration
+/// limits, line search and linear solver, and a multiresolution solve's
+/// collapse thresholds and prolongation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogarithmSettings {
+    /// Segments `K` of each logarithm's geodesic.
+    pub segments: usize,
+    /// How the geodesic's interior shapes start.
+    pub init: GeodesicInit,
+    /// [`GeodesicOptions::average_tolerance`].
+    pub average_tolerance: f64,
+    /// The geodesic's relative gradient tolerance
+    /// ([`crate::newton::NewtonOptions::relative_tolerance`]).
+    pub relative_tolerance: f64,
+    /// The geodesic's absolute gradient tolerance
+    /// ([`crate::newton::NewtonOptions::absolute_tolerance`]).
+    pub absolute_tolerance: f64,
+    /// Mesh levels of a multiresolution solve (1: the input mesh only).
+    pub levels: usize,
+    /// Vertex fraction of the coarsest level (with `levels > 1`).
+    pub coarsest_fraction: f64,
+}
+
+impl LogarithmSettings {
+    /// The recorded part of `options`.
+    pub fn of(options: &GeodesicOptions) -> Self {
+        let multires = options.multires.filter(|m| m.levels > 1);
+        Self {
+            segments: options.segments,
+            init: options.init,
+            average_tolerance: options.average_tolerance,
+            relative_tolerance: options.newton.relative_tolerance,
+            absolute_tolerance: options.newton.absolute_tolerance,
+            levels: multires.map_or(1, |m| m.levels),
+            coarsest_fraction: multires
+                .unwrap_or_else(|| MultiresOptions::with_levels(1))
+                .coarsest_fraction,
+        }
+    }
+
+    /// The settings of `K`-segment logarithms with every other setting at
+    /// its [`GeodesicOptions`] default.
+    pub fn with_segments(segments: usize) -> Self {
+        Self::of(&GeodesicOptions {
+            segments,
+            ..GeodesicOptions::default()
+        })
+    }
+
+    /// The geodesic options these settings stand for (the unrecorded ones
+    /// at their defaults).
+    pub fn geodesic_options(&self) -> GeodesicOptions {
+        let defaults = GeodesicOptions::default();
+        GeodesicOptions {
+            segments: self.segments,
+            newton: NewtonOptions {
+                relative_tolerance: self.relative_tolerance,
+                absolute_tolerance: self.absolute_tolerance,
+                ..defaults.newton
+            },
+            init: self.init,
+            multires: (self.levels > 1).then(|| MultiresOptions {
+                coarsest_fraction: self.coarsest_fraction,
+                ..MultiresOptions::with_levels(self.levels)
+            }),
+            average_tolerance: self.average_tolerance,
+        }
+    }
 }
 
 impl Tangents {
@@ -128,9 +201,7 @@ impl TangentOptions {
     pub fn tangents(&self) -> Tangents {
         match self {
             Self::Displacements => Tangents::Displacements,
-            Self::Logarithms(g) => Tangents::Logarithms {
-                segments: g.segments,
-            },
+            Self::Logarithms(g) => Tangents::Logarithms(LogarithmSettings::of(g)),
         }
     }
 }

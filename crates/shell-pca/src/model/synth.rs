@@ -8,7 +8,7 @@ use shell_energy::{ShellEnergy, Topology};
 
 use super::{Metric, ModelError, ShapeModel, Tangents, displacement};
 use crate::align::align_to;
-use crate::geodesic::{Exp2Options, GeodesicError, GeodesicOptions, discrete_exp, discrete_log};
+use crate::geodesic::{Exp2Options, GeodesicError, discrete_exp, discrete_log};
 
 /// Units of coefficients.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -101,7 +101,7 @@ impl ShapeModel {
 
     /// `shape` rigidly aligned to the mean, and its tangent vector `U` at
     /// the mean as the model's ([`Tangents`]): `X − X̂`, or `LOG^K_X̂(X)`
-    /// by a geodesic with the default settings and the model's `K`.
+    /// by a geodesic with the model's recorded settings.
     pub fn tangent_of(
         &self,
         energy: &ShellEnergy,
@@ -117,11 +117,8 @@ impl ShapeModel {
         let aligned = align_to(shape, &self.mean);
         let u = match self.tangents {
             Tangents::Displacements => displacement(&aligned, &self.mean),
-            Tangents::Logarithms { segments } => {
-                let options = GeodesicOptions {
-                    segments,
-                    ..GeodesicOptions::default()
-                };
+            Tangents::Logarithms(settings) => {
+                let options = settings.geodesic_options();
                 discrete_log(energy, &self.mean, &aligned, &options, |_, _| {})
                     .map_err(|e| ModelError::ProjectedLogarithm(Box::new(e)))?
                     .0
