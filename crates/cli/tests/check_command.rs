@@ -2,7 +2,8 @@
 //! modes that were a collapsed triangle of one input, issue 4).
 
 use std::path::Path;
-use std::process::Command;
+
+mod common;
 
 /// Four bent tubes, the third with vertex `a` of face 40 moved onto the
 /// midpoint of the face's other edge (the face collapses in that shape only).
@@ -22,10 +23,7 @@ fn write_set(dir: &Path) -> usize {
 }
 
 fn run(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_shellpca"))
-        .args(args)
-        .output()
-        .unwrap()
+    common::run(args).0
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! `shellpca geodesic` and `shellpca shoot` on coarse bent tubes.
 
 use std::path::Path;
-use std::process::Command;
+
+mod common;
+use common::run;
 
 fn write_tubes(dir: &Path) -> (Vec<Vec<f64>>, Vec<[usize; 3]>) {
     let mut shapes = Vec::new();
@@ -13,15 +15,6 @@ fn write_tubes(dir: &Path) -> (Vec<Vec<f64>>, Vec<[usize; 3]>) {
         faces = f;
     }
     (shapes, faces)
-}
-
-fn run(args: &[&str]) -> (std::process::Output, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
-        .args(args)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    (out, stderr)
 }
 
 #[test]

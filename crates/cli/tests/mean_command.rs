@@ -2,13 +2,12 @@
 
 use std::process::Command;
 
+mod common;
+
 /// A temporary folder with four demo tubes as PLY, and their faces.
 fn tube_folder() -> (tempfile::TempDir, Vec<[usize; 3]>) {
     let d = tempfile::tempdir().unwrap();
-    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(4);
-    for (k, x) in shapes.iter().enumerate() {
-        shell_pca::io::write_mesh(&d.path().join(format!("t{k}.ply")), x, &faces).unwrap();
-    }
+    let (_, faces) = common::write_demo_tubes(d.path(), 4);
     (d, faces)
 }
 

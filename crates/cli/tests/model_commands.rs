@@ -1,29 +1,14 @@
 //! `shellpca build | modes | synth | project | sample | eval` on demo tubes.
 
 use std::path::Path;
-use std::process::Command;
 
-fn run(args: &[&str]) -> (std::process::Output, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
-        .args(args)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    (out, stderr)
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+mod common;
+use common::{run, s};
 
 /// `count` demo tubes written as `shapes/t{k}.ply` under `dir`; the folder.
 fn write_tubes(dir: &Path, count: usize) -> std::path::PathBuf {
     let shapes_dir = dir.join("shapes");
-    std::fs::create_dir_all(&shapes_dir).unwrap();
-    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(count);
-    for (k, x) in shapes.iter().enumerate() {
-        shell_pca::io::write_mesh(&shapes_dir.join(format!("t{k}.ply")), x, &faces).unwrap();
-    }
+    common::write_demo_tubes(&shapes_dir, count);
     shapes_dir
 }
 

@@ -1,22 +1,11 @@
 //! `shellpca simplify` on demo tubes.
 
 use std::path::Path;
-use std::process::Command;
 
 use shell_pca::io::{LoadOptions, load_mesh_set, read_mesh};
 
-fn run(args: &[&str]) -> (std::process::Output, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_shellpca"))
-        .args(args)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    (out, stderr)
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+mod common;
+use common::{run, s};
 
 /// The coarse vertex → input vertex map written next to the meshes.
 fn kept_vertices(dir: &Path) -> Vec<usize> {
@@ -163,11 +152,7 @@ fn rms(a: &[f64], b: &[f64]) -> f64 {
 fn prolong_brings_a_simplified_set_back_to_the_input_resolution() {
     let d = tempfile::tempdir().unwrap();
     let shapes_dir = d.path().join("shapes");
-    std::fs::create_dir_all(&shapes_dir).unwrap();
-    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(4);
-    for (k, x) in shapes.iter().enumerate() {
-        shell_pca::io::write_mesh(&shapes_dir.join(format!("t{k}.ply")), x, &faces).unwrap();
-    }
+    let (shapes, faces) = common::write_demo_tubes(&shapes_dir, 4);
     let coarse_dir = d.path().join("coarse");
     let (out, stderr) = run(&[
         "simplify",
@@ -230,60 +215,50 @@ fn prolong_brings_a_simplified_set_back_to_the_input_resolution() {
         assert!(error < 0.02 * apart, "t{k}: {error} vs {apart}");
     }
 
-    // A shape of another resolution, and a broken record, are named.
-    let (out, stderr) = run(&[
-        "prolong",
-        s(&shapes_dir.join("t1.ply")),
-        "--simplification",
-        s(&coarse_dir),
-        "--reference",
-        s(&shapes_dir.join("t0.ply")),
-        "-o",
-        s(&d.path().join("x")),
-    ]);
-    assert!(!out.status.success());
-    assert!(
-        stderr.contains("t1.ply") && stderr.contains("coarse vertices"),
-        "{stderr}"
-    );
-    // The right vertex count but other faces (here the same triangles in
-    // another order, as another simplification would give).
+    // Refused, naming what is wrong, with nothing written: a shape of
+    // another resolution; the right vertex count but other faces (here the
+    // same triangles in another order, as another simplification would
+    // give); a broken record file.
     let t1 = read_mesh(&coarse_dir.join("t1.ply"), &LoadOptions::default()).unwrap();
     let reordered: Vec<[usize; 3]> = t1.faces.iter().rev().copied().collect();
     let elsewhere = d.path().join("elsewhere.ply");
     shell_pca::io::write_mesh(&elsewhere, &t1.positions, &reordered).unwrap();
-    let (out, stderr) = run(&[
-        "prolong",
-        s(&elsewhere),
-        "--simplification",
-        s(&coarse_dir),
-        "--reference",
-        s(&shapes_dir.join("t0.ply")),
-        "-o",
-        s(&d.path().join("x")),
-    ]);
-    assert!(!out.status.success());
-    assert!(
-        stderr.contains("elsewhere.ply") && stderr.contains("faces differ"),
-        "{stderr}"
-    );
-    let reps = coarse_dir.join("representatives.txt");
+    // The broken record: a copy of the simplification with a word in it.
+    let broken = d.path().join("broken");
+    std::fs::create_dir_all(&broken).unwrap();
+    for entry in std::fs::read_dir(&coarse_dir).unwrap() {
+        let from = entry.unwrap().path();
+        std::fs::copy(&from, broken.join(from.file_name().unwrap())).unwrap();
+    }
+    let reps = broken.join("representatives.txt");
     let text = std::fs::read_to_string(&reps).unwrap();
     std::fs::write(&reps, text.replacen("\n0\n", "\nzero\n", 1)).unwrap();
-    let (out, stderr) = run(&[
-        "prolong",
-        s(&coarse_dir.join("t1.ply")),
-        "--simplification",
-        s(&coarse_dir),
-        "--reference",
-        s(&shapes_dir.join("t0.ply")),
-        "-o",
-        s(&d.path().join("x")),
-    ]);
-    assert!(!out.status.success());
-    assert!(
-        stderr.contains("representatives.txt line") && stderr.contains("\"zero\""),
-        "{stderr}"
-    );
+    let cases = [
+        (
+            shapes_dir.join("t1.ply"),
+            &coarse_dir,
+            ["t1.ply", "coarse vertices"],
+        ),
+        (elsewhere, &coarse_dir, ["elsewhere.ply", "faces differ"]),
+        (
+            broken.join("t1.ply"),
+            &broken,
+            ["representatives.txt line", "\"zero\""],
+        ),
+    ];
+    for (coarse, simplification, named) in &cases {
+        let (out, stderr) = run(&[
+            "prolong",
+            s(coarse),
+            "--simplification",
+            s(simplification),
+            "--reference",
+            s(&shapes_dir.join("t0.ply")),
+            "-o",
+            s(&d.path().join("x")),
+        ]);
+        assert!(!out.status.success(), "{}", coarse.display());
+        assert!(named.iter().all(|n| stderr.contains(n)), "{stderr}");
+    }
     assert!(!d.path().join("x").exists());
 }
