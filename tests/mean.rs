@@ -11,7 +11,7 @@ use shell_energy::{ShellEnergy, ShellParams, Topology};
 use shell_pca::align::RigidMotion;
 use shell_pca::align::aligned_rms_distance;
 use shell_pca::io::{LoadOptions, load_mesh_set};
-use shell_pca::mean::{MeanInit, MeanOptions, elastic_mean};
+use shell_pca::mean::{MeanInit, MeanOptions, StartUsed, elastic_mean};
 use shell_pca::synthetic::demo_tubes;
 
 fn random_motion(rng: &mut StdRng) -> RigidMotion {
@@ -271,6 +271,71 @@ fn issue_8_multiresolution_means_of_horse_and_faust_reach_the_single_level_minim
             single.energy_sum
         );
     }
+}
+
+/// Issue 8 on all ten FAUST registrations (repaired), the set where the
+/// two-level mean from the medoid alone settled in a higher minimum than
+/// the single level (1.5900 against 1.5867: an arm 2–5 cm apart). The mean
+/// has many minima there and the start decides which one Newton reaches;
+/// the coarse level is cheap enough to try several starts, and the lowest
+/// coarse minimum (here not the medoid's) leads below the single level.
+#[test]
+fn issue_8_coarse_starts_take_the_ten_faust_registrations_below_the_single_level_minimum() {
+    let Some(dir) = common::data_dir("issue_8_coarse_starts_take_the_ten_faust_registrations")
+    else {
+        return;
+    };
+    let files: Vec<_> = [
+        "000.ply", "003.ply", "012.off", "018.off", "019.off", "020.off", "024.off", "025.ply",
+        "063.off", "095.ply",
+    ]
+    .iter()
+    .map(|f| dir.join(format!("faust-registrations-subset/tr_reg_{f}")))
+    .collect();
+    let set = common::load_repaired(&files);
+    let shapes = set.shape_slices();
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(shapes[0]));
+    let (single, multi) = single_and_two_level_means("faust (10)", &energy, &shapes);
+    let starts = &multi.coarse_starts;
+    assert_eq!(starts.len(), 10, "every input is a coarse start");
+    let StartUsed::Medoid { index, .. } = single.start else {
+        panic!("the single-level mean starts from the medoid");
+    };
+    assert_eq!(starts[0].shape, index, "the medoid is tried first");
+    let chosen: Vec<_> = starts.iter().filter(|c| c.chosen).collect();
+    assert_eq!(chosen.len(), 1);
+    let lowest = starts
+        .iter()
+        .filter(|c| c.report.converged())
+        .map(|c| c.energy_sum)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(chosen[0].energy_sum, lowest);
+    assert_eq!(multi.levels[0].energy_sum, lowest);
+    assert_ne!(
+        chosen[0].shape, index,
+        "here the lowest is not the medoid's"
+    );
+    let rel = (multi.mean.energy_sum - single.energy_sum) / single.energy_sum;
+    assert!(rel < -1e-3, "two levels {rel:e} from the single level");
+    // The medoid's coarse minimum alone leads higher (the old behaviour).
+    let medoid_only = shell_pca::multires::multires_mean(
+        &energy,
+        &shapes,
+        &MeanOptions::default(),
+        &shell_pca::multires::MultiresOptions {
+            coarse_starts: 1,
+            ..shell_pca::multires::MultiresOptions::with_levels(2)
+        },
+        |_, _| {},
+    )
+    .unwrap();
+    assert!(medoid_only.coarse_starts.is_empty());
+    assert!(
+        medoid_only.mean.energy_sum > multi.mean.energy_sum,
+        "{} vs {}",
+        medoid_only.mean.energy_sum,
+        multi.mean.energy_sum
+    );
 }
 
 #[test]

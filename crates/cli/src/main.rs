@@ -115,6 +115,11 @@ pub struct LevelArgs {
     /// Vertex fraction of the coarsest level.
     #[arg(long, default_value_t = shell_pca::multires::MultiresOptions::with_levels(1).coarsest_fraction)]
     pub coarsest_fraction: f64,
+    /// A mean's coarsest level is solved from this many inputs (the
+    /// medoid and those of next lowest energy sum there), and the lowest
+    /// coarse minimum goes on (`mean`, `build`; 1 or 0: the medoid only).
+    #[arg(long, default_value_t = shell_pca::multires::MultiresOptions::with_levels(1).coarse_starts)]
+    pub coarse_starts: usize,
 }
 
 impl LevelArgs {
@@ -122,6 +127,7 @@ impl LevelArgs {
     pub fn options(&self) -> Option<shell_pca::multires::MultiresOptions> {
         (self.levels > 1).then(|| shell_pca::multires::MultiresOptions {
             coarsest_fraction: self.coarsest_fraction,
+            coarse_starts: self.coarse_starts,
             ..shell_pca::multires::MultiresOptions::with_levels(self.levels)
         })
     }
@@ -130,10 +136,11 @@ impl LevelArgs {
 impl Default for LevelArgs {
     /// One level (the command line's default).
     fn default() -> Self {
+        let defaults = shell_pca::multires::MultiresOptions::with_levels(1);
         Self {
             levels: 1,
-            coarsest_fraction: shell_pca::multires::MultiresOptions::with_levels(1)
-                .coarsest_fraction,
+            coarsest_fraction: defaults.coarsest_fraction,
+            coarse_starts: defaults.coarse_starts,
         }
     }
 }
@@ -336,19 +343,36 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             crate::hessian_note(it)
         );
     };
-    let (m, levels) = match args.levels.options() {
+    let (m, levels, coarse_starts) = match args.levels.options() {
         None => (
             elastic_mean(&energy, &shapes, &options, |it| line(None, it))?,
             Vec::new(),
+            Vec::new(),
         ),
         Some(mr) => {
+            if mr.coarse_starts > 1 && options.init == MeanInit::Medoid {
+                eprintln!(
+                    "level 0 is solved from up to {} starts (the medoid's iterations shown; the others' after it)",
+                    mr.coarse_starts.min(shapes.len())
+                );
+            }
             let r =
                 shell_pca::multires::multires_mean(&energy, &shapes, &options, &mr, |l, it| {
                     line(Some(l), it)
                 })?;
-            (r.mean, r.levels)
+            (r.mean, r.levels, r.coarse_starts)
         }
     };
+    for c in &coarse_starts {
+        eprintln!(
+            "level 0 from {}: {} iterations ({:?}), energy sum {:.10e}{}",
+            set.paths[c.shape].display(),
+            c.report.iterations,
+            c.report.termination,
+            c.energy_sum,
+            if c.chosen { "  <- lowest, goes on" } else { "" }
+        );
+    }
     for (l, level) in levels.iter().enumerate() {
         eprintln!(
             "level {l}: {} vertices, {} iterations ({:?}), energy sum {:.10e}",
@@ -362,7 +386,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
     let start_text = match m.start {
         StartUsed::Medoid { index, .. } => format!("medoid {}", set.paths[index].display()),
         StartUsed::EuclideanAverage => "Euclidean average".into(),
-        StartUsed::Shape(k) => format!("shape {k}"),
+        StartUsed::Shape(k) => format!("shape {}", set.paths[k].display()),
         StartUsed::Given => "given".into(),
     };
     if args.json {
@@ -384,6 +408,14 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             "shifted_iterations": r.shifted_iterations,
             "start": start_text,
             "mean_defects": mean_defects,
+            "coarse_starts": coarse_starts.iter().map(|c| serde_json::json!({
+                "shape": set.paths[c.shape],
+                "start_energy_sum": c.start_energy_sum,
+                "energy_sum": c.energy_sum,
+                "iterations": c.report.iterations,
+                "termination": format!("{:?}", c.report.termination),
+                "chosen": c.chosen,
+            })).collect::<Vec<_>>(),
             "levels": levels.iter().map(|l| serde_json::json!({
                 "vertices": l.vertices,
                 "faces": l.faces,

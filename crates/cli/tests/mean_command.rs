@@ -77,6 +77,20 @@ fn mean_with_two_levels_reports_each_level() {
     let vertices = 1 + faces.iter().flatten().max().unwrap();
     assert_eq!(levels[1]["vertices"], vertices);
     assert_eq!(v["converged"], true);
+    // The coarsest level from every tube (4 < the default 10 starts), one
+    // of them chosen and named on stderr.
+    let starts = v["coarse_starts"].as_array().unwrap();
+    assert_eq!(starts.len(), 4, "{v}");
+    assert_eq!(starts.iter().filter(|c| c["chosen"] == true).count(), 1);
+    assert!(stderr.contains("solved from up to 4 starts"), "{stderr}");
+    assert!(stderr.contains("<- lowest, goes on"), "{stderr}");
+    let one = run_mean(
+        d.path(),
+        &out_path,
+        &["--levels", "2", "--coarse-starts", "1"],
+    );
+    let v: serde_json::Value = serde_json::from_slice(&one.stdout).unwrap();
+    assert_eq!(v["coarse_starts"].as_array().unwrap().len(), 0, "{v}");
 }
 
 #[test]

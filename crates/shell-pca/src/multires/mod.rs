@@ -11,7 +11,9 @@
 //! Coarse levels are solved to a relative gradient tolerance of
 //! `max(1e-6, tol)` (they only provide a start); the finest to the
 //! caller's tolerance, so the result is a minimiser of the fine problem,
-//! checked by the same full-gradient test as a single-level solve.
+//! checked by the same full-gradient test as a single-level solve. A mean
+//! from the medoid solves its coarsest level from several inputs and goes
+//! on from the lowest coarse minimum ([`MultiresOptions::coarse_starts`]).
 
 pub mod prolong;
 pub mod simplify;
@@ -60,16 +62,24 @@ pub struct MultiresOptions {
     pub simplify: SimplifyOptions,
     /// How each solution is carried to the next level.
     pub prolongation: ProlongationKind,
+    /// Starts of a mean's coarsest solve ([`multires_mean`] from the
+    /// medoid): the inputs of lowest energy sum on that level, the medoid
+    /// first, each solved to its own coarse minimum; the lowest one goes
+    /// on to the finer levels (with the medoid's detail). 1: the medoid
+    /// only. Ignored by geodesics and by a mean with another start.
+    pub coarse_starts: usize,
 }
 
 impl MultiresOptions {
-    /// `levels` levels, coarsest 10 % of the vertices.
+    /// `levels` levels, coarsest 10 % of the vertices, up to 10 coarse
+    /// starts of a mean.
     pub fn with_levels(levels: usize) -> Self {
         Self {
             levels,
             coarsest_fraction: 0.1,
             simplify: SimplifyOptions::to_vertices(0),
             prolongation: ProlongationKind::default(),
+            coarse_starts: 10,
         }
     }
 }
@@ -223,13 +233,48 @@ pub struct MultiresMean {
     pub mean: ElasticMean,
     /// Every level's solve.
     pub levels: Vec<LevelSolve>,
+    /// The coarsest level's solves from each start tried
+    /// ([`MultiresOptions::coarse_starts`]; the medoid first), with the
+    /// one that went on marked; empty when only one start was tried.
+    pub coarse_starts: Vec<CoarseStart>,
+}
+
+/// One start of a mean's coarsest solve.
+#[derive(Debug, Clone)]
+pub struct CoarseStart {
+    /// The input it started from.
+    pub shape: usize,
+    /// `Σ_i w_i W[X_i, X]` at that input (the ranking that chose it).
+    pub start_energy_sum: f64,
+    /// At the coarse minimum it reached.
+    pub energy_sum: f64,
+    /// Its Newton report.
+    pub report: NewtonReport,
+    /// Whether this minimum went on to the finer levels (the lowest
+    /// converged one).
+    pub chosen: bool,
 }
 
 /// The elastic mean of `shapes` solved coarse to fine (see the module
 /// docs) with `options` (its `init` applies on the coarsest level; on each
 /// finer level the prolongation's reference is that same start shape, e.g.
 /// the medoid, on that level). `progress(level, iteration)` receives every
-/// Newton iteration.
+/// Newton iteration (of the coarsest level: those of the medoid's start).
+///
+/// From the medoid (the default start), the coarsest level is solved from
+/// up to [`MultiresOptions::coarse_starts`] inputs, those of lowest energy
+/// sum on that level, and the lowest coarse minimum is prolongated, still
+/// with the medoid's detail. The mean's problem has many minima on
+/// articulated sets, and which one a Newton solve reaches depends on its
+/// start; the coarse level is cheap enough to look at several. Measured
+/// on all ten FAUST registrations (repaired, 10 % coarsest, 689 vertices):
+/// the ten coarse starts reach coarse minima 1.1883–1.2142 in 0.2–0.4 s
+/// each, and prolongated the lowest (from `tr_reg_019`, ranked 9th) leads
+/// to the fine minimum 1.57088, the medoid's alone to 1.59000, and the
+/// single-level solve from the medoid to 1.58669; on the first five the
+/// lowest coarse minimum leads to the same fine one as the medoid's
+/// (0.5961071, single level 0.5961271), and on `goast-cactus` every start
+/// reaches the same coarse minimum.
 pub fn multires_mean(
     energy: &ShellEnergy,
     shapes: &[&[f64]],
@@ -249,6 +294,7 @@ pub fn multires_mean(
         _ => None,
     };
     let mut levels = Vec::with_capacity(l);
+    let mut coarse_starts = Vec::new();
     let mut start: Option<Vec<f64>> = None;
     let mut first_start = None;
     let mut result = None;
@@ -266,13 +312,25 @@ pub fn multires_mean(
             (None, None) => options.init.clone(),
         };
         let vertices = level_shapes[0].len() / 3;
-        let m = single_level_mean(e, &level_shapes, &level_options, |it| progress(k, it)).map_err(
-            |source| MultiresError::Mean {
-                level: k,
-                vertices,
-                source,
-            },
-        )?;
+        let level_error = |source| MultiresError::Mean {
+            level: k,
+            vertices,
+            source,
+        };
+        let mut m = single_level_mean(e, &level_shapes, &level_options, |it| progress(k, it))
+            .map_err(level_error)?;
+        if k == 0 && options.init == MeanInit::Medoid && multires.coarse_starts > 1 {
+            let (best, starts) =
+                other_coarse_starts(e, &level_shapes, &level_options, &m, multires.coarse_starts)
+                    .map_err(level_error)?;
+            if let Some(best) = best {
+                // The medoid stays the prolongation's reference.
+                let medoid = m.start;
+                m = best;
+                first_start = Some(medoid);
+            }
+            coarse_starts = starts;
+        }
         levels.push(LevelSolve {
             vertices,
             faces: e.topology().faces().len(),
@@ -304,10 +362,103 @@ pub fn multires_mean(
         result = Some(m);
     }
     let mut mean = result.ok_or(MultiresError::NoShapes)?;
-    if let Some(s) = first_start {
+    if let Some(chosen) = coarse_starts.iter().find(|c| c.chosen) {
+        mean.start = match first_start {
+            Some(StartUsed::Medoid { index, energy_sum }) if index == chosen.shape => {
+                StartUsed::Medoid { index, energy_sum }
+            }
+            _ => StartUsed::Shape(chosen.shape),
+        };
+    } else if let Some(s) = first_start {
         mean.start = s;
     }
-    Ok(MultiresMean { mean, levels })
+    Ok(MultiresMean {
+        mean,
+        levels,
+        coarse_starts,
+    })
+}
+
+/// Coarse minima whose energy sums differ by less than this relative
+/// amount count as the same (cactus and horse: every start reaches one
+/// minimum, equal to 7–8 digits).
+const SAME_MINIMUM: f64 = 1e-7;
+
+/// The coarsest level's other starts (see [`multires_mean`]): the inputs
+/// ranked by their energy sum after the medoid, up to `count` starts with
+/// the medoid's solve `medoid`, each solved as `options` says (in parallel
+/// on native targets). Returns the lowest converged minimum if it is not
+/// the medoid's, and every start's record (the medoid's first). A start
+/// whose solve fails is left out; only an error in the ranking is an
+/// error.
+fn other_coarse_starts(
+    energy: &ShellEnergy,
+    shapes: &[&[f64]],
+    options: &MeanOptions,
+    medoid: &ElasticMean,
+    count: usize,
+) -> Result<(Option<ElasticMean>, Vec<CoarseStart>), MeanError> {
+    let StartUsed::Medoid {
+        index: medoid_index,
+        energy_sum: medoid_sum,
+    } = medoid.start
+    else {
+        return Ok((None, Vec::new()));
+    };
+    let weights = options.weights.as_deref();
+    let mut ranked = Vec::with_capacity(shapes.len());
+    for (j, x) in shapes.iter().enumerate() {
+        if j != medoid_index {
+            ranked.push((energy.energy_sum(shapes, weights, x)?.total, j));
+        }
+    }
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    ranked.truncate(count.saturating_sub(1));
+    let solve = |&(_, j): &(f64, usize)| {
+        let start = MeanOptions {
+            init: MeanInit::Shape(j),
+            ..options.clone()
+        };
+        single_level_mean(energy, shapes, &start, |_| {}).ok()
+    };
+    #[cfg(not(target_arch = "wasm32"))]
+    let solved: Vec<Option<ElasticMean>> = {
+        use rayon::prelude::*;
+        ranked.par_iter().map(solve).collect()
+    };
+    #[cfg(target_arch = "wasm32")]
+    let solved: Vec<Option<ElasticMean>> = ranked.iter().map(solve).collect();
+    let mut records = vec![CoarseStart {
+        shape: medoid_index,
+        start_energy_sum: medoid_sum,
+        energy_sum: medoid.energy_sum,
+        report: medoid.report.clone(),
+        chosen: false,
+    }];
+    let mut best: (usize, f64) = (0, f64::INFINITY);
+    if medoid.report.converged() {
+        best = (0, medoid.energy_sum);
+    }
+    let mut means = vec![None];
+    for (&(start_energy_sum, shape), m) in ranked.iter().zip(solved) {
+        let Some(m) = m else { continue };
+        // Lower by more than the round-off of solves stopped at a relative
+        // gradient of 1e-6: the same minimum reached from two starts
+        // differs in the last digits, and the earlier start then stays.
+        if m.report.converged() && m.energy_sum < best.1 - SAME_MINIMUM * best.1.abs() {
+            best = (records.len(), m.energy_sum);
+        }
+        records.push(CoarseStart {
+            shape,
+            start_energy_sum,
+            energy_sum: m.energy_sum,
+            report: m.report.clone(),
+            chosen: false,
+        });
+        means.push(Some(m));
+    }
+    records[best.0].chosen = true;
+    Ok((means.swap_remove(best.0), records))
 }
 
 #[cfg(test)]

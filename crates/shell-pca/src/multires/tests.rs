@@ -202,6 +202,60 @@ fn multiresolution_mean_reaches_the_single_level_minimum() {
     let diag = shell_energy::geometry::bounding_box_diagonal(&shapes[0]);
     let d = crate::align::aligned_rms_distance(&multi.mean.positions, &single.positions);
     assert!(d < 1e-5 * diag, "means differ by {d}");
+
+    // The coarse starts: every input, the medoid first, the rest by their
+    // energy sums; the tubes have one minimum, so the medoid's goes on.
+    let starts = &multi.coarse_starts;
+    assert_eq!(starts.len(), 5);
+    let crate::mean::StartUsed::Medoid { index, .. } = single.start else {
+        panic!("the single-level mean starts from the medoid");
+    };
+    assert_eq!(starts[0].shape, index);
+    assert!(
+        starts[1..]
+            .windows(2)
+            .all(|w| w[0].start_energy_sum <= w[1].start_energy_sum)
+    );
+    let mut seen: Vec<usize> = starts.iter().map(|c| c.shape).collect();
+    seen.sort_unstable();
+    assert_eq!(seen, vec![0, 1, 2, 3, 4]);
+    assert!(starts[0].chosen && starts.iter().filter(|c| c.chosen).count() == 1);
+    for c in starts {
+        let rel = (c.energy_sum - starts[0].energy_sum).abs() / starts[0].energy_sum;
+        assert!(c.report.converged() && rel < SAME_MINIMUM, "{c:?}");
+    }
+    // Fewer starts than inputs: the medoid and the next lowest.
+    let two = multires_mean(
+        &energy,
+        &r,
+        &MeanOptions::default(),
+        &MultiresOptions {
+            coarse_starts: 2,
+            ..MultiresOptions::with_levels(2)
+        },
+        |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(
+        two.coarse_starts
+            .iter()
+            .map(|c| c.shape)
+            .collect::<Vec<_>>(),
+        vec![starts[0].shape, starts[1].shape]
+    );
+    // Another start than the medoid is the caller's choice: no others.
+    let given = multires_mean(
+        &energy,
+        &r,
+        &MeanOptions {
+            init: crate::mean::MeanInit::EuclideanAverage,
+            ..MeanOptions::default()
+        },
+        &MultiresOptions::with_levels(2),
+        |_, _| {},
+    )
+    .unwrap();
+    assert!(given.coarse_starts.is_empty());
 }
 
 #[test]
