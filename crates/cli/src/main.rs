@@ -363,22 +363,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             (r.mean, r.levels, r.coarse_starts)
         }
     };
-    for c in &coarse_starts {
-        eprintln!(
-            "level 0 from {}: {} iterations ({:?}), energy sum {:.10e}{}",
-            set.paths[c.shape].display(),
-            c.report.iterations,
-            c.report.termination,
-            c.energy_sum,
-            if c.chosen { "  <- lowest, goes on" } else { "" }
-        );
-    }
-    for (l, level) in levels.iter().enumerate() {
-        eprintln!(
-            "level {l}: {} vertices, {} iterations ({:?}), energy sum {:.10e}",
-            level.vertices, level.report.iterations, level.report.termination, level.energy_sum
-        );
-    }
+    print_mean_levels(&set.paths, &levels, &coarse_starts);
     shell_pca::io::write_mesh(&args.output, &m.positions, &set.faces)?;
     let mean_defects = defects::warn_mean_defects(&set, &m.positions, &args.defects);
     let seconds = start.elapsed().as_secs_f64();
@@ -408,21 +393,8 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             "shifted_iterations": r.shifted_iterations,
             "start": start_text,
             "mean_defects": mean_defects,
-            "coarse_starts": coarse_starts.iter().map(|c| serde_json::json!({
-                "shape": set.paths[c.shape],
-                "start_energy_sum": c.start_energy_sum,
-                "energy_sum": c.energy_sum,
-                "iterations": c.report.iterations,
-                "termination": format!("{:?}", c.report.termination),
-                "chosen": c.chosen,
-            })).collect::<Vec<_>>(),
-            "levels": levels.iter().map(|l| serde_json::json!({
-                "vertices": l.vertices,
-                "faces": l.faces,
-                "iterations": l.report.iterations,
-                "termination": format!("{:?}", l.report.termination),
-                "energy_sum": l.energy_sum,
-            })).collect::<Vec<_>>(),
+            "coarse_starts": coarse_starts_json(&set.paths, &coarse_starts),
+            "levels": mean_levels_json(&levels),
             "mu": params.mu,
             "lambda": params.lambda,
             "bending_weight": params.bending_weight,
@@ -640,6 +612,67 @@ fn error_message(e: &anyhow::Error) -> String {
         }
     }
     message
+}
+
+/// The levels of a multiresolution mean and its coarse starts on stderr
+/// (nothing for one level).
+pub(crate) fn print_mean_levels(
+    paths: &[PathBuf],
+    levels: &[shell_pca::multires::LevelSolve],
+    starts: &[shell_pca::multires::CoarseStart],
+) {
+    for c in starts {
+        eprintln!(
+            "level 0 from {}: {} iterations ({:?}), energy sum {:.10e}{}",
+            paths[c.shape].display(),
+            c.report.iterations,
+            c.report.termination,
+            c.energy_sum,
+            if c.chosen { "  <- lowest, goes on" } else { "" }
+        );
+    }
+    for (l, level) in levels.iter().enumerate() {
+        eprintln!(
+            "level {l}: {} vertices, {} iterations ({:?}), energy sum {:.10e}",
+            level.vertices, level.report.iterations, level.report.termination, level.energy_sum
+        );
+    }
+}
+
+/// The `"levels"` array of a mean's JSON summary.
+pub(crate) fn mean_levels_json(levels: &[shell_pca::multires::LevelSolve]) -> serde_json::Value {
+    levels
+        .iter()
+        .map(|l| {
+            serde_json::json!({
+                "vertices": l.vertices,
+                "faces": l.faces,
+                "iterations": l.report.iterations,
+                "termination": format!("{:?}", l.report.termination),
+                "energy_sum": l.energy_sum,
+            })
+        })
+        .collect()
+}
+
+/// The `"coarse_starts"` array of a mean's JSON summary.
+pub(crate) fn coarse_starts_json(
+    paths: &[PathBuf],
+    starts: &[shell_pca::multires::CoarseStart],
+) -> serde_json::Value {
+    starts
+        .iter()
+        .map(|c| {
+            serde_json::json!({
+                "shape": paths[c.shape],
+                "start_energy_sum": c.start_energy_sum,
+                "energy_sum": c.energy_sum,
+                "iterations": c.report.iterations,
+                "termination": format!("{:?}", c.report.termination),
+                "chosen": c.chosen,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

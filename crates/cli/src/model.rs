@@ -212,6 +212,9 @@ pub fn build(args: &BuildArgs) -> Result<()> {
     options.mean.multires = args.levels.options();
     options.tangents = tangents;
     let mut model = build_model(&shapes, &set.faces, &options, |p| build_progress(p, &t))?;
+    if let Some(m) = &model.mean_levels {
+        crate::print_mean_levels(&set.paths, &m.levels, &m.coarse_starts);
+    }
     let mean_defects = (kind == ModelKind::Shell)
         .then(|| crate::defects::warn_mean_defects(&set, &model.mean, &args.defects));
     model.provenance = format!(
@@ -315,6 +318,8 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             "eigenvalues": model.eigenvalues,
             "compactness": model.compactness(),
             "mean_iterations": model.mean_report.as_ref().map(|r| r.iterations),
+            "mean_levels": model.mean_levels.as_ref().map(|m| crate::mean_levels_json(&m.levels)),
+            "mean_coarse_starts": model.mean_levels.as_ref().map(|m| crate::coarse_starts_json(&set.paths, &m.coarse_starts)),
             "mean_termination": model.mean_report.as_ref().map(|r| format!("{:?}", r.termination)),
             "mean_defects": mean_defects,
             "bending_weight": model.params.bending_weight,

@@ -340,3 +340,50 @@ fn issue_7_build_with_logarithm_tangents_and_project_onto_it() {
     );
     assert!(!stderr.contains("mean iter"), "{stderr}");
 }
+
+/// Issue 8: `build --levels 2` lists every level of its mean and the
+/// coarsest level's starts, as `mean --levels` does.
+#[test]
+fn issue_8_build_with_levels_reports_each_mean_level() {
+    let d = tempfile::tempdir().unwrap();
+    let shapes_dir = write_tubes(d.path(), 4);
+    let model = d.path().join("m.npz");
+    let (out, stderr) = run(&[
+        "build",
+        s(&shapes_dir),
+        "--kind",
+        "shell",
+        "--levels",
+        "2",
+        "--paths",
+        "none",
+        "-o",
+        s(&model),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("level 0: ") && stderr.contains("level 1: "),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let levels = v["mean_levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 2, "{v}");
+    assert_eq!(levels[1]["iterations"], v["mean_iterations"], "{v}");
+    assert_eq!(v["mean_coarse_starts"].as_array().unwrap().len(), 4, "{v}");
+    // One level: neither.
+    let (out, stderr) = run(&[
+        "build",
+        s(&shapes_dir),
+        "--kind",
+        "shell",
+        "--paths",
+        "none",
+        "-o",
+        s(&model),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["mean_levels"].is_null(), "{v}");
+}

@@ -56,6 +56,7 @@ pub fn single_mesh_model(
         dropped: 0,
         params,
         mean_report: None,
+        mean_levels: None,
         mode_paths: None,
         provenance: format!("mesh {name}"),
     };

@@ -669,6 +669,7 @@ pub fn load_model_from_bytes(bytes: Vec<u8>, path: &Path) -> Result<ShapeModel, 
         dropped,
         params,
         mean_report: None,
+        mean_levels: None,
         mode_paths,
         provenance,
     })

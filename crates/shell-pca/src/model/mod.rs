@@ -267,6 +267,16 @@ impl BuildOptions {
     }
 }
 
+/// The levels of a model's multiresolution mean (see
+/// [`crate::multires::MultiresMean`]).
+#[derive(Debug, Clone)]
+pub struct MeanLevels {
+    /// Every level's solve, coarsest first.
+    pub levels: Vec<crate::multires::LevelSolve>,
+    /// The coarsest level's starts (empty when only one was tried).
+    pub coarse_starts: Vec<crate::multires::CoarseStart>,
+}
+
 /// A built shape model.
 #[derive(Debug, Clone)]
 pub struct ShapeModel {
@@ -292,6 +302,10 @@ pub struct ShapeModel {
     pub params: ShellParams,
     /// The report of the elastic mean's solve (Shell only).
     pub mean_report: Option<NewtonReport>,
+    /// Every mesh level of a multiresolution mean, coarsest first (the
+    /// input mesh's solve last, as `mean_report`), and the coarsest
+    /// level's starts; `None` for one level (and in loaded models).
+    pub mean_levels: Option<MeanLevels>,
     /// The stored mode paths (see [`synth::ModePaths`]); empty until
     /// computed.
     pub mode_paths: Option<synth::ModePaths>,
@@ -450,21 +464,42 @@ pub fn build_model(
     }
     let topology = Topology::new(shapes[0].len() / 3, faces)?;
     let energy = ShellEnergy::new(topology, options.params);
-    let (mean, aligned, mean_report) = match options.kind {
+    let (mean, aligned, mean_report, mean_levels) = match options.kind {
         ModelKind::Euclidean => {
             let (mean, aligned) = procrustes_mean(shapes, options.procrustes_iterations);
-            (mean, aligned, None)
+            (mean, aligned, None, None)
         }
         ModelKind::Shell => {
-            let result = elastic_mean(&energy, shapes, &options.mean, |it| {
-                progress(BuildProgress::Mean(it))
-            })?;
+            let multires = options.mean.multires.filter(|mr| mr.levels > 1);
+            let (result, levels) = match multires {
+                Some(mr) if !matches!(options.mean.init, crate::mean::MeanInit::Given(_)) => {
+                    let r = crate::multires::multires_mean(
+                        &energy,
+                        shapes,
+                        &options.mean,
+                        &mr,
+                        |_, it| progress(BuildProgress::Mean(it)),
+                    )
+                    .map_err(|e| MeanError::Multires(Box::new(e)))?;
+                    let levels = MeanLevels {
+                        levels: r.levels,
+                        coarse_starts: r.coarse_starts,
+                    };
+                    (r.mean, Some(levels))
+                }
+                _ => (
+                    elastic_mean(&energy, shapes, &options.mean, |it| {
+                        progress(BuildProgress::Mean(it))
+                    })?,
+                    None,
+                ),
+            };
             if !result.report.converged_to_round_off() {
                 return Err(ModelError::MeanNotConverged(Box::new(result.report)));
             }
             let mean = result.positions;
             let aligned = shapes.iter().map(|s| align_to(s, &mean)).collect();
-            (mean, aligned, Some(result.report))
+            (mean, aligned, Some(result.report), levels)
         }
     };
     let metric = Metric::new(options.kind, &energy, &mean)?;
@@ -511,6 +546,7 @@ pub fn build_model(
         dropped,
         params: options.params,
         mean_report,
+        mean_levels,
         mode_paths: None,
         provenance: String::new(),
     })
