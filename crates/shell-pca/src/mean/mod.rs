@@ -229,9 +229,11 @@ pub fn elastic_mean(
     if shapes.is_empty() {
         return Err(MeanError::NoShapes);
     }
-    if let Some(mr) = options.multires.filter(|mr| mr.levels > 1)
-        && !matches!(options.init, MeanInit::Given(_))
-    {
+    // (No let chain: the library's MSRV is 1.87.)
+    let multires = options
+        .multires
+        .filter(|mr| mr.levels > 1 && !matches!(options.init, MeanInit::Given(_)));
+    if let Some(mr) = multires {
         let mut progress = progress;
         return crate::multires::multires_mean(energy, shapes, options, &mr, |_, it| progress(it))
             .map(|m| m.mean)

@@ -16,10 +16,6 @@
 //! | `log_init` | `()` | `<U` | how their geodesics start (`GeodesicInit::name`) |
 //! | `log_average_tolerance`, `log_relative_tolerance`, `log_absolute_tolerance` | `()` | `<f8` | where their solves stop |
 //! | `log_levels`, `log_coarsest_fraction` | `()` | `<i8`, `<f8` | their multiresolution levels (1: none) |
-//!
-//! The `log_*` arrays after `log_segments` ([`super::LogarithmSettings`])
-//! are absent in files written before session 16: those logarithms were
-//! solved with the defaults, which loading then assumes.
 //! | `training_count` | `()` | `<i8` | `m` |
 //! | `dropped` | `()` | `<i8` | numerically zero eigenvalues dropped |
 //! | `mu`, `lambda`, `bending_weight` | `()` | `<f8` | material (γ in length²) |
@@ -30,6 +26,10 @@
 //! | `mode_paths_linear` | `(p, F, n, 3)` | `<f8` | `X̂ + t σ_k W_k` |
 //! | `mode_paths_shot` | `(p, F, n, 3)` | `<f8` | `EXP_X̂(t σ_k W_k)` (shell models) |
 //! | `mode_paths_shot_converged` | `(p, F)` | `\|b1` | whether each shot frame was reached |
+//!
+//! The `log_*` arrays after `log_segments` ([`super::LogarithmSettings`])
+//! are absent in files written before session 16: those logarithms were
+//! solved with the defaults, which loading then assumes.
 //!
 //! The mode-path arrays are present only when paths were computed (the
 //! shot ones only if shot). Loading checks the version, every required

@@ -445,7 +445,8 @@ fn other_coarse_starts(
         // Lower by more than the round-off of solves stopped at a relative
         // gradient of 1e-6: the same minimum reached from two starts
         // differs in the last digits, and the earlier start then stays.
-        if m.report.converged() && m.energy_sum < best.1 - SAME_MINIMUM * best.1.abs() {
+        let lower = !best.1.is_finite() || m.energy_sum < best.1 - SAME_MINIMUM * best.1.abs();
+        if m.report.converged() && lower {
             best = (records.len(), m.energy_sum);
         }
         records.push(CoarseStart {
