@@ -214,26 +214,26 @@ if [ "$what" = all ] || [ "$what" = faces-3k ]; then
   fi
 fi
 
-if [ "$what" = all ] || [ "$what" = eval ]; then
-  timed eval-crane "$cli" eval "$data/vlasic-crane-40" -o "$work/eval-crane" --samples 1000 --defects repair
-  timed eval-faces "$cli" eval "$data/sumner-face-poses" -o "$work/eval-faces" --samples 1000 --defects repair
-  for set in crane faces; do
-    for f in "$work/eval-$set"/*.svg "$work/eval-$set"/*.png; do
-      [ -f "$f" ] && cp "$f" "$figs/${set}_$(basename "$f")"
-    done
+# Figures 6-8 of one set: `eval` of both models into $work/eval-SET, its
+# plots copied to the figures as SET_*.
+eval_figures() {
+  local set=$1 shapes=$2
+  timed "eval-$set" "$cli" eval "$shapes" -o "$work/eval-$set" --samples 1000 --defects repair
+  for f in "$work/eval-$set"/*.svg "$work/eval-$set"/*.png; do
+    if [ -f "$f" ]; then cp "$f" "$figs/${set}_$(basename "$f")"; fi
   done
+}
+
+if [ "$what" = all ] || [ "$what" = eval ]; then
+  eval_figures crane "$data/vlasic-crane-40"
+  eval_figures faces "$data/sumner-face-poses"
 fi
 # Figures 6-8 at the paper's resolution: the crane (40 frames) and the faces
 # simplified together to 3000 vertices first.
 if [ "$what" = all ] || [ "$what" = eval-3k ]; then
   timed crane3k-simplify "$cli" simplify "$data/vlasic-crane-40" --vertices 3000 -o "$work/crane3k-shapes"
   timed faces3k-all-simplify "$cli" simplify "$data/sumner-face-poses" --vertices 3000 -o "$work/faces3k-all-shapes"
-  timed eval-crane3k "$cli" eval "$work/crane3k-shapes" -o "$work/eval-crane3k" --samples 1000 --defects repair
-  timed eval-faces3k "$cli" eval "$work/faces3k-all-shapes" -o "$work/eval-faces3k" --samples 1000 --defects repair
-  for set in crane3k faces3k; do
-    for f in "$work/eval-$set"/*.svg "$work/eval-$set"/*.png; do
-      [ -f "$f" ] && cp "$f" "$figs/${set}_$(basename "$f")"
-    done
-  done
+  eval_figures crane3k "$work/crane3k-shapes"
+  eval_figures faces3k "$work/faces3k-all-shapes"
 fi
 echo "times: $work/times.tsv"

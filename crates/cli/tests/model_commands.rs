@@ -15,9 +15,9 @@ fn write_tubes(dir: &Path, count: usize) -> std::path::PathBuf {
 #[test]
 fn build_then_use_a_shell_model_end_to_end() {
     let d = tempfile::tempdir().unwrap();
-    let shapes_dir = write_tubes(d.path(), 5);
-    // The same tubes, to damage one below.
-    let (shapes, faces, _) = shell_pca::synthetic::demo_tubes(5);
+    let shapes_dir = d.path().join("shapes");
+    // The tubes are kept to damage one below.
+    let (shapes, faces) = common::write_demo_tubes(&shapes_dir, 5);
     let model = d.path().join("out/shell.npz");
     let (out, stderr) = run(&[
         "build",
@@ -348,42 +348,35 @@ fn issue_8_build_with_levels_reports_each_mean_level() {
     let d = tempfile::tempdir().unwrap();
     let shapes_dir = write_tubes(d.path(), 4);
     let model = d.path().join("m.npz");
-    let (out, stderr) = run(&[
-        "build",
-        s(&shapes_dir),
-        "--kind",
-        "shell",
-        "--levels",
-        "2",
-        "--paths",
-        "none",
-        "-o",
-        s(&model),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{stderr}");
+    // A Shell build with `levels` levels: its stderr and JSON summary.
+    let build = |levels: &str| {
+        let (out, stderr) = run(&[
+            "build",
+            s(&shapes_dir),
+            "--kind",
+            "shell",
+            "--levels",
+            levels,
+            "--paths",
+            "none",
+            "-o",
+            s(&model),
+            "--json",
+        ]);
+        assert!(out.status.success(), "{stderr}");
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (stderr, v)
+    };
+    let (stderr, v) = build("2");
     assert!(
         stderr.contains("level 0: ") && stderr.contains("level 1: "),
         "{stderr}"
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let levels = v["mean_levels"].as_array().unwrap();
     assert_eq!(levels.len(), 2, "{v}");
     assert_eq!(levels[1]["iterations"], v["mean_iterations"], "{v}");
     assert_eq!(v["mean_coarse_starts"].as_array().unwrap().len(), 4, "{v}");
     // One level: neither.
-    let (out, stderr) = run(&[
-        "build",
-        s(&shapes_dir),
-        "--kind",
-        "shell",
-        "--paths",
-        "none",
-        "-o",
-        s(&model),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{stderr}");
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (_, v) = build("1");
     assert!(v["mean_levels"].is_null(), "{v}");
 }
