@@ -12,7 +12,7 @@ use shell_pca::geodesic::{
     shoot,
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
-use shell_pca::newton::{LinearSolver, NewtonOptions};
+use shell_pca::newton::{LinearSolver, LocalRelaxation, NewtonOptions};
 
 use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
 
@@ -117,6 +117,11 @@ pub struct GeodesicArgs {
     /// How each Newton system of the path is solved.
     #[arg(long, value_enum, default_value_t = LinearSolverArg::BlockCg)]
     linear_solver: LinearSolverArg,
+    /// After each Newton step, relax the vertices that carry most of the
+    /// gradient (at most this many, in every interior shape at once) by a
+    /// local solve; 0: never (see `LocalRelaxation` in the library docs).
+    #[arg(long, default_value_t = LocalRelaxation::STIFF_VERTICES.max_vertices)]
+    relax_vertices: usize,
     #[command(flatten)]
     levels: crate::LevelArgs,
     #[command(flatten)]
@@ -217,6 +222,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             relative_tolerance: args.tolerance,
             max_iterations: args.max_iterations,
             linear_solver: args.linear_solver.into(),
+            local_relaxation: crate::relaxation(args.relax_vertices),
             ..GeodesicOptions::default().newton
         },
         init: args.init.into(),
@@ -225,13 +231,14 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
     };
     let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {
         eprintln!(
-            "K = {k:3}  iter {:4}  E = {:.10e}  |grad E| = {:.3e}  step = {:.3e}  shift = {:.1e}{}{}",
+            "K = {k:3}  iter {:4}  E = {:.10e}  |grad E| = {:.3e}  step = {:.3e}  shift = {:.1e}{}{}{}",
             it.iteration,
             it.value,
             it.gradient_norm,
             it.step_size,
             it.shift,
             crate::hessian_note(it),
+            crate::relaxed_note(it),
             if it.linear_iterations > 0 {
                 format!("  CG {}", it.linear_iterations)
             } else {
@@ -262,6 +269,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             "segment_energies": g.segment_energies,
             "iterations": g.report.iterations,
             "linear_iterations": g.report.linear_iterations,
+            "relaxations": g.report.relaxations,
             "start_averages": g.averages.iter().map(|r| r.iterations).collect::<Vec<_>>(),
             "levels": g.levels.iter().map(|(k, r)| serde_json::json!({"segments": k, "iterations": r.iterations})).collect::<Vec<_>>(),
             "mesh_levels": g.mesh_levels.iter().map(|l| serde_json::json!({

@@ -95,6 +95,10 @@ struct MeanArgs {
     /// Start of the solve.
     #[arg(long, value_enum, default_value = "medoid")]
     init: InitArg,
+    /// After each Newton step, relax the vertices that carry most of the
+    /// gradient (at most this many) by a local solve; 0: never.
+    #[arg(long, default_value_t = 0)]
+    relax_vertices: usize,
     #[command(flatten)]
     defects: defects::DefectArgs,
     #[command(flatten)]
@@ -172,6 +176,26 @@ fn hessian_note(it: &shell_pca::newton::Iteration) -> &'static str {
         shell_pca::newton::HessianUsed::Projected => "  (projected Hessian)",
         shell_pca::newton::HessianUsed::Exact if it.reused => "  (Hessian reused)",
         shell_pca::newton::HessianUsed::Exact => "",
+    }
+}
+
+/// The suffix of a progress line for an iteration followed by a local
+/// relaxation of stiff vertices.
+fn relaxed_note(it: &shell_pca::newton::Iteration) -> &'static str {
+    if it.relaxed { "  relaxed" } else { "" }
+}
+
+/// `--relax-vertices N`: local relaxation of at most `N` stiff vertices
+/// after each Newton step (the library's other constants), 0 for none.
+fn relaxation(max_vertices: usize) -> shell_pca::newton::LocalRelaxation {
+    use shell_pca::newton::LocalRelaxation;
+    if max_vertices == 0 {
+        LocalRelaxation::NEVER
+    } else {
+        LocalRelaxation {
+            max_vertices,
+            ..LocalRelaxation::STIFF_VERTICES
+        }
     }
 }
 
@@ -322,6 +346,7 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             relative_tolerance: args.tolerance,
             absolute_tolerance: args.absolute_tolerance,
             max_iterations: args.max_iterations,
+            local_relaxation: relaxation(args.relax_vertices),
             ..NewtonOptions::default()
         },
         init: match args.init {
@@ -333,14 +358,15 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
     };
     let line = |level: Option<usize>, it: &shell_pca::newton::Iteration| {
         eprintln!(
-            "{}iter {:4}  F = {:.10e}  |grad F| = {:.3e}  step = {:.3e}  shift = {:.1e}{}",
+            "{}iter {:4}  F = {:.10e}  |grad F| = {:.3e}  step = {:.3e}  shift = {:.1e}{}{}",
             level.map_or(String::new(), |l| format!("level {l}  ")),
             it.iteration,
             it.value,
             it.gradient_norm,
             it.step_size,
             it.shift,
-            crate::hessian_note(it)
+            crate::hessian_note(it),
+            relaxed_note(it)
         );
     };
     let (m, levels, coarse_starts) = match args.levels.options() {

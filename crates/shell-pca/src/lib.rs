@@ -10,7 +10,8 @@
 //!   and folded hinges that ruin a Shell model.
 //! - [`geodesic`]: discrete geodesics, Exp2 shooting, EXP and LOG.
 //! - [`multires`]: groupwise simplification, prolongation, coarse-to-fine
-//!   means.
+//!   means; [`patch`]: the elements around a few vertices as a mesh of
+//!   their own (local relaxation of stiff vertices).
 //! - [`model`]: Euclidean and Shell PCA models (Shell modes from
 //!   displacements or from discrete logarithms, [`model::Tangents`]),
 //!   synthesis, projection, sampling, mode paths, evaluation, the `.npz`
@@ -36,6 +37,7 @@ pub mod mean;
 pub mod model;
 pub mod multires;
 pub mod newton;
+pub mod patch;
 pub mod synthetic;
 
 pub use shell_energy;

@@ -25,8 +25,10 @@ use crate::mean::frame::PinnedFrame;
 use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
-    HessianReuse, Iteration, LinearSolver, NewtonOptions, NewtonReport, Objective, minimize,
+    HessianReuse, Iteration, LinearSolver, LocalRelaxation, NewtonOptions, NewtonReport, Objective,
+    minimize, relax_dofs, stiff_vertices,
 };
+use crate::patch::VertexPatch;
 
 /// How the interior shapes of a geodesic are initialised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -152,6 +154,7 @@ impl Default for GeodesicOptions {
             newton: NewtonOptions {
                 linear_solver: LinearSolver::BLOCK_JACOBI_CG,
                 hessian_reuse: HessianReuse::AFTER_FAST_STEPS,
+                local_relaxation: LocalRelaxation::STIFF_VERTICES,
                 ..NewtonOptions::default()
             },
             init: GeodesicInit::default(),
@@ -318,6 +321,38 @@ impl Objective for GeodesicObjective<'_> {
             p.add(values, (s - 1, s - 2), &block, scale, true);
         }
         Ok(())
+    }
+
+    /// Relaxes the stiff vertices ([`stiff_vertices`], their gradient summed
+    /// over the interior shapes) in every interior shape at once: the same
+    /// path energy on their [`VertexPatch`], over their positions in all
+    /// `K − 1` interior shapes (they are coupled along the path), by
+    /// [`relax_dofs`].
+    fn relax(
+        &self,
+        x: &mut [f64],
+        gradient: &[f64],
+        fixed: &[usize],
+        options: &LocalRelaxation,
+    ) -> Result<bool, EnergyError> {
+        let Some(vertices) = stiff_vertices(gradient, self.start.len() / 3, options) else {
+            return Ok(false);
+        };
+        let Ok(patch) = VertexPatch::new(self.energy, &vertices) else {
+            return Ok(false);
+        };
+        let (start, end) = (patch.restrict(self.start), patch.restrict(self.end));
+        let interior = self.segments - 1;
+        let mut local: Vec<f64> = (1..self.segments)
+            .flat_map(|k| patch.restrict(self.shape(x, k)))
+            .collect();
+        let objective = GeodesicObjective::new(patch.energy(), &start, &end, self.segments);
+        let dofs = patch.relaxed_dofs(interior, fixed);
+        if relax_dofs(&objective, &mut local, &dofs, options)? == 0 {
+            return Ok(false);
+        }
+        patch.write_relaxed(&local, interior, x);
+        Ok(true)
     }
 
     /// A positive semi-definite stand-in for the Hessian: every segment's

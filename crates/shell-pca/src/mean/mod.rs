@@ -18,7 +18,11 @@ use shell_energy::{EnergyError, ShellEnergy};
 use thiserror::Error;
 
 use crate::align::align_to;
-use crate::newton::{Iteration, NewtonError, NewtonOptions, NewtonReport, Objective, minimize};
+use crate::newton::{
+    Iteration, LocalRelaxation, NewtonError, NewtonOptions, NewtonReport, Objective, minimize,
+    relax_dofs, stiff_vertices,
+};
+use crate::patch::VertexPatch;
 use frame::PinnedFrame;
 
 /// Where the mean's Newton solve starts.
@@ -169,6 +173,39 @@ impl Objective for MeanObjective<'_> {
     fn hessian(&self, x: &[f64], out: &mut SparseColMat<usize, f64>) -> Result<(), EnergyError> {
         self.energy
             .hessian_deformed_sum(&self.references, Some(&self.weights), x, out)
+    }
+
+    /// Relaxes the stiff vertices ([`stiff_vertices`]): the same energy sum
+    /// on their [`VertexPatch`], over their positions alone, by
+    /// [`relax_dofs`].
+    fn relax(
+        &self,
+        x: &mut [f64],
+        gradient: &[f64],
+        fixed: &[usize],
+        options: &LocalRelaxation,
+    ) -> Result<bool, EnergyError> {
+        let Some(vertices) = stiff_vertices(gradient, x.len() / 3, options) else {
+            return Ok(false);
+        };
+        let Ok(patch) = VertexPatch::new(self.energy, &vertices) else {
+            return Ok(false);
+        };
+        let references: Vec<Vec<f64>> = self.references.iter().map(|r| patch.restrict(r)).collect();
+        let references: Vec<&[f64]> = references.iter().map(Vec::as_slice).collect();
+        let objective = MeanObjective::new(patch.energy(), &references, Some(&self.weights));
+        let mut local = patch.restrict(x);
+        if relax_dofs(
+            &objective,
+            &mut local,
+            &patch.relaxed_dofs(1, fixed),
+            options,
+        )? == 0
+        {
+            return Ok(false);
+        }
+        patch.write_relaxed(&local, 1, x);
+        Ok(true)
     }
 
     fn convex_hessian(

@@ -186,6 +186,9 @@ impl Tangents {
 }
 
 /// How [`build_model`] computes the tangent vectors ([`Tangents`]).
+// One value per model build, passed by reference: its size does not matter,
+// and a box would only make the settings harder to write.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum TangentOptions {
     /// [`Tangents::Displacements`].

@@ -24,6 +24,10 @@
 //!   (non-symmetric, pinned rows and columns), [`gmres`] (restarted,
 //!   right-preconditioned) and [`Anderson`] (acceleration of a
 //!   preconditioned fixed-point iteration, which needs no Jacobian).
+//! - [`LocalRelaxation`]: after an accepted step, a dense Newton solve over
+//!   the few vertices that carry most of the gradient
+//!   ([`Objective::relax`], [`stiff_vertices`], [`relax_dofs`]), for
+//!   meshes whose slivers make a few vertices far stiffer than the rest.
 
 mod anderson;
 mod gmres;
@@ -32,6 +36,7 @@ mod lu;
 mod objective;
 mod options;
 mod pcg;
+mod relax;
 mod report;
 mod solve;
 
@@ -41,8 +46,9 @@ pub use linear::{FactorizationError, ShiftedCholesky, sparse_mul_into};
 pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
 pub use objective::Objective;
-pub use options::{HessianReuse, LinearSolver, NewtonOptions};
+pub use options::{HessianReuse, LinearSolver, LocalRelaxation, NewtonOptions};
 pub use pcg::{BlockJacobiCg, CgReport};
+pub use relax::{relax_dofs, stiff_vertices};
 pub use report::{HessianUsed, Iteration, NewtonReport, Termination};
 pub use solve::{NewtonError, minimize};
 

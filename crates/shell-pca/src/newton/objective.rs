@@ -2,6 +2,8 @@
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
+use super::options::LocalRelaxation;
+
 /// A twice differentiable function of `x ∈ R^dim` whose Hessian always has
 /// the same sparsity pattern.
 pub trait Objective {
@@ -40,6 +42,22 @@ pub trait Objective {
         &self,
         _x: &[f64],
         _out: &mut SparseColMat<usize, f64>,
+    ) -> Result<bool, Self::Error> {
+        Ok(false)
+    }
+
+    /// Local relaxation after an accepted step at `x` with gradient
+    /// `gradient` ([`LocalRelaxation`]): if a few vertices carry most of the
+    /// gradient, minimise over their DOFs alone (never over those in
+    /// `fixed`) and update `x`. Returns whether `x` changed. It must never
+    /// raise `f` (the solver checks, and undoes a relaxation that did). The
+    /// default does nothing.
+    fn relax(
+        &self,
+        _x: &mut [f64],
+        _gradient: &[f64],
+        _fixed: &[usize],
+        _options: &LocalRelaxation,
     ) -> Result<bool, Self::Error> {
         Ok(false)
     }

@@ -37,6 +37,65 @@ pub struct NewtonOptions {
     /// When a step may reuse the last factorised matrix instead of
     /// assembling and factorising a new one.
     pub hessian_reuse: HessianReuse,
+    /// Whether an accepted step is followed by a local solve over the few
+    /// vertices that carry most of the gradient
+    /// ([`super::Objective::relax`]).
+    pub local_relaxation: LocalRelaxation,
+}
+
+/// Local relaxation of stiff vertices: after an accepted step, where at
+/// most `max_vertices` vertices carry at least `share` of `|∇f|²`, the
+/// objective minimises itself over those vertices alone (all their copies,
+/// e.g. in every interior shape of a path), the rest held fixed, by a dense
+/// Newton iteration on the elements around them
+/// ([`super::relax_dofs`]).
+///
+/// Why: a near-degenerate triangle (a sliver of a hundredth of its
+/// neighbours' area) makes the energy of its few vertices far stiffer and
+/// more nonlinear than the rest, and a global Newton step that is good
+/// everywhere else overshoots there. Measured on FAUST `tr_reg_000 →
+/// tr_reg_003` (repaired, whose umbrella smoothing leaves face 1558 a
+/// sliver): after such a step, vertices 1403 and 1404 carried over 90 % of
+/// `|∇E|²`, and the path's Newton solves alternated exact steps that
+/// raised `|∇E|` up to 60-fold with projected steps that brought it back.
+/// The local solve costs a few milliseconds; the global convergence test
+/// is unchanged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalRelaxation {
+    /// Most vertices relaxed together (0: never relax).
+    pub max_vertices: usize,
+    /// Relax only when that many vertices (fewer if they suffice) carry
+    /// at least this fraction of `|∇f|²` (`0 < share ≤ 1`).
+    pub share: f64,
+    /// The local Newton iteration stops when the gradient on the relaxed
+    /// DOFs has dropped by this factor …
+    pub relative_tolerance: f64,
+    /// … or after this many iterations.
+    pub max_iterations: usize,
+}
+
+impl LocalRelaxation {
+    /// No local relaxation.
+    pub const NEVER: Self = Self {
+        max_vertices: 0,
+        share: 1.0,
+        relative_tolerance: 1e-3,
+        max_iterations: 0,
+    };
+
+    /// At most 16 vertices holding at least 80 % of `|∇f|²`, solved to a
+    /// relative 1e-3 in at most 10 iterations.
+    pub const STIFF_VERTICES: Self = Self {
+        max_vertices: 16,
+        share: 0.8,
+        relative_tolerance: 1e-3,
+        max_iterations: 10,
+    };
+
+    /// Whether relaxation is on.
+    pub fn enabled(&self) -> bool {
+        self.max_vertices > 0 && self.max_iterations > 0
+    }
 }
 
 /// Lazy Newton (Shamanskii): after a step that went well, the next step
@@ -127,6 +186,7 @@ impl Default for NewtonOptions {
             max_exact_skip: 2,
             linear_solver: LinearSolver::Cholesky,
             hessian_reuse: HessianReuse::NEVER,
+            local_relaxation: LocalRelaxation::NEVER,
         }
     }
 }

@@ -47,6 +47,10 @@ pub struct Iteration {
     /// Whether the step reused the matrix factorised in an earlier
     /// iteration (see `NewtonOptions::hessian_reuse`).
     pub reused: bool,
+    /// Whether a local relaxation followed the step (see
+    /// `NewtonOptions::local_relaxation`; `value` and `gradient_norm` are
+    /// after it).
+    pub relaxed: bool,
 }
 
 /// The result of [`super::minimize`].
@@ -83,6 +87,8 @@ pub struct NewtonReport {
     /// Iterations whose step reused an earlier iteration's factorised
     /// matrix (no assembly, no factorisation).
     pub reused_hessians: usize,
+    /// Iterations followed by a local relaxation.
+    pub relaxations: usize,
     /// Per-iteration history.
     pub history: Vec<Iteration>,
 }
@@ -106,6 +112,7 @@ impl NewtonReport {
             factorizations: 0,
             linear_iterations: 0,
             reused_hessians: 0,
+            relaxations: 0,
             history: Vec::new(),
         }
     }

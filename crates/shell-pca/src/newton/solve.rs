@@ -178,6 +178,10 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// stopping test needs), where non-positive
 /// curvature counts as an indefinite `H` just as a failed factorisation.
 ///
+/// With [`NewtonOptions::local_relaxation`] on, every accepted step is
+/// followed by the objective's [`Objective::relax`] (kept only if it did
+/// not raise `f`), before the convergence test.
+///
 /// `progress` is called after every accepted step.
 pub fn minimize<O: Objective>(
     objective: &O,
@@ -210,6 +214,11 @@ pub fn minimize<O: Objective>(
     let mut dir = vec![0.0; n];
     let mut trial = vec![0.0; n];
     let mut trial_grad = vec![0.0; n];
+    let mut before_relaxation = if options.local_relaxation.enabled() {
+        vec![0.0; n]
+    } else {
+        Vec::new()
+    };
 
     let mut value = objective.value(x).map_err(NewtonError::Objective)?;
     if !value.is_finite() {
@@ -235,6 +244,7 @@ pub fn minimize<O: Objective>(
         factorizations: 0,
         linear_iterations: 0,
         reused_hessians: 0,
+        relaxations: 0,
         history: Vec::new(),
     };
     if g0 <= tolerance {
@@ -413,6 +423,28 @@ pub fn minimize<O: Objective>(
                 .gradient(x, &mut grad)
                 .map_err(NewtonError::Objective)?;
         }
+        // Local relaxation of the few vertices the step left stiff; undone
+        // if round-off in the local sums let it raise f.
+        let mut relaxed = false;
+        if options.local_relaxation.enabled() {
+            before_relaxation.copy_from_slice(x);
+            if objective
+                .relax(x, &grad, fixed, &options.local_relaxation)
+                .map_err(NewtonError::Objective)?
+            {
+                let v = objective.value(x).map_err(NewtonError::Objective)?;
+                if v.is_finite() && v <= value {
+                    value = v;
+                    objective
+                        .gradient(x, &mut grad)
+                        .map_err(NewtonError::Objective)?;
+                    relaxed = true;
+                    report.relaxations += 1;
+                } else {
+                    x.copy_from_slice(&before_relaxation);
+                }
+            }
+        }
         let previous_gnorm = gnorm;
         gnorm = norm(&grad);
         reuse_run = if reused { reuse_run + 1 } else { 0 };
@@ -432,6 +464,7 @@ pub fn minimize<O: Objective>(
             line_search_steps: steps,
             linear_iterations,
             reused,
+            relaxed,
         };
         report.history.push(info);
         report.iterations = it;

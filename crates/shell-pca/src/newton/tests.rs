@@ -517,3 +517,99 @@ fn reused_hessians_save_factorisations_and_reach_the_same_minimiser() {
     });
     assert!(chords.reused_hessians > lazy.reused_hessians, "{chords:?}");
 }
+
+/// Rosenbrock whose relaxation moves `x[which]` by `delta`, or relaxes
+/// `x[which]` exactly (`delta = None`: the minimiser of the one-dimensional
+/// quadratic model), and records the fixed DOFs it was given.
+struct Relaxing {
+    f: Rosenbrock,
+    which: usize,
+    delta: Option<f64>,
+    fixed_seen: std::cell::RefCell<Vec<usize>>,
+}
+
+impl Objective for Relaxing {
+    type Error = NoError;
+    fn dim(&self) -> usize {
+        self.f.dim()
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        self.f.hessian_pattern()
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
+        self.f.value(x)
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
+        self.f.gradient(x, g)
+    }
+    fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
+        self.f.hessian(x, h)
+    }
+    fn relax(
+        &self,
+        x: &mut [f64],
+        _gradient: &[f64],
+        fixed: &[usize],
+        _options: &LocalRelaxation,
+    ) -> Result<bool, NoError> {
+        *self.fixed_seen.borrow_mut() = fixed.to_vec();
+        match self.delta {
+            Some(d) => x[self.which] += d,
+            None => {
+                let moved =
+                    relax_dofs(&self.f, x, &[self.which], &LocalRelaxation::STIFF_VERTICES)?;
+                return Ok(moved > 0);
+            }
+        }
+        Ok(true)
+    }
+}
+
+#[test]
+fn a_relaxation_that_raises_f_is_undone_and_one_that_lowers_it_is_kept() {
+    let start = vec![-0.5, 1.0, 1.0];
+    let opts = NewtonOptions {
+        relative_tolerance: 1e-12,
+        ..Default::default()
+    };
+    let mut plain = start.clone();
+    let r0 = minimize(&Rosenbrock(tridiagonal(3)), &mut plain, &[], &opts, |_| {}).unwrap();
+    let on = NewtonOptions {
+        local_relaxation: LocalRelaxation::STIFF_VERTICES,
+        ..opts
+    };
+    // Pushing x₂ away by 10 raises f at every iterate: always undone, so
+    // the solve is the plain one.
+    let raising = Relaxing {
+        f: Rosenbrock(tridiagonal(3)),
+        which: 2,
+        delta: Some(10.0),
+        fixed_seen: Default::default(),
+    };
+    let mut x = start.clone();
+    let r = minimize(&raising, &mut x, &[0], &on, |_| {}).unwrap();
+    assert_eq!(r.relaxations, 0);
+    assert!(r.history.iter().all(|it| !it.relaxed));
+    assert_eq!(*raising.fixed_seen.borrow(), vec![0]);
+    let mut y = start.clone();
+    let r1 = minimize(&Rosenbrock(tridiagonal(3)), &mut y, &[0], &opts, |_| {}).unwrap();
+    assert_eq!((x, r.iterations), (y, r1.iterations));
+    // Relaxing x₂ exactly after each step is kept, and the solve still
+    // converges to the minimiser.
+    let exact = Relaxing {
+        delta: None,
+        ..raising
+    };
+    let mut z = start.clone();
+    let r = minimize(&exact, &mut z, &[], &on, |_| {}).unwrap();
+    assert!(r.converged(), "{r:?}");
+    assert!(r.relaxations > 0);
+    assert_eq!(
+        r.relaxations,
+        r.history.iter().filter(|it| it.relaxed).count()
+    );
+    for (a, b) in z.iter().zip(&plain) {
+        assert!((a - b).abs() < 1e-8, "{z:?} vs {plain:?}");
+    }
+    assert!(r0.converged());
+}
