@@ -104,6 +104,11 @@ pub struct BuildArgs {
     /// Segments K of each logarithm's geodesic (`--tangents logarithms`).
     #[arg(long, default_value_t = 4)]
     log_segments: usize,
+    /// Local relaxation of at most this many stiff vertices after each
+    /// Newton step of the logarithms' geodesics (`--tangents logarithms`;
+    /// 0: never), as `geodesic --relax-vertices`.
+    #[arg(long, default_value_t = shell_pca::newton::LocalRelaxation::STIFF_VERTICES.max_vertices)]
+    relax_vertices: usize,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -185,9 +190,14 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             if args.log_segments == 0 {
                 anyhow::bail!("--log-segments must be at least 1");
             }
+            let defaults = GeodesicOptions::default();
             TangentOptions::Logarithms(GeodesicOptions {
                 segments: args.log_segments,
-                ..GeodesicOptions::default()
+                newton: shell_pca::newton::NewtonOptions {
+                    local_relaxation: crate::relaxation(args.relax_vertices),
+                    ..defaults.newton
+                },
+                ..defaults
             })
         }
     };
@@ -957,6 +967,7 @@ pub fn demo_models(shapes_dir: &Path, out: &Path) -> Result<()> {
             levels: crate::LevelArgs::default(),
             tangents: TangentsArg::Displacements,
             log_segments: 4,
+            relax_vertices: shell_pca::newton::LocalRelaxation::STIFF_VERTICES.max_vertices,
             json: false,
         })?;
         modes(&ModesArgs {
