@@ -832,7 +832,7 @@ fn issue_4_averages_started_from_midpoints_reach_the_same_geodesic_sooner() {
 }
 
 /// Issue 4: the repaired FAUST pair `tr_reg_000 → tr_reg_003` has a sliver
-/// (face 1558, a few per cent of its neighbours' area) whose two short-edge
+/// (face 1558, a tenth of its neighbours' area or less) whose two short-edge
 /// vertices carry most of `|∇E|²` after nearly every Newton step. Relaxing
 /// them by a local solve after each step (the default
 /// `LocalRelaxation::STIFF_VERTICES`) reaches the same `K = 2` geodesic in

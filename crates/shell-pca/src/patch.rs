@@ -14,6 +14,8 @@
 
 use shell_energy::{ShellEnergy, Topology, TopologyError};
 
+use crate::newton::{LocalRelaxation, stiff_vertices};
+
 /// A few vertices of a mesh and the faces around them, with the energy of
 /// the same material on that submesh.
 #[derive(Debug, Clone)]
@@ -86,6 +88,18 @@ impl VertexPatch {
             mesh_vertices: n,
             energy: ShellEnergy::new(topology, *energy.params()),
         })
+    }
+
+    /// The patch of the vertices worth relaxing at `gradient` (a field of
+    /// `energy`'s vertices, possibly several shapes stacked;
+    /// [`stiff_vertices`]), or `None` when none are.
+    pub fn of_stiff_vertices(
+        energy: &ShellEnergy,
+        gradient: &[f64],
+        options: &LocalRelaxation,
+    ) -> Option<Self> {
+        let vertices = stiff_vertices(gradient, energy.topology().vertex_count(), options)?;
+        Self::new(energy, &vertices).ok()
     }
 
     /// The energy on the patch.

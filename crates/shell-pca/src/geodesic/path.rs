@@ -26,7 +26,7 @@ use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
     HessianReuse, Iteration, LinearSolver, LocalRelaxation, NewtonOptions, NewtonReport, Objective,
-    minimize, relax_dofs, stiff_vertices,
+    minimize, relax_dofs,
 };
 use crate::patch::VertexPatch;
 
@@ -323,11 +323,11 @@ impl Objective for GeodesicObjective<'_> {
         Ok(())
     }
 
-    /// Relaxes the stiff vertices ([`stiff_vertices`], their gradient summed
-    /// over the interior shapes) in every interior shape at once: the same
-    /// path energy on their [`VertexPatch`], over their positions in all
-    /// `K − 1` interior shapes (they are coupled along the path), by
-    /// [`relax_dofs`].
+    /// Relaxes the stiff vertices ([`VertexPatch::of_stiff_vertices`],
+    /// their gradient summed over the interior shapes) in every interior
+    /// shape at once: the same path energy on their [`VertexPatch`], over
+    /// their positions in all `K − 1` interior shapes (they are coupled
+    /// along the path), by [`relax_dofs`].
     fn relax(
         &self,
         x: &mut [f64],
@@ -335,10 +335,7 @@ impl Objective for GeodesicObjective<'_> {
         fixed: &[usize],
         options: &LocalRelaxation,
     ) -> Result<bool, EnergyError> {
-        let Some(vertices) = stiff_vertices(gradient, self.start.len() / 3, options) else {
-            return Ok(false);
-        };
-        let Ok(patch) = VertexPatch::new(self.energy, &vertices) else {
+        let Some(patch) = VertexPatch::of_stiff_vertices(self.energy, gradient, options) else {
             return Ok(false);
         };
         let (start, end) = (patch.restrict(self.start), patch.restrict(self.end));

@@ -20,7 +20,7 @@ use thiserror::Error;
 use crate::align::align_to;
 use crate::newton::{
     Iteration, LocalRelaxation, NewtonError, NewtonOptions, NewtonReport, Objective, minimize,
-    relax_dofs, stiff_vertices,
+    relax_dofs,
 };
 use crate::patch::VertexPatch;
 use frame::PinnedFrame;
@@ -175,9 +175,9 @@ impl Objective for MeanObjective<'_> {
             .hessian_deformed_sum(&self.references, Some(&self.weights), x, out)
     }
 
-    /// Relaxes the stiff vertices ([`stiff_vertices`]): the same energy sum
-    /// on their [`VertexPatch`], over their positions alone, by
-    /// [`relax_dofs`].
+    /// Relaxes the stiff vertices ([`VertexPatch::of_stiff_vertices`]): the
+    /// same energy sum on their [`VertexPatch`], over their positions
+    /// alone, by [`relax_dofs`].
     fn relax(
         &self,
         x: &mut [f64],
@@ -185,10 +185,7 @@ impl Objective for MeanObjective<'_> {
         fixed: &[usize],
         options: &LocalRelaxation,
     ) -> Result<bool, EnergyError> {
-        let Some(vertices) = stiff_vertices(gradient, x.len() / 3, options) else {
-            return Ok(false);
-        };
-        let Ok(patch) = VertexPatch::new(self.energy, &vertices) else {
+        let Some(patch) = VertexPatch::of_stiff_vertices(self.energy, gradient, options) else {
             return Ok(false);
         };
         let references: Vec<Vec<f64>> = self.references.iter().map(|r| patch.restrict(r)).collect();

@@ -50,8 +50,8 @@ pub struct NewtonOptions {
 /// Newton iteration on the elements around them
 /// ([`super::relax_dofs`]).
 ///
-/// Why: a near-degenerate triangle (a sliver of a hundredth of its
-/// neighbours' area) makes the energy of its few vertices far stiffer and
+/// Why: a near-degenerate triangle (a sliver of a tenth to a hundredth of
+/// its neighbours' area) makes the energy of its few vertices far stiffer and
 /// more nonlinear than the rest, and a global Newton step that is good
 /// everywhere else overshoots there. Measured on FAUST `tr_reg_000 →
 /// tr_reg_003` (repaired, whose umbrella smoothing leaves face 1558 a
