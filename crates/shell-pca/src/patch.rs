@@ -14,7 +14,7 @@
 
 use shell_energy::{ShellEnergy, Topology, TopologyError};
 
-use crate::newton::{LocalRelaxation, stiff_vertices};
+use crate::newton::{LocalRelaxation, Objective, relax_dofs, stiff_vertices};
 
 /// A few vertices of a mesh and the faces around them, with the energy of
 /// the same material on that submesh.
@@ -131,6 +131,28 @@ impl VertexPatch {
             }
         }
         dofs
+    }
+
+    /// Relaxes the relaxed vertices of `local` (`blocks` patch shapes
+    /// stacked, `objective`'s unknowns on the patch) by [`relax_dofs`],
+    /// leaving out the DOFs whose mesh DOF is in `fixed`, and writes them
+    /// into `x` (the mesh shapes stacked the same way). Returns whether any
+    /// step was taken (`x` unchanged otherwise).
+    pub fn relax<O: Objective>(
+        &self,
+        objective: &O,
+        local: &mut [f64],
+        blocks: usize,
+        fixed: &[usize],
+        options: &LocalRelaxation,
+        x: &mut [f64],
+    ) -> Result<bool, O::Error> {
+        let dofs = self.relaxed_dofs(blocks, fixed);
+        if relax_dofs(objective, local, &dofs, options)? == 0 {
+            return Ok(false);
+        }
+        self.write_relaxed(local, blocks, x);
+        Ok(true)
     }
 
     /// Writes the relaxed vertices of `blocks` patch shapes stacked

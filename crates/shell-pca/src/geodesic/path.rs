@@ -26,7 +26,7 @@ use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
     HessianReuse, Iteration, LinearSolver, LocalRelaxation, NewtonOptions, NewtonReport, Objective,
-    minimize, relax_dofs,
+    minimize,
 };
 use crate::patch::VertexPatch;
 
@@ -327,7 +327,7 @@ impl Objective for GeodesicObjective<'_> {
     /// their gradient summed over the interior shapes) in every interior
     /// shape at once: the same path energy on their [`VertexPatch`], over
     /// their positions in all `K − 1` interior shapes (they are coupled
-    /// along the path), by [`relax_dofs`].
+    /// along the path), by [`VertexPatch::relax`].
     fn relax(
         &self,
         x: &mut [f64],
@@ -344,12 +344,7 @@ impl Objective for GeodesicObjective<'_> {
             .flat_map(|k| patch.restrict(self.shape(x, k)))
             .collect();
         let objective = GeodesicObjective::new(patch.energy(), &start, &end, self.segments);
-        let dofs = patch.relaxed_dofs(interior, fixed);
-        if relax_dofs(&objective, &mut local, &dofs, options)? == 0 {
-            return Ok(false);
-        }
-        patch.write_relaxed(&local, interior, x);
-        Ok(true)
+        patch.relax(&objective, &mut local, interior, fixed, options, x)
     }
 
     /// A positive semi-definite stand-in for the Hessian: every segment's

@@ -20,7 +20,6 @@ use thiserror::Error;
 use crate::align::align_to;
 use crate::newton::{
     Iteration, LocalRelaxation, NewtonError, NewtonOptions, NewtonReport, Objective, minimize,
-    relax_dofs,
 };
 use crate::patch::VertexPatch;
 use frame::PinnedFrame;
@@ -177,7 +176,7 @@ impl Objective for MeanObjective<'_> {
 
     /// Relaxes the stiff vertices ([`VertexPatch::of_stiff_vertices`]): the
     /// same energy sum on their [`VertexPatch`], over their positions
-    /// alone, by [`relax_dofs`].
+    /// alone, by [`VertexPatch::relax`].
     fn relax(
         &self,
         x: &mut [f64],
@@ -192,17 +191,7 @@ impl Objective for MeanObjective<'_> {
         let references: Vec<&[f64]> = references.iter().map(Vec::as_slice).collect();
         let objective = MeanObjective::new(patch.energy(), &references, Some(&self.weights));
         let mut local = patch.restrict(x);
-        if relax_dofs(
-            &objective,
-            &mut local,
-            &patch.relaxed_dofs(1, fixed),
-            options,
-        )? == 0
-        {
-            return Ok(false);
-        }
-        patch.write_relaxed(&local, 1, x);
-        Ok(true)
+        patch.relax(&objective, &mut local, 1, fixed, options, x)
     }
 
     fn convex_hessian(

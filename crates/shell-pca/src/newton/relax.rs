@@ -146,6 +146,7 @@ fn shifted_newton_direction(h: &DMatrix<f64>, g: &DVector<f64>) -> Option<DVecto
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::newton::tests::NoError;
 
     const ON: LocalRelaxation = LocalRelaxation {
         max_vertices: 2,
@@ -182,24 +183,15 @@ mod tests {
     /// the others held is found, and only they move.
     struct Coupled(faer::sparse::SymbolicSparseColMat<usize>);
 
-    #[derive(Debug)]
-    struct Never;
-    impl std::fmt::Display for Never {
-        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("never")
-        }
-    }
-    impl std::error::Error for Never {}
-
     impl Objective for Coupled {
-        type Error = Never;
+        type Error = NoError;
         fn dim(&self) -> usize {
             4
         }
         fn hessian_pattern(&self) -> &faer::sparse::SymbolicSparseColMat<usize> {
             &self.0
         }
-        fn value(&self, x: &[f64]) -> Result<f64, Never> {
+        fn value(&self, x: &[f64]) -> Result<f64, NoError> {
             let s: f64 = x
                 .iter()
                 .enumerate()
@@ -207,7 +199,7 @@ mod tests {
                 .sum();
             Ok(s + x[1].powi(4) * x[2].powi(2))
         }
-        fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), Never> {
+        fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
             for (i, (gi, v)) in g.iter_mut().zip(x).enumerate() {
                 *gi = 2.0 * (v - i as f64);
             }
@@ -215,7 +207,7 @@ mod tests {
             g[2] += 2.0 * x[1].powi(4) * x[2];
             Ok(())
         }
-        fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), Never> {
+        fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
             // Dense 4x4 pattern, column-major.
             let v = h.val_mut();
             v.fill(0.0);

@@ -26,8 +26,9 @@ fn set(h: &mut SparseColMat<usize, f64>, r: usize, c: usize, v: f64) {
     h.val_mut()[k] += v;
 }
 
+/// The error of objectives that never fail (also used by `relax`'s tests).
 #[derive(Debug)]
-struct NoError;
+pub(super) struct NoError;
 impl std::fmt::Display for NoError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str("never")
