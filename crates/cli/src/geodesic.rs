@@ -12,7 +12,7 @@ use shell_pca::geodesic::{
     shoot,
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
-use shell_pca::newton::{LinearSolver, LocalRelaxation, NewtonOptions};
+use shell_pca::newton::{LinearSolver, LocalRelaxation, NewtonOptions, SolvePrecision};
 
 use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
 
@@ -50,8 +50,11 @@ pub enum LinearSolverArg {
     /// Sparse Cholesky of the whole block-tridiagonal path Hessian.
     Cholesky,
     /// Conjugate gradients preconditioned by each interior shape's own
-    /// Cholesky factor (inexact Newton).
+    /// Cholesky factor (inexact Newton), its solves in single precision.
     BlockCg,
+    /// `block-cg` with the preconditioner's solves in double precision
+    /// (slower, the same minimiser; for comparison).
+    BlockCgDouble,
 }
 
 impl From<LinearSolverArg> for LinearSolver {
@@ -59,6 +62,18 @@ impl From<LinearSolverArg> for LinearSolver {
         match a {
             LinearSolverArg::Cholesky => Self::Cholesky,
             LinearSolverArg::BlockCg => Self::BLOCK_JACOBI_CG,
+            LinearSolverArg::BlockCgDouble => match Self::BLOCK_JACOBI_CG {
+                Self::BlockJacobiCg {
+                    max_forcing,
+                    max_iterations,
+                    ..
+                } => Self::BlockJacobiCg {
+                    max_forcing,
+                    max_iterations,
+                    preconditioner: SolvePrecision::Double,
+                },
+                other => other,
+            },
         }
     }
 }

@@ -81,7 +81,7 @@ fn faust_path_system(
 ) {
     use shell_pca::geodesic::GeodesicObjective;
     use shell_pca::mean::frame::PinnedFrame;
-    use shell_pca::newton::{BlockJacobiCg, Objective, ShiftedCholesky};
+    use shell_pca::newton::{BlockJacobiCg, Objective, ShiftedCholesky, SolvePrecision};
 
     let faust = dir.join("faust-registrations-subset");
     let set = load_mesh_set(
@@ -125,19 +125,24 @@ fn faust_path_system(
             })
         },
     );
-    let mut cg = BlockJacobiCg::new(pattern, &fixed, k - 1).expect("analysis");
-    for tolerance in [1e-1, 1e-3] {
-        group.bench_function(
-            format!("FAUST K = 8 path system (145k DOFs): block-Jacobi CG to {tolerance:e}, factorise + solve"),
-            |bch| {
-                bch.iter(|| {
-                    cg.factorize(&h, 0.0).expect("positive definite blocks");
-                    let mut v = rhs.clone();
-                    cg.solve_in_place(&mut v, tolerance, 500).expect("positive definite");
-                    v
-                })
-            },
-        );
+    for precision in [SolvePrecision::Double, SolvePrecision::Single] {
+        let mut cg = BlockJacobiCg::new(pattern, &fixed, k - 1, precision).expect("analysis");
+        for tolerance in [1e-1, 1e-3] {
+            group.bench_function(
+                format!(
+                    "FAUST K = 8 path system (145k DOFs): block-Jacobi CG ({precision:?} preconditioner) to {tolerance:e}, factorise + solve"
+                ),
+                |bch| {
+                    bch.iter(|| {
+                        cg.factorize(&h, 0.0).expect("positive definite blocks");
+                        let mut v = rhs.clone();
+                        cg.solve_in_place(&mut v, tolerance, 500)
+                            .expect("positive definite");
+                        v
+                    })
+                },
+            );
+        }
     }
 }
 

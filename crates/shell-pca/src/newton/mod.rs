@@ -42,7 +42,7 @@ mod solve;
 
 pub use anderson::Anderson;
 pub use gmres::{GmresReport, gmres};
-pub use linear::{FactorizationError, ShiftedCholesky, sparse_mul_into};
+pub use linear::{FactorizationError, ShiftedCholesky, SolvePrecision, sparse_mul_into};
 pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
 pub use objective::Objective;

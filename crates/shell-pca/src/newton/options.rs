@@ -1,5 +1,7 @@
 //! Settings of a Newton solve.
 
+use super::linear::SolvePrecision;
+
 /// Tolerances and constants of [`super::minimize`].
 ///
 /// The solve stops when the full gradient norm is at most
@@ -160,15 +162,19 @@ pub enum LinearSolver {
         max_forcing: f64,
         /// CG iterations per Newton step at most.
         max_iterations: usize,
+        /// The precision of the preconditioner's triangular solves.
+        preconditioner: SolvePrecision,
     },
 }
 
 impl LinearSolver {
-    /// [`LinearSolver::BlockJacobiCg`] with `max_forcing = 0.1` and at most
-    /// 500 CG iterations per step.
+    /// [`LinearSolver::BlockJacobiCg`] with `max_forcing = 0.1`, at most
+    /// 500 CG iterations per step and the preconditioner solved in `f32`
+    /// ([`SolvePrecision::Single`]).
     pub const BLOCK_JACOBI_CG: Self = Self::BlockJacobiCg {
         max_forcing: 0.1,
         max_iterations: 500,
+        preconditioner: SolvePrecision::Single,
     };
 }
 

@@ -12,7 +12,9 @@
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
-use super::linear::{FactorizationError, ShiftedCholesky, diagonal_positions, shift_and_pin};
+use super::linear::{
+    FactorizationError, ShiftedCholesky, SolvePrecision, diagonal_positions, shift_and_pin,
+};
 
 /// What one [`BlockJacobiCg::solve_in_place`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,10 +46,11 @@ pub struct BlockJacobiCg {
     fixed: Vec<bool>,
     blocks: Vec<Block>,
     factored: bool,
-    /// CG vectors: residual, preconditioned residual, search direction and
-    /// its product with the matrix.
+    /// CG vectors: residual, preconditioned residual (and the previous
+    /// one), search direction and its product with the matrix.
     r: Vec<f64>,
     z: Vec<f64>,
+    z_previous: Vec<f64>,
     p: Vec<f64>,
     q: Vec<f64>,
 }
@@ -55,7 +58,9 @@ pub struct BlockJacobiCg {
 impl BlockJacobiCg {
     /// Splits `pattern` (full storage, rows sorted, containing its
     /// diagonal) into `blocks` equal diagonal blocks and analyses each one
-    /// symbolically.
+    /// symbolically; the blocks' factors are applied in `precision` (the
+    /// products, residuals and iterates of CG are `f64` either way, so the
+    /// precision changes how fast CG converges, not what it converges to).
     ///
     /// Errors: `blocks` is zero or does not divide the dimension, or a
     /// block's symbolic analysis failed.
@@ -63,6 +68,7 @@ impl BlockJacobiCg {
         pattern: &SymbolicSparseColMat<usize>,
         fixed: &[usize],
         blocks: usize,
+        precision: SolvePrecision,
     ) -> Result<Self, FactorizationError> {
         let n = pattern.ncols();
         if blocks == 0 || !n.is_multiple_of(blocks) {
@@ -77,7 +83,7 @@ impl BlockJacobiCg {
             mask[p] = true;
         }
         let blocks = (0..blocks)
-            .map(|b| diagonal_block(pattern, b * m, m))
+            .map(|b| diagonal_block(pattern, b * m, m, precision))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),
@@ -87,6 +93,7 @@ impl BlockJacobiCg {
             factored: false,
             r: vec![0.0; n],
             z: vec![0.0; n],
+            z_previous: vec![0.0; n],
             p: vec![0.0; n],
             q: vec![0.0; n],
         })
@@ -133,6 +140,12 @@ impl BlockJacobiCg {
     /// products; the last iterate is returned in either case (every CG
     /// iterate of a positive definite system is a descent direction of the
     /// quadratic model).
+    ///
+    /// The search directions use the flexible (Polak–Ribière) coefficient
+    /// `β = r₊ᵀ(z₊ − z) / rᵀz`, equal to the usual `r₊ᵀz₊ / rᵀz` for an exact
+    /// symmetric preconditioner and robust to one applied with rounding
+    /// errors ([`SolvePrecision::Single`]), which is not exactly linear or
+    /// symmetric.
     ///
     /// Errors: [`FactorizationError::NegativeCurvature`] when a search
     /// direction `p` has `pᵀ(H + τD)p ≤ 0` (the matrix is not positive
@@ -183,9 +196,10 @@ impl BlockJacobiCg {
             if residual <= tolerance * b_norm {
                 break;
             }
+            std::mem::swap(&mut self.z, &mut self.z_previous);
             self.precondition();
             let rz_next = dot(&self.r, &self.z);
-            let beta = rz_next / rz;
+            let beta = (rz_next - dot(&self.r, &self.z_previous)) / rz;
             rz = rz_next;
             for (p, z) in self.p.iter_mut().zip(&self.z) {
                 *p = z + beta * *p;
@@ -222,6 +236,7 @@ fn diagonal_block(
     pattern: &SymbolicSparseColMat<usize>,
     offset: usize,
     m: usize,
+    precision: SolvePrecision,
 ) -> Result<Block, FactorizationError> {
     let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
     let mut col_ptr = Vec::with_capacity(m + 1);
@@ -239,7 +254,8 @@ fn diagonal_block(
         col_ptr.push(row_idx.len());
     }
     let symbolic = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
-    let cholesky = ShiftedCholesky::new(&symbolic, &[])?;
+    let mut cholesky = ShiftedCholesky::new(&symbolic, &[])?;
+    cholesky.set_solve_precision(precision);
     let values = vec![0.0; source.len()];
     Ok(Block {
         offset,

@@ -32,9 +32,9 @@ fn norm(v: &[f64]) -> f64 {
 
 /// The Newton system's solver, as [`NewtonOptions::linear_solver`] chose it.
 enum System {
-    Cholesky(ShiftedCholesky),
+    Cholesky(Box<ShiftedCholesky>),
     Cg {
-        solver: BlockJacobiCg,
+        solver: Box<BlockJacobiCg>,
         max_forcing: f64,
         max_iterations: usize,
     },
@@ -51,12 +51,13 @@ impl System {
             LinearSolver::BlockJacobiCg {
                 max_forcing,
                 max_iterations,
+                preconditioner,
             } if blocks > 1 => Self::Cg {
-                solver: BlockJacobiCg::new(pattern, fixed, blocks)?,
+                solver: Box::new(BlockJacobiCg::new(pattern, fixed, blocks, preconditioner)?),
                 max_forcing,
                 max_iterations,
             },
-            _ => Self::Cholesky(ShiftedCholesky::new(pattern, fixed)?),
+            _ => Self::Cholesky(Box::new(ShiftedCholesky::new(pattern, fixed)?)),
         })
     }
 

@@ -306,13 +306,15 @@ fn shifted_cholesky_reuses_its_storage_across_factorizations() {
     assert_eq!(indefinite, 1);
 }
 
-/// Solves `a x = rhs` on the free DOFs by block-Jacobi CG and by Cholesky.
+/// Solves `a x = rhs` on the free DOFs by block-Jacobi CG (preconditioner
+/// solved in `precision`) and by Cholesky.
 fn cg_and_cholesky(
     a: &SparseColMat<usize, f64>,
     fixed: &[usize],
     blocks: usize,
     shift: f64,
     tolerance: f64,
+    precision: SolvePrecision,
 ) -> (Vec<f64>, Vec<f64>, CgReport) {
     let n = a.ncols();
     let rhs: Vec<f64> = (0..n)
@@ -325,7 +327,7 @@ fn cg_and_cholesky(
         })
         .collect();
     let pattern = a.symbolic().to_owned().unwrap();
-    let mut cg = BlockJacobiCg::new(&pattern, fixed, blocks).unwrap();
+    let mut cg = BlockJacobiCg::new(&pattern, fixed, blocks, precision).unwrap();
     cg.factorize(a, shift).unwrap();
     let mut x = rhs.clone();
     let report = cg.solve_in_place(&mut x, tolerance, 1000).unwrap();
@@ -340,31 +342,116 @@ fn cg_and_cholesky(
 fn block_jacobi_cg_agrees_with_cholesky_on_the_shifted_pinned_system() {
     let a = tridiagonal_matrix(40, 2.2, -1.0);
     let fixed = [3, 25];
-    for shift in [0.0, 0.5] {
-        let (x, y, report) = cg_and_cholesky(&a, &fixed, 4, shift, 1e-12);
-        assert!(report.relative_residual <= 1e-12, "{report:?}");
-        assert!(
-            report.iterations > 1 && report.iterations <= 40,
-            "{report:?}"
-        );
-        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for i in 0..40 {
+    for precision in [SolvePrecision::Double, SolvePrecision::Single] {
+        for shift in [0.0, 0.5] {
+            let (x, y, report) = cg_and_cholesky(&a, &fixed, 4, shift, 1e-12, precision);
+            assert!(report.relative_residual <= 1e-12, "{report:?}");
             assert!(
-                (x[i] - y[i]).abs() <= 1e-9 * scale,
-                "shift {shift}, DOF {i}: {} vs {}",
-                x[i],
-                y[i]
+                report.iterations > 1 && report.iterations <= 40,
+                "{report:?}"
             );
+            let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..40 {
+                assert!(
+                    (x[i] - y[i]).abs() <= 1e-9 * scale,
+                    "{precision:?}, shift {shift}, DOF {i}: {} vs {}",
+                    x[i],
+                    y[i]
+                );
+            }
+            assert_eq!((x[3], x[25]), (0.0, 0.0));
         }
-        assert_eq!((x[3], x[25]), (0.0, 0.0));
+        // A loose tolerance stops early, at the residual asked for.
+        let (_, _, loose) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-2, precision);
+        let (_, _, tight) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-12, precision);
+        assert!(loose.relative_residual <= 1e-2 && loose.iterations < tight.iterations);
     }
-    // A loose tolerance stops early, at the residual asked for.
-    let (_, _, loose) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-2);
-    let (_, _, tight) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-12);
-    assert!(loose.relative_residual <= 1e-2 && loose.iterations < tight.iterations);
-    // One block is the exact inverse: one iteration.
-    let (_, _, one) = cg_and_cholesky(&a, &fixed, 1, 0.0, 1e-12);
+    // One exact block is the inverse: one iteration.
+    let (_, _, one) = cg_and_cholesky(&a, &fixed, 1, 0.0, 1e-12, SolvePrecision::Double);
     assert_eq!(one.iterations, 1, "{one:?}");
+}
+
+/// `D^{1/2} tridiag(2.2, −1) D^{1/2}` with `D` log-spaced over eight
+/// decades: condition number ≈ 10⁹, like the shell Hessians of meshes
+/// with small triangles.
+fn graded_tridiagonal_matrix(n: usize) -> SparseColMat<usize, f64> {
+    let d: Vec<f64> = (0..n)
+        .map(|i| 10f64.powf(8.0 * i as f64 / (n - 1) as f64))
+        .collect();
+    let mut a = tridiagonal_matrix(n, 2.2, -1.0);
+    let p = a.symbolic().to_owned().unwrap();
+    for c in 0..n {
+        for k in p.col_ptr()[c]..p.col_ptr()[c + 1] {
+            let r = p.row_idx()[k];
+            a.val_mut()[k] *= (d[r] * d[c]).sqrt();
+        }
+    }
+    a
+}
+
+#[test]
+fn block_jacobi_cg_with_a_single_precision_preconditioner_converges_on_an_ill_conditioned_matrix() {
+    let a = graded_tridiagonal_matrix(60);
+    let (x_double, y, double) = cg_and_cholesky(&a, &[7], 6, 0.0, 1e-12, SolvePrecision::Double);
+    let (x_single, _, single) = cg_and_cholesky(&a, &[7], 6, 0.0, 1e-12, SolvePrecision::Single);
+    assert!(double.relative_residual <= 1e-12, "{double:?}");
+    assert!(single.relative_residual <= 1e-12, "{single:?}");
+    // Rounding the preconditioner costs at most a few iterations.
+    assert!(
+        single.iterations <= double.iterations + 3,
+        "{single:?} vs {double:?}"
+    );
+    let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (i, ((xd, xs), yc)) in x_double.iter().zip(&x_single).zip(&y).enumerate() {
+        // cond ≈ 1e9: a residual of 1e-12 bounds the error by ≈ 1e-3.
+        assert!(
+            (xd - yc).abs() <= 1e-3 * scale && (xs - yc).abs() <= 1e-3 * scale,
+            "DOF {i}: {xd} / {xs} vs {yc}"
+        );
+    }
+}
+
+#[test]
+fn single_precision_solves_round_to_f32_and_fall_back_to_f64_outside_its_range() {
+    let n = 30;
+    let rhs: Vec<f64> = (0..n).map(|i| (0.7 * i as f64).cos()).collect();
+    let solve = |a: &SparseColMat<usize, f64>, precision, rhs: &[f64]| {
+        let mut c = ShiftedCholesky::new(&a.symbolic().to_owned().unwrap(), &[]).unwrap();
+        c.set_solve_precision(precision);
+        c.factorize(a, 0.0).unwrap();
+        let mut x = rhs.to_vec();
+        c.solve_in_place(&mut x);
+        (x, c.solves_in_single())
+    };
+    let max_difference = |x: &[f64], y: &[f64]| {
+        x.iter()
+            .zip(y)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+    };
+    let a = tridiagonal_matrix(n, 2.2, -1.0);
+    let (double, in_single) = solve(&a, SolvePrecision::Double, &rhs);
+    assert!(!in_single);
+    let (single, in_single) = solve(&a, SolvePrecision::Single, &rhs);
+    assert!(in_single);
+    let scale = double.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let error = max_difference(&single, &double);
+    // cond ≈ 20: f32 rounding (6e-8) shows, far below 1e-5.
+    assert!(error > 0.0 && error <= 1e-5 * scale, "{error:e} vs {scale}");
+    // A right-hand side below the f32 range is scaled, not flushed to 0.
+    let tiny: Vec<f64> = rhs.iter().map(|v| v * 1e-50).collect();
+    let (tiny_single, _) = solve(&a, SolvePrecision::Single, &tiny);
+    let error = max_difference(
+        &tiny_single,
+        &double.iter().map(|v| v * 1e-50).collect::<Vec<_>>(),
+    );
+    assert!(error <= 1e-5 * scale * 1e-50, "{error:e}");
+    // A factor beyond the f32 range (entries ≈ 1e40) is solved in f64.
+    let mut huge = a.clone();
+    huge.val_mut().iter_mut().for_each(|v| *v *= 1e80);
+    let (huge_double, _) = solve(&huge, SolvePrecision::Double, &rhs);
+    let (huge_single, in_single) = solve(&huge, SolvePrecision::Single, &rhs);
+    assert!(!in_single);
+    assert_eq!(huge_single, huge_double);
 }
 
 #[test]
@@ -382,7 +469,7 @@ fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
             set(&mut a, c, c + 1, 0.9);
         }
     }
-    let mut cg = BlockJacobiCg::new(&p, &[], 20).unwrap();
+    let mut cg = BlockJacobiCg::new(&p, &[], 20, SolvePrecision::Double).unwrap();
     cg.factorize(&a, 0.0).unwrap();
     let mut x: Vec<f64> = (0..n)
         .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
@@ -393,13 +480,13 @@ fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
     ));
     // 4 × 4 blocks of tridiag(3, 1, 3) are indefinite themselves.
     let b = tridiagonal_matrix(n, 1.0, 3.0);
-    let mut cg = BlockJacobiCg::new(&p, &[], 10).unwrap();
+    let mut cg = BlockJacobiCg::new(&p, &[], 10, SolvePrecision::Single).unwrap();
     assert!(matches!(
         cg.factorize(&b, 0.0),
         Err(FactorizationError::NotPositiveDefinite { .. })
     ));
     assert!(
-        BlockJacobiCg::new(&p, &[], 3).is_err(),
+        BlockJacobiCg::new(&p, &[], 3, SolvePrecision::Double).is_err(),
         "3 does not divide 40"
     );
 }
