@@ -62,18 +62,9 @@ impl From<LinearSolverArg> for LinearSolver {
         match a {
             LinearSolverArg::Cholesky => Self::Cholesky,
             LinearSolverArg::BlockCg => Self::BLOCK_JACOBI_CG,
-            LinearSolverArg::BlockCgDouble => match Self::BLOCK_JACOBI_CG {
-                Self::BlockJacobiCg {
-                    max_forcing,
-                    max_iterations,
-                    ..
-                } => Self::BlockJacobiCg {
-                    max_forcing,
-                    max_iterations,
-                    preconditioner: SolvePrecision::Double,
-                },
-                other => other,
-            },
+            LinearSolverArg::BlockCgDouble => {
+                Self::BLOCK_JACOBI_CG.with_preconditioner(SolvePrecision::Double)
+            }
         }
     }
 }

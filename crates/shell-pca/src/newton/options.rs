@@ -176,6 +176,24 @@ impl LinearSolver {
         max_iterations: 500,
         preconditioner: SolvePrecision::Single,
     };
+
+    /// This solver with its preconditioner applied in `precision`, its
+    /// other settings kept ([`LinearSolver::Cholesky`], which has no
+    /// preconditioner, is returned as it is).
+    pub const fn with_preconditioner(self, precision: SolvePrecision) -> Self {
+        match self {
+            Self::BlockJacobiCg {
+                max_forcing,
+                max_iterations,
+                ..
+            } => Self::BlockJacobiCg {
+                max_forcing,
+                max_iterations,
+                preconditioner: precision,
+            },
+            Self::Cholesky => Self::Cholesky,
+        }
+    }
 }
 
 impl Default for NewtonOptions {

@@ -455,6 +455,22 @@ fn single_precision_solves_round_to_f32_and_fall_back_to_f64_outside_its_range()
 }
 
 #[test]
+fn with_preconditioner_sets_only_the_preconditioner_precision() {
+    assert_eq!(
+        LinearSolver::BLOCK_JACOBI_CG.with_preconditioner(SolvePrecision::Double),
+        LinearSolver::BlockJacobiCg {
+            max_forcing: 0.1,
+            max_iterations: 500,
+            preconditioner: SolvePrecision::Double,
+        }
+    );
+    assert_eq!(
+        LinearSolver::Cholesky.with_preconditioner(SolvePrecision::Single),
+        LinearSolver::Cholesky
+    );
+}
+
+#[test]
 fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
     // tridiag(0.9, 1, 0.9): every 2 × 2 diagonal block is positive
     // definite, the matrix is not (λ_min ≈ 1 − 1.8 cos(π/41) < 0), and the
