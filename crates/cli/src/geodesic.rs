@@ -12,7 +12,9 @@ use shell_pca::geodesic::{
     shoot,
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
-use shell_pca::newton::{LinearSolver, LocalRelaxation, NewtonOptions, SolvePrecision};
+use shell_pca::newton::{
+    AfterDampedStep, LinearSolver, LocalRelaxation, NewtonOptions, SolvePrecision,
+};
 
 use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
 
@@ -65,6 +67,25 @@ impl From<LinearSolverArg> for LinearSolver {
             LinearSolverArg::BlockCgDouble => {
                 Self::BLOCK_JACOBI_CG.with_preconditioner(SolvePrecision::Double)
             }
+        }
+    }
+}
+
+/// What the Newton iteration after a damped exact step tries first
+/// (`--after-damped-step`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AfterDampedStepArg {
+    /// The exact Hessian, as after any other step.
+    TryExact,
+    /// The convex stand-in for one iteration, without the exact attempt.
+    StandIn,
+}
+
+impl From<AfterDampedStepArg> for AfterDampedStep {
+    fn from(a: AfterDampedStepArg) -> Self {
+        match a {
+            AfterDampedStepArg::TryExact => Self::TryExact,
+            AfterDampedStepArg::StandIn => Self::ConvexStandIn,
         }
     }
 }
@@ -123,6 +144,10 @@ pub struct GeodesicArgs {
     /// How each Newton system of the path is solved.
     #[arg(long, value_enum, default_value_t = LinearSolverArg::BlockCg)]
     linear_solver: LinearSolverArg,
+    /// What the Newton iteration after a step that the line search damped
+    /// tries first (the path's solves and the averages).
+    #[arg(long, value_enum, default_value_t = AfterDampedStepArg::StandIn)]
+    after_damped_step: AfterDampedStepArg,
     /// After each Newton step, relax the vertices that carry most of the
     /// gradient (at most this many, in every interior shape at once) by a
     /// local solve; 0: never (see `LocalRelaxation` in the library docs).
@@ -228,6 +253,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             relative_tolerance: args.tolerance,
             max_iterations: args.max_iterations,
             linear_solver: args.linear_solver.into(),
+            after_damped_step: args.after_damped_step.into(),
             local_relaxation: crate::relaxation(args.relax_vertices),
             ..GeodesicOptions::default().newton
         },

@@ -25,8 +25,8 @@ use crate::mean::frame::PinnedFrame;
 use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
-    HessianReuse, Iteration, LinearSolver, LocalRelaxation, NewtonOptions, NewtonReport, Objective,
-    minimize,
+    AfterDampedStep, HessianReuse, Iteration, LinearSolver, LocalRelaxation, NewtonOptions,
+    NewtonReport, Objective, minimize,
 };
 use crate::patch::VertexPatch;
 
@@ -116,8 +116,10 @@ pub struct GeodesicOptions {
     /// factorisation against 0.3 s for the seven shapes' own factors and
     /// ≈ 45 ms per CG iteration), and the elastic averages' single-shape
     /// solves use Cholesky either way. An exact Hessian is reused for one
-    /// step after a fast step ([`HessianReuse::AFTER_FAST_STEPS`]; the
-    /// averages too).
+    /// step after a fast step ([`HessianReuse::AFTER_FAST_STEPS`]), and
+    /// the iteration after a damped exact step goes straight to the convex
+    /// stand-in ([`AfterDampedStep::ConvexStandIn`]; the averages inherit
+    /// both).
     pub newton: NewtonOptions,
     /// The initialisation (on the coarsest mesh when `multires` is set).
     pub init: GeodesicInit,
@@ -154,6 +156,7 @@ impl Default for GeodesicOptions {
             newton: NewtonOptions {
                 linear_solver: LinearSolver::BLOCK_JACOBI_CG,
                 hessian_reuse: HessianReuse::AFTER_FAST_STEPS,
+                after_damped_step: AfterDampedStep::ConvexStandIn,
                 local_relaxation: LocalRelaxation::STIFF_VERTICES,
                 ..NewtonOptions::default()
             },

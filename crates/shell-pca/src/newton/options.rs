@@ -34,6 +34,9 @@ pub struct NewtonOptions {
     /// minimum the exact Hessian stays indefinite for many iterations, and
     /// each failed attempt costs an assembly and a partial factorisation.
     pub max_exact_skip: usize,
+    /// What the iteration after an exact-Hessian step that the line search
+    /// damped (`α < 1`) tries first.
+    pub after_damped_step: AfterDampedStep,
     /// How each Newton system is solved.
     pub linear_solver: LinearSolver,
     /// When a step may reuse the last factorised matrix instead of
@@ -43,6 +46,27 @@ pub struct NewtonOptions {
     /// vertices that carry most of the gradient
     /// ([`super::Objective::relax`]).
     pub local_relaxation: LocalRelaxation,
+}
+
+/// The Hessian tried first after a step with a freshly factorised exact
+/// Hessian that the line search had to damp (`α < 1`: its quadratic model
+/// overshot, so the iterate is still far from the minimum).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AfterDampedStep {
+    /// The exact Hessian, as after any other step.
+    TryExact,
+    /// The objective's [`super::Objective::convex_hessian`] for one
+    /// iteration, without the exact attempt (counted in
+    /// [`super::NewtonReport::skipped_exact`]; an objective without a
+    /// stand-in tries the exact Hessian). A failed exact attempt costs an
+    /// assembly and a partial factorisation (block-Jacobi CG: the blocks up
+    /// to the first non-positive pivot, or CG up to negative curvature)
+    /// before the stand-in's own. On the FAUST `K = 8` geodesic
+    /// (`tr_reg_000 → tr_reg_003`, repaired) three of the five damped exact
+    /// steps were followed by an indefinite exact Hessian, and such a
+    /// failed-then-projected iteration took 1.4–1.8 times as long as an
+    /// exact one.
+    ConvexStandIn,
 }
 
 /// Local relaxation of stiff vertices: after an accepted step, where at
@@ -208,6 +232,7 @@ impl Default for NewtonOptions {
             initial_shift: 1e-4,
             shift_factor: 10.0,
             max_exact_skip: 2,
+            after_damped_step: AfterDampedStep::TryExact,
             linear_solver: LinearSolver::Cholesky,
             hessian_reuse: HessianReuse::NEVER,
             local_relaxation: LocalRelaxation::NEVER,

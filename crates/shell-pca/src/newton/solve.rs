@@ -4,7 +4,7 @@ use thiserror::Error;
 
 use super::linear::{FactorizationError, ShiftedCholesky};
 use super::objective::Objective;
-use super::options::{LinearSolver, NewtonOptions};
+use super::options::{AfterDampedStep, LinearSolver, NewtonOptions};
 use super::pcg::BlockJacobiCg;
 use super::report::{HessianUsed, Iteration, NewtonReport, Termination};
 
@@ -166,7 +166,8 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// `shift_factor`) for which the factorisation succeeds. After repeated
 /// failures of the exact factorisation, up to
 /// [`NewtonOptions::max_exact_skip`] iterations go straight to the convex
-/// stand-in. Then Armijo backtracking from `α = 1`, where a trial point with
+/// stand-in, and so does the iteration after a damped exact step if
+/// [`NewtonOptions::after_damped_step`] says so. Then Armijo backtracking from `α = 1`, where a trial point with
 /// a NaN or `+∞` value counts as no decrease. Convergence is tested on the
 /// *full* gradient norm (fixed DOFs included), so an objective invariant
 /// under motions that the fixed DOFs gauge away converges to a true
@@ -445,6 +446,13 @@ pub fn minimize<O: Objective>(
                     x.copy_from_slice(&before_relaxation);
                 }
             }
+        }
+        if options.after_damped_step == AfterDampedStep::ConvexStandIn
+            && !reused
+            && hessian == HessianUsed::Exact
+            && alpha < 1.0
+        {
+            skip_exact = skip_exact.max(1);
         }
         let previous_gnorm = gnorm;
         gnorm = norm(&grad);

@@ -207,6 +207,90 @@ fn repeated_indefinite_hessians_skip_the_exact_attempt_up_to_max_exact_skip() {
 }
 
 #[test]
+fn after_a_damped_exact_step_the_stand_in_goes_first_when_asked() {
+    let f = GaussNewtonRosenbrock(Rosenbrock(tridiagonal(3)));
+    let solve = |after_damped_step, start: &[f64]| {
+        let mut x = start.to_vec();
+        let opts = NewtonOptions {
+            relative_tolerance: 1e-14,
+            absolute_tolerance: 1e-12,
+            max_exact_skip: 0,
+            after_damped_step,
+            ..Default::default()
+        };
+        let r = minimize(&f, &mut x, &[], &opts, |_| {}).unwrap();
+        assert!(r.converged(), "{r:?}");
+        for v in &x {
+            assert!((v - 1.0).abs() < 1e-8, "{x:?}");
+        }
+        r
+    };
+    let damped_exact = |i: &Iteration| i.hessian == HessianUsed::Exact && i.step_size < 1.0;
+    let mut starts_with_damped_steps = 0;
+    // Three starts whose plain solves take damped exact steps, one whose
+    // solve takes none.
+    for start in [
+        [-1.2, 1.0, 1.5],
+        [0.0, 0.0, 0.0],
+        [0.5, -0.5, 2.0],
+        [2.0, -1.0, 0.5],
+    ] {
+        let plain = solve(AfterDampedStep::TryExact, &start);
+        // Every stand-in step of the plain solve paid a failed exact attempt.
+        assert_eq!(plain.skipped_exact, 0);
+        assert_eq!(
+            plain.factorizations,
+            plain.iterations + plain.projected_iterations
+        );
+        let damped = plain.history[..plain.history.len() - 1]
+            .iter()
+            .filter(|i| damped_exact(i))
+            .count();
+        let skipping = solve(AfterDampedStep::ConvexStandIn, &start);
+        // Each iteration after a damped exact step used the stand-in without
+        // an exact attempt; every other iteration tried the exact Hessian.
+        let mut skips = 0;
+        for w in skipping.history.windows(2) {
+            if damped_exact(&w[0]) {
+                assert_eq!(w[1].hessian, HessianUsed::Projected, "{skipping:?}");
+                skips += 1;
+            }
+        }
+        assert_eq!(skipping.skipped_exact, skips, "{skipping:?}");
+        assert_eq!(
+            skipping.factorizations,
+            skipping.iterations + skipping.projected_iterations - skipping.skipped_exact
+        );
+        if damped > 0 {
+            starts_with_damped_steps += 1;
+            assert!(skips > 0, "{skipping:?}");
+        }
+    }
+    assert!(
+        starts_with_damped_steps >= 3,
+        "the starts must give damped exact steps"
+    );
+    // An objective without a stand-in tries the exact Hessian (shifted) as
+    // before: the option changes nothing there.
+    let g = Rosenbrock(tridiagonal(3));
+    let run = |after_damped_step| {
+        let mut x = vec![-1.2, 1.0, 1.5];
+        let opts = NewtonOptions {
+            relative_tolerance: 1e-14,
+            absolute_tolerance: 1e-12,
+            after_damped_step,
+            ..Default::default()
+        };
+        let r = minimize(&g, &mut x, &[], &opts, |_| {}).unwrap();
+        (r.iterations, r.factorizations, r.skipped_exact, x)
+    };
+    assert_eq!(
+        run(AfterDampedStep::TryExact),
+        run(AfterDampedStep::ConvexStandIn)
+    );
+}
+
+#[test]
 fn infinite_trial_values_are_rejected() {
     let f = Barrier(tridiagonal(3));
     // Newton's first full step from x = 3 goes to x = 3 − 6 < 0 (value +∞).
