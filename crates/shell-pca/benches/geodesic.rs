@@ -176,23 +176,35 @@ fn faust_exp2_along_the_geodesic(
 /// inputs repaired as `--defects repair` does, with the default options, and
 /// with the repair's creases smoothed and the inserted averages started
 /// from midpoints (`--repair-creases smoothed --init
-/// elastic-averages-from-midpoints`).
+/// elastic-averages-from-midpoints`); and as repaired with the exact
+/// Hessian tried after damped steps too (`--after-damped-step try-exact`,
+/// the default before session 20) to compare with the default.
 fn faust_geodesic(
     group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     dir: &std::path::Path,
 ) {
     use shell_pca::defects::{DefectOptions, RepairCreases};
     use shell_pca::geodesic::GeodesicInit;
-    for (name, creases, init) in [
+    use shell_pca::newton::{AfterDampedStep, NewtonOptions};
+    let default_after_damped = GeodesicOptions::default().newton.after_damped_step;
+    for (name, creases, init, after_damped_step) in [
         (
             "as repaired by default",
             RepairCreases::Ignored,
             GeodesicInit::ElasticAverages,
+            default_after_damped,
+        ),
+        (
+            "as repaired, exact Hessian tried after damped steps",
+            RepairCreases::Ignored,
+            GeodesicInit::ElasticAverages,
+            AfterDampedStep::TryExact,
         ),
         (
             "creases smoothed, averages from midpoints",
             RepairCreases::Smoothed,
             GeodesicInit::ElasticAveragesFromMidpoints,
+            default_after_damped,
         ),
     ] {
         let defects = DefectOptions {
@@ -200,10 +212,15 @@ fn faust_geodesic(
             ..Default::default()
         };
         let (energy, a, b) = repaired_faust_pair(dir, &defects);
+        let defaults = GeodesicOptions::default();
         let options = GeodesicOptions {
             segments: 8,
             init,
-            ..Default::default()
+            newton: NewtonOptions {
+                after_damped_step,
+                ..defaults.newton
+            },
+            ..defaults
         };
         group.bench_function(
             format!("geodesic K = 8, FAUST tr_reg_000 -> tr_reg_003 ({name})"),
