@@ -167,8 +167,9 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// failures of the exact factorisation, up to
 /// [`NewtonOptions::max_exact_skip`] iterations go straight to the convex
 /// stand-in, and so does the iteration after a damped exact step if
-/// [`NewtonOptions::after_damped_step`] says so. Then Armijo backtracking from `α = 1`, where a trial point with
-/// a NaN or `+∞` value counts as no decrease. Convergence is tested on the
+/// [`NewtonOptions::after_damped_step`] says so. Then Armijo backtracking
+/// from `α = 1`, where a trial point with a NaN or `+∞` value counts as no
+/// decrease. Convergence is tested on the
 /// *full* gradient norm (fixed DOFs included), so an objective invariant
 /// under motions that the fixed DOFs gauge away converges to a true
 /// critical point.

@@ -282,12 +282,12 @@ fn after_a_damped_exact_step_the_stand_in_goes_first_when_asked() {
             ..Default::default()
         };
         let r = minimize(&g, &mut x, &[], &opts, |_| {}).unwrap();
-        (r.iterations, r.factorizations, r.skipped_exact, x)
+        let damped = r.history.iter().filter(|i| damped_exact(i)).count();
+        (r.iterations, r.factorizations, r.skipped_exact, damped, x)
     };
-    assert_eq!(
-        run(AfterDampedStep::TryExact),
-        run(AfterDampedStep::ConvexStandIn)
-    );
+    let plain = run(AfterDampedStep::TryExact);
+    assert!(plain.3 > 0, "the start must give damped exact steps");
+    assert_eq!(plain, run(AfterDampedStep::ConvexStandIn));
 }
 
 #[test]
