@@ -302,6 +302,8 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             "iterations": g.report.iterations,
             "linear_iterations": g.report.linear_iterations,
             "relaxations": g.report.relaxations,
+            "projected_iterations": g.report.projected_iterations,
+            "skipped_exact": g.report.skipped_exact,
             "start_averages": g.averages.iter().map(|r| r.iterations).collect::<Vec<_>>(),
             "levels": g.levels.iter().map(|(k, r)| serde_json::json!({"segments": k, "iterations": r.iterations})).collect::<Vec<_>>(),
             "mesh_levels": g.mesh_levels.iter().map(|l| serde_json::json!({

@@ -222,6 +222,57 @@ fn issue_4_geodesic_linear_solvers_reach_the_same_path() {
     assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
 }
 
+/// Issue 4: `--after-damped-step try-exact` and the default `stand-in`
+/// solve the same path; the JSON reports the iterations that skipped the
+/// exact Hessian, which only the stand-in rule can add to.
+#[test]
+fn issue_4_geodesic_after_damped_step_choices_reach_the_same_path() {
+    let d = tempfile::tempdir().unwrap();
+    write_tubes(d.path());
+    let solve = |choice: &str| {
+        let out_dir = d.path().join(format!("geo-{choice}"));
+        let (out, stderr) = run(&[
+            "geodesic",
+            d.path().join("t0.ply").to_str().unwrap(),
+            d.path().join("t1.ply").to_str().unwrap(),
+            "--steps",
+            "4",
+            "--after-damped-step",
+            choice,
+            "-o",
+            out_dir.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(out.status.success(), "{stderr}");
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let (exact, stand_in) = (solve("try-exact"), solve("stand-in"));
+    let skipped = |v: &serde_json::Value| v["skipped_exact"].as_u64().unwrap();
+    let projected = |v: &serde_json::Value| v["projected_iterations"].as_u64().unwrap();
+    assert!(
+        skipped(&stand_in) >= skipped(&exact),
+        "{exact} vs {stand_in}"
+    );
+    assert!(skipped(&stand_in) <= projected(&stand_in));
+    let (e1, e2) = (
+        exact["path_energy"].as_f64().unwrap(),
+        stand_in["path_energy"].as_f64().unwrap(),
+    );
+    assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
+    let (out, stderr) = run(&[
+        "geodesic",
+        d.path().join("t0.ply").to_str().unwrap(),
+        d.path().join("t1.ply").to_str().unwrap(),
+        "--after-damped-step",
+        "sometimes",
+        "-o",
+        d.path().join("never").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(stderr.contains("sometimes"), "{stderr}");
+    assert!(!d.path().join("never").exists());
+}
+
 #[test]
 fn issue8_geodesic_levels_reports_each_mesh_level_and_reaches_the_same_path() {
     let d = tempfile::tempdir().unwrap();
