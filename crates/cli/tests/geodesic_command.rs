@@ -17,24 +17,34 @@ fn write_tubes(dir: &Path) -> (Vec<Vec<f64>>, Vec<[usize; 3]>) {
     (shapes, faces)
 }
 
+/// `geodesic t0.ply t1.ply --steps 4 <extra> -o <dir>/<output> --json` on
+/// the tubes in `dir`, which must succeed: its JSON summary and its log.
+fn tube_geodesic_json(dir: &Path, output: &str, extra: &[&str]) -> (serde_json::Value, String) {
+    let (t0, t1, out_dir) = (dir.join("t0.ply"), dir.join("t1.ply"), dir.join(output));
+    let mut args = vec![
+        "geodesic",
+        t0.to_str().unwrap(),
+        t1.to_str().unwrap(),
+        "--steps",
+        "4",
+    ];
+    args.extend_from_slice(extra);
+    args.extend(["-o", out_dir.to_str().unwrap(), "--json"]);
+    let (out, stderr) = run(&args);
+    assert!(out.status.success(), "{stderr}");
+    (
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap(),
+        stderr,
+    )
+}
+
 #[test]
 fn geodesic_writes_k_plus_one_frames_and_beats_the_linear_blend() {
     let d = tempfile::tempdir().unwrap();
     let (shapes, faces) = write_tubes(d.path());
     let out_dir = d.path().join("geo");
-    let (out, stderr) = run(&[
-        "geodesic",
-        d.path().join("t0.ply").to_str().unwrap(),
-        d.path().join("t1.ply").to_str().unwrap(),
-        "--steps",
-        "4",
-        "-o",
-        out_dir.to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{stderr}");
+    let (v, stderr) = tube_geodesic_json(d.path(), "geo", &[]);
     assert!(stderr.contains("K =   4  iter"), "{stderr}");
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["frames"].as_array().unwrap().len(), 5);
     assert!(v["path_energy"].as_f64().unwrap() < v["linear_blend_energy"].as_f64().unwrap());
     assert!(v["final_gradient_norm"].as_f64().unwrap() <= v["tolerance"].as_f64().unwrap());
@@ -186,28 +196,11 @@ fn issue_4_geodesic_linear_solvers_reach_the_same_path() {
     let d = tempfile::tempdir().unwrap();
     write_tubes(d.path());
     let solve = |solver: Option<&str>| {
-        let out_dir = d
-            .path()
-            .join(format!("geo-{}", solver.unwrap_or("default")));
-        let mut args = vec![
-            "geodesic".to_string(),
-            d.path().join("t0.ply").to_str().unwrap().to_string(),
-            d.path().join("t1.ply").to_str().unwrap().to_string(),
-            "--steps".into(),
-            "4".into(),
-            "-o".into(),
-            out_dir.to_str().unwrap().to_string(),
-            "--json".into(),
-        ];
-        if let Some(s) = solver {
-            args.extend(["--linear-solver".to_string(), s.to_string()]);
-        }
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let (out, stderr) = run(&args);
-        assert!(out.status.success(), "{stderr}");
-        (
-            serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap(),
-            stderr,
+        let extra = solver.map_or(vec![], |s| vec!["--linear-solver", s]);
+        tube_geodesic_json(
+            d.path(),
+            &format!("geo-{}", solver.unwrap_or("default")),
+            &extra,
         )
     };
     let (cg, cg_log) = solve(None);
@@ -224,27 +217,19 @@ fn issue_4_geodesic_linear_solvers_reach_the_same_path() {
 
 /// Issue 4: `--after-damped-step try-exact` and the default `stand-in`
 /// solve the same path; the JSON reports the iterations that skipped the
-/// exact Hessian, which only the stand-in rule can add to.
+/// exact Hessian (on the finest level; on these tubes the stand-in rule
+/// skips at least as many).
 #[test]
 fn issue_4_geodesic_after_damped_step_choices_reach_the_same_path() {
     let d = tempfile::tempdir().unwrap();
     write_tubes(d.path());
     let solve = |choice: &str| {
-        let out_dir = d.path().join(format!("geo-{choice}"));
-        let (out, stderr) = run(&[
-            "geodesic",
-            d.path().join("t0.ply").to_str().unwrap(),
-            d.path().join("t1.ply").to_str().unwrap(),
-            "--steps",
-            "4",
-            "--after-damped-step",
-            choice,
-            "-o",
-            out_dir.to_str().unwrap(),
-            "--json",
-        ]);
-        assert!(out.status.success(), "{stderr}");
-        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+        tube_geodesic_json(
+            d.path(),
+            &format!("geo-{choice}"),
+            &["--after-damped-step", choice],
+        )
+        .0
     };
     let (exact, stand_in) = (solve("try-exact"), solve("stand-in"));
     let skipped = |v: &serde_json::Value| v["skipped_exact"].as_u64().unwrap();
@@ -278,22 +263,12 @@ fn issue8_geodesic_levels_reports_each_mesh_level_and_reaches_the_same_path() {
     let d = tempfile::tempdir().unwrap();
     write_tubes(d.path());
     let solve = |levels: &str| {
-        let (out, stderr) = run(&[
-            "geodesic",
-            d.path().join("t0.ply").to_str().unwrap(),
-            d.path().join("t1.ply").to_str().unwrap(),
-            "--steps",
-            "4",
-            "--levels",
-            levels,
-            "--coarsest-fraction",
-            "0.3",
-            "-o",
-            d.path().join(format!("geo{levels}")).to_str().unwrap(),
-            "--json",
-        ]);
-        assert!(out.status.success(), "{stderr}");
-        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+        tube_geodesic_json(
+            d.path(),
+            &format!("geo{levels}"),
+            &["--levels", levels, "--coarsest-fraction", "0.3"],
+        )
+        .0
     };
     let single = solve("1");
     let multi = solve("2");
