@@ -2,11 +2,12 @@
 //! symbolic analysis for every numeric factorisation.
 
 use std::mem::MaybeUninit;
+use std::sync::Arc;
 
 use dyn_stack::MemStack;
 use faer::linalg::cholesky::llt::factor::LltError as DenseLltError;
 use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky, factorize_symbolic_cholesky};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use thiserror::Error;
 
@@ -70,9 +71,12 @@ pub enum SolvePrecision {
 /// values and the factorisation's workspace are allocated there too and
 /// reused by every [`ShiftedCholesky::factorize`] (faer's `Llt` allocates and
 /// zeroes both on each call: for a 20 670-DOF FAUST Hessian that was a
-/// fresh ≈ 40 MB per factorisation).
+/// fresh ≈ 40 MB per factorisation). Solvers of matrices of one pattern
+/// can share that analysis ([`ShiftedCholesky::with_same_pattern`]).
 pub struct ShiftedCholesky {
-    symbolic: SymbolicCholesky<usize>,
+    /// The symbolic analysis, shared by the solvers made from this one by
+    /// [`ShiftedCholesky::with_same_pattern`].
+    symbolic: Arc<SymbolicCholesky<usize>>,
     work: SparseColMat<usize, f64>,
     diagonal: Vec<usize>,
     fixed: Vec<bool>,
@@ -96,18 +100,43 @@ impl ShiftedCholesky {
         pattern: &SymbolicSparseColMat<usize>,
         fixed: &[usize],
     ) -> Result<Self, FactorizationError> {
-        let n = pattern.ncols();
-        let solver_error = |e: &dyn std::fmt::Debug| FactorizationError::Solver {
-            message: format!("{e:?}"),
-        };
         let symbolic = factorize_symbolic_cholesky(
             pattern.as_ref(),
             Side::Lower,
             Default::default(),
             Default::default(),
         )
-        .map_err(|e| solver_error(&e))?;
-        let diagonal = diagonal_positions(pattern)?;
+        .map_err(|e| FactorizationError::Solver {
+            message: format!("{e:?}"),
+        })?;
+        Self::with_analysis(Arc::new(symbolic), pattern.as_ref(), fixed)
+    }
+
+    /// A solver for other matrices of this one's pattern, with the DOFs in
+    /// `fixed` fixed, sharing its symbolic analysis (no AMD ordering,
+    /// elimination tree or supernodes computed again: for a 20 670-DOF
+    /// FAUST Hessian that analysis is most of [`Self::new`]'s time). Its
+    /// factorisations and solves are independent of `self`'s.
+    pub fn with_same_pattern(&self, fixed: &[usize]) -> Result<Self, FactorizationError> {
+        Self::with_analysis(Arc::clone(&self.symbolic), self.work.symbolic(), fixed)
+    }
+
+    /// Whether `self` and `other` share one symbolic analysis.
+    pub fn shares_analysis_with(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.symbolic, &other.symbolic)
+    }
+
+    /// The solver of `pattern`, whose analysis `symbolic` is.
+    fn with_analysis(
+        symbolic: Arc<SymbolicCholesky<usize>>,
+        pattern: SymbolicSparseColMatRef<'_, usize>,
+        fixed: &[usize],
+    ) -> Result<Self, FactorizationError> {
+        let n = pattern.ncols();
+        let solver_error = |e: &dyn std::fmt::Debug| FactorizationError::Solver {
+            message: format!("{e:?}"),
+        };
+        let diagonal = diagonal_positions_ref(pattern)?;
         let mut mask = vec![false; n];
         for &p in fixed {
             mask[p] = true;
@@ -121,7 +150,10 @@ impl ShiftedCholesky {
         let scratch = filled(scratch_bytes, MaybeUninit::uninit()).map_err(|e| solver_error(&e))?;
         Ok(Self {
             symbolic,
-            work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),
+            work: SparseColMat::new(
+                pattern.to_owned().map_err(|e| solver_error(&e))?,
+                vec![0.0; pattern.row_idx().len()],
+            ),
             diagonal,
             fixed: mask,
             values,
@@ -314,6 +346,13 @@ fn filled<T: Clone>(len: usize, value: T) -> Result<Vec<T>, std::collections::Tr
 /// The value index of every diagonal entry of `pattern` (rows sorted).
 pub(crate) fn diagonal_positions(
     pattern: &SymbolicSparseColMat<usize>,
+) -> Result<Vec<usize>, FactorizationError> {
+    diagonal_positions_ref(pattern.as_ref())
+}
+
+/// [`diagonal_positions`] of a borrowed pattern.
+fn diagonal_positions_ref(
+    pattern: SymbolicSparseColMatRef<'_, usize>,
 ) -> Result<Vec<usize>, FactorizationError> {
     (0..pattern.ncols())
         .map(|c| {

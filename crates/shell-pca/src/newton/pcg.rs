@@ -58,7 +58,10 @@ pub struct BlockJacobiCg {
 impl BlockJacobiCg {
     /// Splits `pattern` (full storage, rows sorted, containing its
     /// diagonal) into `blocks` equal diagonal blocks and analyses each one
-    /// symbolically; the blocks' factors are applied in `precision` (the
+    /// symbolically, once per distinct block pattern (the blocks of a path
+    /// Hessian all have the pattern of one shape, so they share one
+    /// analysis: FAUST `K = 8`, seven AMD orderings and supernodal
+    /// structures of 20 670 DOFs each became one); the blocks' factors are applied in `precision` (the
     /// products, residuals and iterates of CG are `f64` either way, so the
     /// precision changes how fast CG converges, not what it converges to).
     ///
@@ -82,9 +85,12 @@ impl BlockJacobiCg {
         for &p in fixed {
             mask[p] = true;
         }
-        let blocks = (0..blocks)
-            .map(|b| diagonal_block(pattern, b * m, m, precision))
-            .collect::<Result<Vec<_>, _>>()?;
+        let mut built: Vec<Block> = Vec::with_capacity(blocks);
+        for b in 0..blocks {
+            let block = diagonal_block(pattern, b * m, m, precision, &built)?;
+            built.push(block);
+        }
+        let blocks = built;
         Ok(Self {
             work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),
             diagonal,
@@ -228,15 +234,29 @@ impl BlockJacobiCg {
     pub fn is_fixed(&self, p: usize) -> bool {
         self.fixed[p]
     }
+
+    /// How many symbolic analyses the diagonal blocks hold (blocks of one
+    /// pattern share theirs, see [`Self::new`]).
+    pub fn distinct_analyses(&self) -> usize {
+        (0..self.blocks.len())
+            .filter(|&i| {
+                !self.blocks[..i]
+                    .iter()
+                    .any(|b| b.cholesky.shares_analysis_with(&self.blocks[i].cholesky))
+            })
+            .count()
+    }
 }
 
 /// The diagonal block of `pattern` on DOFs `offset .. offset + m`, with
-/// its symbolic Cholesky analysis.
+/// its symbolic Cholesky analysis: that of the first block in `earlier`
+/// of the same pattern, shared, else its own.
 fn diagonal_block(
     pattern: &SymbolicSparseColMat<usize>,
     offset: usize,
     m: usize,
     precision: SolvePrecision,
+    earlier: &[Block],
 ) -> Result<Block, FactorizationError> {
     let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
     let mut col_ptr = Vec::with_capacity(m + 1);
@@ -253,8 +273,15 @@ fn diagonal_block(
         }
         col_ptr.push(row_idx.len());
     }
+    let same = earlier.iter().find(|b| {
+        let p = b.matrix.symbolic();
+        p.col_ptr() == col_ptr.as_slice() && p.row_idx() == row_idx.as_slice()
+    });
     let symbolic = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
-    let mut cholesky = ShiftedCholesky::new(&symbolic, &[])?;
+    let mut cholesky = match same {
+        Some(b) => b.cholesky.with_same_pattern(&[])?,
+        None => ShiftedCholesky::new(&symbolic, &[])?,
+    };
     cholesky.set_solve_precision(precision);
     let values = vec![0.0; source.len()];
     Ok(Block {

@@ -455,6 +455,90 @@ fn block_jacobi_cg_agrees_with_cholesky_on_the_shifted_pinned_system() {
     assert_eq!(one.iterations, 1, "{one:?}");
 }
 
+#[test]
+fn diagonal_blocks_of_one_pattern_share_one_symbolic_analysis() {
+    // tridiag(40) in 4 blocks: every 10 × 10 block is tridiagonal.
+    let cg = BlockJacobiCg::new(&tridiagonal(40), &[3], 4, SolvePrecision::Double).unwrap();
+    assert_eq!(cg.distinct_analyses(), 1);
+    // The same pattern with the couplings inside DOFs 10..20 removed: that
+    // block is diagonal, the other three tridiagonal, so two analyses.
+    let n: usize = 40;
+    let inside = |r: usize, c: usize| (10..20).contains(&r) && (10..20).contains(&c);
+    let mut col_ptr = vec![0];
+    let mut rows = Vec::new();
+    for c in 0..n {
+        rows.extend((c.saturating_sub(1)..(c + 2).min(n)).filter(|&r| r == c || !inside(r, c)));
+        col_ptr.push(rows.len());
+    }
+    let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows);
+    let cg = BlockJacobiCg::new(&pattern, &[3], 4, SolvePrecision::Double).unwrap();
+    assert_eq!(cg.distinct_analyses(), 2);
+    // Each block is still factorised from its own values: CG agrees with
+    // the Cholesky solve of the whole matrix.
+    let mut a = SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]);
+    for c in 0..n {
+        set(&mut a, c, c, 2.2 + 0.1 * c as f64);
+        if c + 1 < n && !inside(c, c + 1) {
+            set(&mut a, c + 1, c, -1.0);
+            set(&mut a, c, c + 1, -1.0);
+        }
+    }
+    for blocks in [4, 2] {
+        let (x, y, report) = cg_and_cholesky(&a, &[3], blocks, 0.0, 1e-12, SolvePrecision::Double);
+        assert!(report.relative_residual <= 1e-12, "{report:?}");
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, (xi, yi)) in x.iter().zip(&y).enumerate() {
+            assert!(
+                (xi - yi).abs() <= 1e-9 * scale,
+                "{blocks} blocks, DOF {i}: {xi} vs {yi}"
+            );
+        }
+    }
+    // Two solvers sharing an analysis factorise and solve independently.
+    let first = ShiftedCholesky::new(&tridiagonal(n), &[]).unwrap();
+    let mut solvers = [
+        first.with_same_pattern(&[]).unwrap(),
+        first.with_same_pattern(&[5]).unwrap(),
+    ];
+    assert!(solvers[0].shares_analysis_with(&first) && solvers[1].shares_analysis_with(&first));
+    let matrices = [
+        tridiagonal_matrix(n, 4.0, 1.0),
+        tridiagonal_matrix(n, 2.5, -1.2),
+    ];
+    for (s, m) in solvers.iter_mut().zip(&matrices) {
+        s.factorize(m, 0.0).unwrap();
+    }
+    for (fixed, (s, m)) in [None, Some(5)]
+        .into_iter()
+        .zip(solvers.iter_mut().zip(&matrices))
+    {
+        let rhs: Vec<f64> = (0..n)
+            .map(|i| {
+                if Some(i) == fixed {
+                    0.0
+                } else {
+                    (0.9 * i as f64).cos()
+                }
+            })
+            .collect();
+        let mut x = rhs.clone();
+        s.solve_in_place(&mut x);
+        if let Some(p) = fixed {
+            x[p] = 0.0;
+        }
+        let mut ax = vec![0.0; n];
+        sparse_mul_into(m, &x, &mut ax);
+        for i in (0..n).filter(|&i| Some(i) != fixed) {
+            assert!(
+                (ax[i] - rhs[i]).abs() < 1e-12,
+                "row {i}: {} vs {}",
+                ax[i],
+                rhs[i]
+            );
+        }
+    }
+}
+
 /// `D^{1/2} tridiag(2.2, −1) D^{1/2}` with `D` log-spaced over eight
 /// decades: condition number ≈ 10⁹, like the shell Hessians of meshes
 /// with small triangles.
