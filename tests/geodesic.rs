@@ -6,10 +6,10 @@ mod common;
 use shell_energy::{ShellEnergy, ShellParams, Topology};
 use shell_pca::align::{RigidMotion, align_to, aligned_rms_distance, rms_distance};
 use shell_pca::geodesic::{
-    Exp2Options, Exp2Solver, GeodesicError, GeodesicObjective, GeodesicOptions, discrete_exp,
-    discrete_geodesic, discrete_log, shoot,
+    Exp2Options, Exp2Solver, FinerLevelStart, GeodesicError, GeodesicObjective, GeodesicOptions,
+    discrete_exp, discrete_geodesic, discrete_log, shoot,
 };
-use shell_pca::newton::{LinearSolver, Objective};
+use shell_pca::newton::{HessianUsed, LinearSolver, Objective};
 use shell_pca::synthetic::bent_tube;
 
 use common::norm;
@@ -882,4 +882,62 @@ fn issue_4_relaxing_stiff_vertices_reaches_the_same_faust_geodesic_in_fewer_iter
     let mut grad = vec![0.0; a.len()];
     objective.gradient(&g.path[1], &mut grad).unwrap();
     assert!(norm(&grad) <= g.report.tolerance * 1.0001);
+}
+
+/// Issue 4 (speed): where the coarsest level's first exact Hessian is
+/// indefinite, the finer levels' first iterations go straight to the
+/// convex stand-in ([`FinerLevelStart::LikeCoarsestLevel`], the default);
+/// the path is the one reached with the exact attempt first, and a pair
+/// whose coarsest level starts with an exact step is solved as before.
+#[test]
+fn issue_4_finer_levels_start_on_the_stand_in_like_the_coarsest_level() {
+    let solve = |b: &[f64], a: &[f64], energy: &ShellEnergy, finer_level_start| {
+        let o = GeodesicOptions {
+            finer_level_start,
+            ..options(8)
+        };
+        discrete_geodesic(energy, a, b, &o, |_, _| {}).unwrap()
+    };
+    let first = |r: &shell_pca::newton::NewtonReport| r.history[0].hessian;
+    // Bent far (2.5 rad): the K = 2 level's first exact Hessian is indefinite.
+    let (a, faces) = tube(0.0, 0.0);
+    let (b, _) = tube(2.5, 1.0);
+    let energy = energy_for(&a, &faces);
+    let plain = solve(&b, &a, &energy, FinerLevelStart::AsOptions);
+    let like = solve(&b, &a, &energy, FinerLevelStart::LikeCoarsestLevel);
+    assert_eq!(first(&plain.levels[0].1), HessianUsed::Projected);
+    assert_eq!(like.levels[0].1.history, plain.levels[0].1.history);
+    let finer = |g: &shell_pca::geodesic::Geodesic| {
+        let mut r: Vec<_> = g.levels[1..].iter().map(|(_, r)| r.clone()).collect();
+        r.push(g.report.clone());
+        r
+    };
+    let mut failed_first = 0;
+    for (l, p) in finer(&like).iter().zip(&finer(&plain)) {
+        assert_eq!(first(l), HessianUsed::Projected);
+        assert_eq!(l.skipped_exact, p.skipped_exact + 1, "{l:?}");
+        if first(p) == HessianUsed::Projected {
+            // The exact attempt would have failed: the same solve without it.
+            failed_first += 1;
+            assert_eq!(l.history, p.history);
+            assert_eq!(l.factorizations + 1, p.factorizations);
+        }
+    }
+    assert!(failed_first > 0, "a finer level's exact attempt must fail");
+    let scale = plain.energy.max(1e-12);
+    assert!(
+        (like.energy - plain.energy).abs() <= 1e-9 * scale,
+        "{} vs {}",
+        like.energy,
+        plain.energy
+    );
+    // Bent less: every level starts with an exact step either way.
+    let (b, _) = tube(1.0, 0.8);
+    let (a, _) = tube(0.1, 0.0);
+    let energy = energy_for(&a, &faces);
+    let plain = solve(&b, &a, &energy, FinerLevelStart::AsOptions);
+    let like = solve(&b, &a, &energy, FinerLevelStart::LikeCoarsestLevel);
+    assert_eq!(first(&plain.levels[0].1), HessianUsed::Exact);
+    assert_eq!(like.report.history, plain.report.history);
+    assert_eq!(like.path, plain.path);
 }

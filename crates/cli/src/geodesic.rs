@@ -8,8 +8,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use shell_energy::ShellEnergy;
 use shell_pca::geodesic::{
-    Exp2Options, GeodesicError, GeodesicInit, GeodesicOptions, discrete_geodesic, path_energy,
-    shoot,
+    Exp2Options, FinerLevelStart, GeodesicError, GeodesicInit, GeodesicOptions, discrete_geodesic,
+    path_energy, shoot,
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
 use shell_pca::newton::{
@@ -90,6 +90,26 @@ impl From<AfterDampedStepArg> for AfterDampedStep {
     }
 }
 
+/// What the first Newton iteration of each finer level in K tries first
+/// (`--finer-level-start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FinerLevelStartArg {
+    /// The exact Hessian.
+    TryExact,
+    /// The convex stand-in when the coarsest level's first iteration took
+    /// it (its exact Hessian was indefinite), else the exact Hessian.
+    LikeCoarsest,
+}
+
+impl From<FinerLevelStartArg> for FinerLevelStart {
+    fn from(a: FinerLevelStartArg) -> Self {
+        match a {
+            FinerLevelStartArg::TryExact => Self::AsOptions,
+            FinerLevelStartArg::LikeCoarsest => Self::LikeCoarsestLevel,
+        }
+    }
+}
+
 /// Mesh format of written frames.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum FrameFormat {
@@ -148,6 +168,10 @@ pub struct GeodesicArgs {
     /// tries first (the path's solves and the averages).
     #[arg(long, value_enum, default_value_t = AfterDampedStepArg::StandIn)]
     after_damped_step: AfterDampedStepArg,
+    /// What the first Newton iteration of each level in K after the
+    /// coarsest tries first.
+    #[arg(long, value_enum, default_value_t = FinerLevelStartArg::LikeCoarsest)]
+    finer_level_start: FinerLevelStartArg,
     /// After each Newton step, relax the vertices that carry most of the
     /// gradient (at most this many, in every interior shape at once) by a
     /// local solve; 0: never (see `LocalRelaxation` in the library docs).
@@ -260,6 +284,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         init: args.init.into(),
         multires: args.levels.options(),
         average_tolerance: args.average_tolerance,
+        finer_level_start: args.finer_level_start.into(),
     };
     let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {
         eprintln!(

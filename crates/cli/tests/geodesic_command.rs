@@ -259,6 +259,34 @@ fn issue_4_geodesic_after_damped_step_choices_reach_the_same_path() {
 }
 
 #[test]
+fn issue_4_geodesic_finer_level_start_choices_reach_the_same_path() {
+    let d = tempfile::tempdir().unwrap();
+    write_tubes(d.path());
+    let energy = |choice: &str| {
+        let (v, _) = tube_geodesic_json(
+            d.path(),
+            &format!("geo-{choice}"),
+            &["--finer-level-start", choice],
+        );
+        v["path_energy"].as_f64().unwrap()
+    };
+    let (e1, e2) = (energy("try-exact"), energy("like-coarsest"));
+    assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
+    let (out, stderr) = run(&[
+        "geodesic",
+        d.path().join("t0.ply").to_str().unwrap(),
+        d.path().join("t1.ply").to_str().unwrap(),
+        "--finer-level-start",
+        "sometimes",
+        "-o",
+        d.path().join("never").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(stderr.contains("sometimes"), "{stderr}");
+    assert!(!d.path().join("never").exists());
+}
+
+#[test]
 fn issue8_geodesic_levels_reports_each_mesh_level_and_reaches_the_same_path() {
     let d = tempfile::tempdir().unwrap();
     write_tubes(d.path());

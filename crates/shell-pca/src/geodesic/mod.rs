@@ -25,7 +25,7 @@ use crate::newton::{FactorizationError, NewtonError, NewtonReport};
 
 pub use exp2::{Exp2Iteration, Exp2Options, Exp2Report, Exp2Solver, Exp2Termination};
 pub use path::{
-    Geodesic, GeodesicInit, GeodesicMeshLevel, GeodesicObjective, GeodesicOptions,
+    FinerLevelStart, Geodesic, GeodesicInit, GeodesicMeshLevel, GeodesicObjective, GeodesicOptions,
     discrete_geodesic, discrete_log, path_energy,
 };
 pub use shoot::{ShootPath, discrete_exp, shoot};

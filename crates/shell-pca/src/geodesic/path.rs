@@ -25,8 +25,8 @@ use crate::mean::frame::PinnedFrame;
 use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
-    AfterDampedStep, HessianReuse, Iteration, LinearSolver, LocalRelaxation, NewtonOptions,
-    NewtonReport, Objective, minimize,
+    AfterDampedStep, FirstStep, HessianReuse, HessianUsed, Iteration, LinearSolver,
+    LocalRelaxation, NewtonOptions, NewtonReport, Objective, minimize,
 };
 use crate::patch::VertexPatch;
 
@@ -103,6 +103,26 @@ impl GeodesicInit {
     }
 }
 
+/// What the first Newton iteration of each finer level in `K` (after the
+/// coarsest, see [`GeodesicInit::ElasticAverages`]) tries first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FinerLevelStart {
+    /// As [`GeodesicOptions::newton`] says ([`NewtonOptions::first_step`]).
+    AsOptions,
+    /// The convex stand-in ([`FirstStep::ConvexStandIn`]) when the coarsest
+    /// level's first iteration took it (its exact Hessian was indefinite at
+    /// its start), else as [`GeodesicOptions::newton`] says. Every level
+    /// starts from elastic averages of the level before, alike in how far
+    /// they are from the geodesic: on FAUST `tr_reg_000 → tr_reg_003` and
+    /// `→ tr_reg_012` (repaired) the first exact Hessian of every level
+    /// `K = 2, 4, 8` was indefinite, each failed attempt an assembly and a
+    /// partial factorisation of the whole path Hessian; on finger0 →
+    /// finger1 and the cactus pairs the `K = 2` level's was not, and
+    /// nothing changes there.
+    #[default]
+    LikeCoarsestLevel,
+}
+
 /// Settings of [`discrete_geodesic`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeodesicOptions {
@@ -147,6 +167,8 @@ pub struct GeodesicOptions {
     /// iterations, 53.6 → 52.8 s; finger0 → finger1 67 → 51 iterations,
     /// 2.9 → 2.5 s; cactus0 → cactus1 / cactus10 33 → 17 / 70 → 54.
     pub average_tolerance: f64,
+    /// What the first iteration of each finer level in `K` tries first.
+    pub finer_level_start: FinerLevelStart,
 }
 
 impl Default for GeodesicOptions {
@@ -163,6 +185,7 @@ impl Default for GeodesicOptions {
             init: GeodesicInit::default(),
             multires: None,
             average_tolerance: 1e-3,
+            finer_level_start: FinerLevelStart::default(),
         }
     }
 }
@@ -497,6 +520,7 @@ fn geodesic_with(
     }
     let mut levels = Vec::new();
     let mut report = NewtonReport::nothing_to_solve(linear_energy);
+    let mut level_newton = options.newton;
     for (level, &segments) in counts.iter().enumerate() {
         if level > 0 {
             path = match refine_start {
@@ -506,9 +530,15 @@ fn geodesic_with(
                 None => refine(&path),
             };
         }
-        report = solve_level(energy, &mut path, &options.newton, |it| {
+        report = solve_level(energy, &mut path, &level_newton, |it| {
             progress(segments, it)
         })?;
+        if level == 0
+            && options.finer_level_start == FinerLevelStart::LikeCoarsestLevel
+            && first_iteration_projected(&report)
+        {
+            level_newton.first_step = FirstStep::ConvexStandIn;
+        }
         if level + 1 < counts.len() {
             levels.push((segments, report.clone()));
         }
@@ -516,6 +546,14 @@ fn geodesic_with(
     let mut g = finish(energy, path, linear_energy, report, levels, Vec::new())?;
     g.averages = averages;
     Ok(g)
+}
+
+/// Whether the first iteration of a solve took the convex stand-in.
+fn first_iteration_projected(report: &NewtonReport) -> bool {
+    report
+        .history
+        .first()
+        .is_some_and(|i| i.hessian == HessianUsed::Projected)
 }
 
 /// [`discrete_geodesic`] coarse to fine in space (`end` already aligned to

@@ -170,6 +170,7 @@ impl LogarithmSettings {
                 ..MultiresOptions::with_levels(self.levels)
             }),
             average_tolerance: self.average_tolerance,
+            finer_level_start: defaults.finer_level_start,
         }
     }
 }

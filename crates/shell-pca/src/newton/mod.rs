@@ -46,7 +46,9 @@ pub use linear::{FactorizationError, ShiftedCholesky, SolvePrecision, sparse_mul
 pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
 pub use objective::Objective;
-pub use options::{AfterDampedStep, HessianReuse, LinearSolver, LocalRelaxation, NewtonOptions};
+pub use options::{
+    AfterDampedStep, FirstStep, HessianReuse, LinearSolver, LocalRelaxation, NewtonOptions,
+};
 pub use pcg::{BlockJacobiCg, CgReport};
 pub use relax::{relax_dofs, stiff_vertices};
 pub use report::{HessianUsed, Iteration, NewtonReport, Termination};

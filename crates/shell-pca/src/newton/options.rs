@@ -34,6 +34,8 @@ pub struct NewtonOptions {
     /// minimum the exact Hessian stays indefinite for many iterations, and
     /// each failed attempt costs an assembly and a partial factorisation.
     pub max_exact_skip: usize,
+    /// What the first iteration tries first.
+    pub first_step: FirstStep,
     /// What the iteration after an exact-Hessian step that the line search
     /// damped (`α < 1`) tries first.
     pub after_damped_step: AfterDampedStep,
@@ -46,6 +48,20 @@ pub struct NewtonOptions {
     /// vertices that carry most of the gradient
     /// ([`super::Objective::relax`]).
     pub local_relaxation: LocalRelaxation,
+}
+
+/// The Hessian the first iteration tries first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FirstStep {
+    /// The exact Hessian, as every later iteration unless told otherwise.
+    TryExact,
+    /// The objective's [`super::Objective::convex_hessian`], without the
+    /// exact attempt (counted in [`super::NewtonReport::skipped_exact`]; an
+    /// objective without a stand-in tries the exact Hessian): for a start
+    /// known to be where the exact Hessian is indefinite, such as a finer
+    /// level of a solve whose coarser level's first exact Hessian was
+    /// (see [`crate::geodesic::FinerLevelStart`]).
+    ConvexStandIn,
 }
 
 /// The Hessian tried first after a step with a freshly factorised exact
@@ -232,6 +248,7 @@ impl Default for NewtonOptions {
             initial_shift: 1e-4,
             shift_factor: 10.0,
             max_exact_skip: 2,
+            first_step: FirstStep::TryExact,
             after_damped_step: AfterDampedStep::TryExact,
             linear_solver: LinearSolver::Cholesky,
             hessian_reuse: HessianReuse::NEVER,

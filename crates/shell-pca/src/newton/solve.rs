@@ -4,7 +4,7 @@ use thiserror::Error;
 
 use super::linear::{FactorizationError, ShiftedCholesky};
 use super::objective::Objective;
-use super::options::{AfterDampedStep, LinearSolver, NewtonOptions};
+use super::options::{AfterDampedStep, FirstStep, LinearSolver, NewtonOptions};
 use super::pcg::BlockJacobiCg;
 use super::report::{HessianUsed, Iteration, NewtonReport, Termination};
 
@@ -166,8 +166,9 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// `shift_factor`) for which the factorisation succeeds. After repeated
 /// failures of the exact factorisation, up to
 /// [`NewtonOptions::max_exact_skip`] iterations go straight to the convex
-/// stand-in, and so does the iteration after a damped exact step if
-/// [`NewtonOptions::after_damped_step`] says so. Then Armijo backtracking
+/// stand-in, and so do the first iteration if [`NewtonOptions::first_step`]
+/// and the iteration after a damped exact step if
+/// [`NewtonOptions::after_damped_step`] say so. Then Armijo backtracking
 /// from `α = 1`, where a trial point with a NaN or `+∞` value counts as no
 /// decrease. Convergence is tested on the
 /// *full* gradient norm (fixed DOFs included), so an objective invariant
@@ -259,7 +260,13 @@ pub fn minimize<O: Objective>(
     let mut gnorm = g0;
     // Consecutive failed exact factorisations, and how many iterations are
     // still to go straight to the convex stand-in (see `max_exact_skip`).
-    let (mut exact_failures, mut skip_exact) = (0u32, 0usize);
+    // A first iteration told to take the stand-in counts as one failed
+    // exact attempt, so that the iterations after it go as they would
+    // have after that failure.
+    let (mut exact_failures, mut skip_exact) = match options.first_step {
+        FirstStep::TryExact => (0u32, 0usize),
+        FirstStep::ConvexStandIn => (1, 1),
+    };
     // The kind and shift of the last factorised matrix, whether the next
     // iteration reuses it, and how many iterations in a row have.
     let mut last_matrix = (HessianUsed::Exact, 0.0);

@@ -291,6 +291,63 @@ fn after_a_damped_exact_step_the_stand_in_goes_first_when_asked() {
 }
 
 #[test]
+fn a_first_step_on_the_stand_in_is_the_solve_after_a_failed_first_exact_attempt() {
+    let f = GaussNewtonRosenbrock(Rosenbrock(tridiagonal(3)));
+    let solve =
+        |f: &dyn Fn(&mut [f64], &NewtonOptions) -> NewtonReport, first_step, start: &[f64]| {
+            let mut x = start.to_vec();
+            let opts = NewtonOptions {
+                relative_tolerance: 1e-14,
+                absolute_tolerance: 1e-12,
+                first_step,
+                ..Default::default()
+            };
+            let r = f(&mut x, &opts);
+            (r, x)
+        };
+    let with_stand_in = |x: &mut [f64], o: &NewtonOptions| minimize(&f, x, &[], o, |_| {}).unwrap();
+    let mut indefinite_starts = 0;
+    for start in [
+        [-1.2, 1.0, 1.5],
+        [0.0, 0.0, 0.0],
+        [0.5, -0.5, 2.0],
+        [2.0, -1.0, 0.5],
+    ] {
+        let (plain, x_plain) = solve(&with_stand_in, FirstStep::TryExact, &start);
+        let (first, x_first) = solve(&with_stand_in, FirstStep::ConvexStandIn, &start);
+        assert!(
+            plain.converged() && first.converged(),
+            "{plain:?} {first:?}"
+        );
+        for v in x_plain.iter().chain(&x_first) {
+            assert!((v - 1.0).abs() < 1e-8, "{x_plain:?} {x_first:?}");
+        }
+        // The first iteration took the stand-in without an exact attempt.
+        assert_eq!(first.history[0].hessian, HessianUsed::Projected);
+        assert_eq!(first.skipped_exact, plain.skipped_exact + 1, "{first:?}");
+        if plain.history[0].hessian == HessianUsed::Projected {
+            // Where that attempt fails, the same solve, one factorisation
+            // fewer.
+            indefinite_starts += 1;
+            assert_eq!(first.history, plain.history);
+            assert_eq!(first.factorizations + 1, plain.factorizations);
+            assert_eq!(x_first, x_plain);
+        }
+    }
+    assert!(
+        (1..4).contains(&indefinite_starts),
+        "the starts must include both kinds: {indefinite_starts}"
+    );
+    // An objective without a stand-in tries the exact Hessian as before.
+    let g = Rosenbrock(tridiagonal(3));
+    let exact_only = |x: &mut [f64], o: &NewtonOptions| minimize(&g, x, &[], o, |_| {}).unwrap();
+    let (plain, x_plain) = solve(&exact_only, FirstStep::TryExact, &[-1.2, 1.0, 1.5]);
+    let (first, x_first) = solve(&exact_only, FirstStep::ConvexStandIn, &[-1.2, 1.0, 1.5]);
+    assert_eq!((first.history, first.skipped_exact), (plain.history, 0));
+    assert_eq!(x_first, x_plain);
+}
+
+#[test]
 fn infinite_trial_values_are_rejected() {
     let f = Barrier(tridiagonal(3));
     // Newton's first full step from x = 3 goes to x = 3 − 6 < 0 (value +∞).
