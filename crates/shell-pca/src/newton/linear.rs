@@ -114,9 +114,9 @@ impl ShiftedCholesky {
 
     /// A solver for other matrices of this one's pattern, with the DOFs in
     /// `fixed` fixed, sharing its symbolic analysis (no AMD ordering,
-    /// elimination tree or supernodes computed again: for a 20 670-DOF
-    /// FAUST Hessian that analysis is most of [`Self::new`]'s time). Its
-    /// factorisations and solves are independent of `self`'s.
+    /// elimination tree or supernodes computed again: ≈ 0.07–0.08 s for a
+    /// 20 670-DOF FAUST Hessian on a slow machine). Its factorisations and
+    /// solves are independent of `self`'s.
     pub fn with_same_pattern(&self, fixed: &[usize]) -> Result<Self, FactorizationError> {
         Self::with_analysis(Arc::clone(&self.symbolic), self.work.symbolic(), fixed)
     }

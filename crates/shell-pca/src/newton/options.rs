@@ -57,10 +57,13 @@ pub enum FirstStep {
     TryExact,
     /// The objective's [`super::Objective::convex_hessian`], without the
     /// exact attempt (counted in [`super::NewtonReport::skipped_exact`]; an
-    /// objective without a stand-in tries the exact Hessian): for a start
-    /// known to be where the exact Hessian is indefinite, such as a finer
-    /// level of a solve whose coarser level's first exact Hessian was
-    /// (see [`crate::geodesic::FinerLevelStart`]).
+    /// objective without a stand-in tries the exact Hessian), and counted
+    /// as a failed exact attempt for [`NewtonOptions::max_exact_skip`], so
+    /// that where the exact Hessian is indeed indefinite the solve is the
+    /// one with the attempt, less its assembly and factorisation. For a
+    /// start known to be where the exact Hessian is indefinite, such as a
+    /// finer level of a solve whose coarsest level's first exact Hessian
+    /// was (see [`crate::geodesic::FinerLevelStart`]).
     ConvexStandIn,
 }
 

@@ -61,9 +61,10 @@ impl BlockJacobiCg {
     /// symbolically, once per distinct block pattern (the blocks of a path
     /// Hessian all have the pattern of one shape, so they share one
     /// analysis: FAUST `K = 8`, seven AMD orderings and supernodal
-    /// structures of 20 670 DOFs each became one); the blocks' factors are applied in `precision` (the
-    /// products, residuals and iterates of CG are `f64` either way, so the
-    /// precision changes how fast CG converges, not what it converges to).
+    /// structures of 20 670 DOFs each became one); the blocks' factors are
+    /// applied in `precision` (the products, residuals and iterates of CG
+    /// are `f64` either way, so the precision changes how fast CG
+    /// converges, not what it converges to).
     ///
     /// Errors: `blocks` is zero or does not divide the dimension, or a
     /// block's symbolic analysis failed.
