@@ -891,20 +891,27 @@ fn issue_4_relaxing_stiff_vertices_reaches_the_same_faust_geodesic_in_fewer_iter
 /// whose coarsest level starts with an exact step is solved as before.
 #[test]
 fn issue_4_finer_levels_start_on_the_stand_in_like_the_coarsest_level() {
-    let solve = |b: &[f64], a: &[f64], energy: &ShellEnergy, finer_level_start| {
-        let o = GeodesicOptions {
-            finer_level_start,
-            ..options(8)
+    // The K = 8 geodesic from tube(a_angle, 0) to tube(b_angle, b_azimuth),
+    // with `FinerLevelStart::AsOptions` and with `LikeCoarsestLevel`.
+    let both = |a_angle, (b_angle, b_azimuth)| {
+        let (a, faces) = tube(a_angle, 0.0);
+        let (b, _) = tube(b_angle, b_azimuth);
+        let energy = energy_for(&a, &faces);
+        let solve = |finer_level_start| {
+            let o = GeodesicOptions {
+                finer_level_start,
+                ..options(8)
+            };
+            discrete_geodesic(&energy, &a, &b, &o, |_, _| {}).unwrap()
         };
-        discrete_geodesic(energy, a, b, &o, |_, _| {}).unwrap()
+        (
+            solve(FinerLevelStart::AsOptions),
+            solve(FinerLevelStart::LikeCoarsestLevel),
+        )
     };
     let first = |r: &shell_pca::newton::NewtonReport| r.history[0].hessian;
     // Bent far (2.5 rad): the K = 2 level's first exact Hessian is indefinite.
-    let (a, faces) = tube(0.0, 0.0);
-    let (b, _) = tube(2.5, 1.0);
-    let energy = energy_for(&a, &faces);
-    let plain = solve(&b, &a, &energy, FinerLevelStart::AsOptions);
-    let like = solve(&b, &a, &energy, FinerLevelStart::LikeCoarsestLevel);
+    let (plain, like) = both(0.0, (2.5, 1.0));
     assert_eq!(first(&plain.levels[0].1), HessianUsed::Projected);
     assert_eq!(like.levels[0].1.history, plain.levels[0].1.history);
     let finer = |g: &shell_pca::geodesic::Geodesic| {
@@ -932,11 +939,7 @@ fn issue_4_finer_levels_start_on_the_stand_in_like_the_coarsest_level() {
         plain.energy
     );
     // Bent less: every level starts with an exact step either way.
-    let (b, _) = tube(1.0, 0.8);
-    let (a, _) = tube(0.1, 0.0);
-    let energy = energy_for(&a, &faces);
-    let plain = solve(&b, &a, &energy, FinerLevelStart::AsOptions);
-    let like = solve(&b, &a, &energy, FinerLevelStart::LikeCoarsestLevel);
+    let (plain, like) = both(0.1, (1.0, 0.8));
     assert_eq!(first(&plain.levels[0].1), HessianUsed::Exact);
     assert_eq!(like.report.history, plain.report.history);
     assert_eq!(like.path, plain.path);

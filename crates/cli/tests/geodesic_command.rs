@@ -219,6 +219,23 @@ fn issue_4_geodesic_linear_solvers_reach_the_same_path() {
 /// solve the same path; the JSON reports the iterations that skipped the
 /// exact Hessian (on the finest level; on these tubes the stand-in rule
 /// skips at least as many).
+/// `geodesic` on the tubes in `dir` with `flag sometimes` fails, names the
+/// bad value and writes nothing.
+fn assert_bad_value_refused(dir: &Path, flag: &str) {
+    let (out, stderr) = run(&[
+        "geodesic",
+        dir.join("t0.ply").to_str().unwrap(),
+        dir.join("t1.ply").to_str().unwrap(),
+        flag,
+        "sometimes",
+        "-o",
+        dir.join("never").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(stderr.contains("sometimes"), "{stderr}");
+    assert!(!dir.join("never").exists());
+}
+
 #[test]
 fn issue_4_geodesic_after_damped_step_choices_reach_the_same_path() {
     let d = tempfile::tempdir().unwrap();
@@ -244,18 +261,7 @@ fn issue_4_geodesic_after_damped_step_choices_reach_the_same_path() {
         stand_in["path_energy"].as_f64().unwrap(),
     );
     assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
-    let (out, stderr) = run(&[
-        "geodesic",
-        d.path().join("t0.ply").to_str().unwrap(),
-        d.path().join("t1.ply").to_str().unwrap(),
-        "--after-damped-step",
-        "sometimes",
-        "-o",
-        d.path().join("never").to_str().unwrap(),
-    ]);
-    assert!(!out.status.success());
-    assert!(stderr.contains("sometimes"), "{stderr}");
-    assert!(!d.path().join("never").exists());
+    assert_bad_value_refused(d.path(), "--after-damped-step");
 }
 
 #[test]
@@ -272,18 +278,7 @@ fn issue_4_geodesic_finer_level_start_choices_reach_the_same_path() {
     };
     let (e1, e2) = (energy("try-exact"), energy("like-coarsest"));
     assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
-    let (out, stderr) = run(&[
-        "geodesic",
-        d.path().join("t0.ply").to_str().unwrap(),
-        d.path().join("t1.ply").to_str().unwrap(),
-        "--finer-level-start",
-        "sometimes",
-        "-o",
-        d.path().join("never").to_str().unwrap(),
-    ]);
-    assert!(!out.status.success());
-    assert!(stderr.contains("sometimes"), "{stderr}");
-    assert!(!d.path().join("never").exists());
+    assert_bad_value_refused(d.path(), "--finer-level-start");
 }
 
 #[test]

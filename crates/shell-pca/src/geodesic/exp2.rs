@@ -271,7 +271,7 @@ impl<'a> Exp2Solver<'a> {
             preconditioner_ready: false,
             pinned_jacobian: energy.pattern().zeros(),
             pinned: vec![false; pattern.ncols()],
-            diagonal: crate::newton::diagonal_positions(pattern)?,
+            diagonal: crate::newton::diagonal_positions(pattern.as_ref())?,
             lu_current: false,
         })
     }

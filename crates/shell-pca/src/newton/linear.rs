@@ -136,7 +136,7 @@ impl ShiftedCholesky {
         let solver_error = |e: &dyn std::fmt::Debug| FactorizationError::Solver {
             message: format!("{e:?}"),
         };
-        let diagonal = diagonal_positions_ref(pattern)?;
+        let diagonal = diagonal_positions(pattern)?;
         let mut mask = vec![false; n];
         for &p in fixed {
             mask[p] = true;
@@ -345,13 +345,6 @@ fn filled<T: Clone>(len: usize, value: T) -> Result<Vec<T>, std::collections::Tr
 
 /// The value index of every diagonal entry of `pattern` (rows sorted).
 pub(crate) fn diagonal_positions(
-    pattern: &SymbolicSparseColMat<usize>,
-) -> Result<Vec<usize>, FactorizationError> {
-    diagonal_positions_ref(pattern.as_ref())
-}
-
-/// [`diagonal_positions`] of a borrowed pattern.
-fn diagonal_positions_ref(
     pattern: SymbolicSparseColMatRef<'_, usize>,
 ) -> Result<Vec<usize>, FactorizationError> {
     (0..pattern.ncols())

@@ -37,7 +37,7 @@ impl PinnedLu {
             SymbolicLu::try_new(pattern.as_ref()).map_err(|e| FactorizationError::Solver {
                 message: format!("{e:?}"),
             })?;
-        let diagonal = diagonal_positions(pattern)?;
+        let diagonal = diagonal_positions(pattern.as_ref())?;
         Ok(Self {
             symbolic,
             work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),

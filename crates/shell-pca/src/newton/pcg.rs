@@ -81,7 +81,7 @@ impl BlockJacobiCg {
             });
         }
         let m = n / blocks;
-        let diagonal = diagonal_positions(pattern)?;
+        let diagonal = diagonal_positions(pattern.as_ref())?;
         let mut mask = vec![false; n];
         for &p in fixed {
             mask[p] = true;
