@@ -714,6 +714,99 @@ fn csc_matvec(a: &faer::sparse::SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64>
     y
 }
 
+/// The path's convex stand-in, assembled block column by block column in
+/// parallel, against the sum of its segments' joint stand-ins applied one
+/// by one (`K Σ_s` of the segment's `[R M; Mᵀ D]` on `(v_{s−1}, v_s)`, the
+/// ends' parts dropped), for K = 2, 3, 4, 5 on a closed tube, starting from
+/// stale values.
+#[test]
+fn path_stand_in_is_the_sum_of_its_segments_joint_stand_ins() {
+    use rand::{Rng, SeedableRng};
+    let (a, faces) = tube(0.2, 0.0);
+    let (b, _) = tube(1.4, 0.6);
+    let energy = energy_for(&a, &faces);
+    let d = a.len();
+    let size = diag(&a);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(22);
+    // `Mᵀ x` for a CSC matrix `M`.
+    let transposed_matvec = |m: &faer::sparse::SparseColMat<usize, f64>, x: &[f64]| {
+        let (sym, val) = m.parts();
+        (0..m.ncols())
+            .map(|c| {
+                (sym.col_ptr()[c]..sym.col_ptr()[c + 1])
+                    .map(|k| val[k] * x[sym.row_idx()[k]])
+                    .sum::<f64>()
+            })
+            .collect::<Vec<f64>>()
+    };
+    for segments in 2..=5 {
+        let objective = GeodesicObjective::new(&energy, &a, &b, segments);
+        let x: Vec<f64> = (1..segments)
+            .flat_map(|k| {
+                let t = k as f64 / segments as f64;
+                a.iter()
+                    .zip(&b)
+                    .map(|(p, q)| p + t * (q - p))
+                    .collect::<Vec<_>>()
+            })
+            .map(|v| v + 0.01 * size * rng.random_range(-1.0..1.0))
+            .collect();
+        let v: Vec<f64> = (0..x.len()).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let pattern = objective.hessian_pattern();
+        let mut h = faer::sparse::SparseColMat::new(
+            pattern.clone(),
+            vec![f64::NAN; pattern.row_idx().len()],
+        );
+        assert!(objective.convex_hessian(&x, &mut h).unwrap());
+        let hv = csc_matvec(&h, &v);
+        let shape = |k: usize| -> &[f64] {
+            match k {
+                0 => &a,
+                k if k == segments => &b,
+                k => &x[(k - 1) * d..k * d],
+            }
+        };
+        let mut expected = vec![0.0; x.len()];
+        let mut joint = energy.joint_hessian_zeros();
+        for s in 1..=segments {
+            energy
+                .hessian_joint_projected(shape(s - 1), shape(s), &mut joint)
+                .unwrap();
+            let zero = vec![0.0; d];
+            let vr = if s >= 2 {
+                &v[(s - 2) * d..(s - 1) * d]
+            } else {
+                &zero[..]
+            };
+            let vd = if s < segments {
+                &v[(s - 1) * d..s * d]
+            } else {
+                &zero[..]
+            };
+            let k = segments as f64;
+            if s >= 2 {
+                let rows = csc_matvec(&joint.reference, vr)
+                    .into_iter()
+                    .zip(csc_matvec(&joint.mixed, vd));
+                for (e, (r, m)) in expected[(s - 2) * d..(s - 1) * d].iter_mut().zip(rows) {
+                    *e += k * (r + m);
+                }
+            }
+            if s < segments {
+                let rows = transposed_matvec(&joint.mixed, vr)
+                    .into_iter()
+                    .zip(csc_matvec(&joint.deformed, vd));
+                for (e, (m, r)) in expected[(s - 1) * d..s * d].iter_mut().zip(rows) {
+                    *e += k * (m + r);
+                }
+            }
+        }
+        let diff: Vec<f64> = hv.iter().zip(&expected).map(|(p, q)| p - q).collect();
+        let err = norm(&diff) / norm(&expected);
+        assert!(err < 1e-12, "K = {segments}: relative error {err:e}");
+    }
+}
+
 /// The assembled block-tridiagonal path Hessian (reference, deformed and
 /// mixed blocks of every segment) against central differences of the
 /// path gradient along seeded random directions, for K = 2, 3, 4 (K = 2
@@ -758,9 +851,10 @@ fn path_hessian_matches_finite_differences_of_the_path_gradient() {
                 .collect();
             let v: Vec<f64> = (0..x.len()).map(|_| rng.random_range(-1.0..1.0)).collect();
             let pattern = objective.hessian_pattern();
+            // Stale values: the assembly overwrites every entry.
             let mut h = faer::sparse::SparseColMat::new(
                 pattern.clone(),
-                vec![0.0; pattern.row_idx().len()],
+                vec![f64::NAN; pattern.row_idx().len()],
             );
             objective.hessian(&x, &mut h).unwrap();
             let hv = csc_matvec(&h, &v);

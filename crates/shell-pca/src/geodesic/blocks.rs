@@ -73,41 +73,134 @@ impl BlockTridiagonal {
         self.blocks
     }
 
-    /// Adds `scale · S` (or `scale · Sᵀ` when `transpose`) into block
-    /// `(i, j)` (`|i − j| ≤ 1`) of `values`, where `S` has the base pattern.
+    /// Overwrites `values` (of [`Self::symbolic`]) with
+    /// `scale · Σ terms(i, j)` in every block `(i, j)` on the three
+    /// diagonals (`|i − j| ≤ 1`; an empty list leaves the block zero), each
+    /// term a matrix `S` of the base pattern or its transpose, summed in
+    /// list order. Every entry is written once, without zeroing `values`
+    /// first; block column `j` is the contiguous range of `values` of
+    /// columns `j·n … (j+1)·n − 1`, so the block columns are written in
+    /// parallel on native targets (the same bits for any number of
+    /// threads).
     ///
     /// # Panics
-    /// If the block is off the three diagonals or out of range.
-    pub fn add(
+    /// If `values` does not have the pattern's length or a term's matrix
+    /// not the base pattern's.
+    pub fn assemble<'a>(
         &self,
         values: &mut [f64],
-        (i, j): (usize, usize),
-        source: &SparseColMat<usize, f64>,
         scale: f64,
-        transpose: bool,
+        terms: impl Fn(usize, usize) -> Vec<BlockTerm<'a>> + Sync,
     ) {
-        assert!(
-            i < self.blocks && j < self.blocks && i.abs_diff(j) <= 1,
-            "block ({i}, {j}) is not on the three diagonals of a {0}x{0} block matrix",
-            self.blocks
-        );
-        let src = source.val();
+        let cp = self.symbolic.col_ptr();
+        assert_eq!(values.len(), cp[self.blocks * self.base_dim], "path values");
+        let n = self.base_dim;
+        let mut columns: Vec<(usize, &mut [f64])> = Vec::with_capacity(self.blocks);
+        let mut rest = values;
+        for j in 0..self.blocks {
+            let (column, tail) = rest.split_at_mut(cp[(j + 1) * n] - cp[j * n]);
+            columns.push((j, column));
+            rest = tail;
+        }
+        let write = |(j, column): &mut (usize, &mut [f64])| {
+            let j = *j;
+            let first = j.saturating_sub(1);
+            let column_start = cp[j * n];
+            for i in first..(j + 2).min(self.blocks) {
+                let terms = terms(i, j);
+                for t in &terms {
+                    assert_eq!(
+                        t.matrix.val().len(),
+                        self.base_transpose.len(),
+                        "a block term must have the base pattern"
+                    );
+                }
+                self.write_block(column, column_start, (i - first, j), &terms, scale);
+            }
+        };
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            use rayon::prelude::*;
+            columns.par_iter_mut().for_each(write);
+        }
+        #[cfg(target_arch = "wasm32")]
+        columns.iter_mut().for_each(write);
+    }
+
+    /// Writes `scale · Σ terms` into the block at position `slot` (0, 1
+    /// or 2 from the top) of block column `j`, whose values are `column`
+    /// (starting at `column_start` in the whole matrix).
+    fn write_block(
+        &self,
+        column: &mut [f64],
+        column_start: usize,
+        (slot, j): (usize, usize),
+        terms: &[BlockTerm<'_>],
+        scale: f64,
+    ) {
         let bp = &self.base_col_ptr;
         let cp = self.symbolic.col_ptr();
-        let first = j.saturating_sub(1);
         for c in 0..self.base_dim {
             let len = bp[c + 1] - bp[c];
-            let start = cp[j * self.base_dim + c] + (i - first) * len;
-            let dst = &mut values[start..start + len];
-            if transpose {
-                for (d, k) in dst.iter_mut().zip(bp[c]..bp[c + 1]) {
-                    *d += scale * src[self.base_transpose[k]];
-                }
-            } else {
-                for (d, s) in dst.iter_mut().zip(&src[bp[c]..bp[c + 1]]) {
-                    *d += scale * s;
-                }
+            let start = cp[j * self.base_dim + c] - column_start + slot * len;
+            let dst = &mut column[start..start + len];
+            let Some((head, tail)) = terms.split_first() else {
+                dst.fill(0.0);
+                continue;
+            };
+            head.write(dst, bp[c]..bp[c + 1], &self.base_transpose, scale);
+            for t in tail {
+                t.add(dst, bp[c]..bp[c + 1], &self.base_transpose, scale);
             }
+        }
+    }
+}
+
+/// One term of a block in [`BlockTridiagonal::assemble`]: a matrix `S` of
+/// the base pattern, or its transpose `Sᵀ`.
+#[derive(Debug, Clone, Copy)]
+pub struct BlockTerm<'a> {
+    /// `S`.
+    pub matrix: &'a SparseColMat<usize, f64>,
+    /// Whether the term is `Sᵀ`.
+    pub transpose: bool,
+}
+
+impl BlockTerm<'_> {
+    /// Entry `k` of the base pattern of this term (`S_k`, or the entry of
+    /// `S` at the transposed position).
+    fn entry(&self, k: usize, transpose_of: &[usize]) -> f64 {
+        let v = self.matrix.val();
+        if self.transpose {
+            v[transpose_of[k]]
+        } else {
+            v[k]
+        }
+    }
+
+    /// `dst = scale · term` on base entries `range`.
+    fn write(
+        &self,
+        dst: &mut [f64],
+        range: std::ops::Range<usize>,
+        transpose_of: &[usize],
+        scale: f64,
+    ) {
+        for (d, k) in dst.iter_mut().zip(range) {
+            *d = scale * self.entry(k, transpose_of);
+        }
+    }
+
+    /// `dst += scale · term` on base entries `range`.
+    fn add(
+        &self,
+        dst: &mut [f64],
+        range: std::ops::Range<usize>,
+        transpose_of: &[usize],
+        scale: f64,
+    ) {
+        for (d, k) in dst.iter_mut().zip(range) {
+            *d += scale * self.entry(k, transpose_of);
         }
     }
 }
@@ -139,27 +232,39 @@ mod tests {
             vec![0, 1, 0, 1, 2, 1, 2],
         );
         let values: Vec<f64> = (1..=7).map(f64::from).collect();
-        let s = SparseColMat::new(base.clone(), values);
-        let sd = dense(&s);
+        let s = SparseColMat::new(base.clone(), values.clone());
+        let t = SparseColMat::new(base.clone(), values.iter().map(|v| v * v).collect());
+        let (sd, td) = (dense(&s), dense(&t));
         let path = BlockTridiagonal::new(&base, 3);
+        // Stale values everywhere: every entry is overwritten.
         let mut out = SparseColMat::new(
             path.symbolic().clone(),
-            vec![0.0; path.symbolic().row_idx().len()],
+            vec![f64::NAN; path.symbolic().row_idx().len()],
         );
-        path.add(out.val_mut(), (0, 0), &s, 1.0, false);
-        path.add(out.val_mut(), (0, 1), &s, 2.0, false);
-        path.add(out.val_mut(), (1, 0), &s, 2.0, true);
-        path.add(out.val_mut(), (2, 1), &s, -1.0, false);
+        let term = |matrix, transpose| BlockTerm { matrix, transpose };
+        path.assemble(out.val_mut(), 2.0, |i, j| match (i, j) {
+            (0, 0) => vec![term(&s, false), term(&t, false)],
+            (0, 1) => vec![term(&s, false)],
+            (1, 0) => vec![term(&s, true)],
+            (2, 1) => vec![term(&t, true)],
+            _ => Vec::new(),
+        });
         let d = dense(&out);
         for r in 0..3 {
             for c in 0..3 {
-                assert_eq!(d[r][c], sd[r][c]);
-                assert_eq!(d[r][3 + c], 2.0 * sd[r][c]);
-                assert_eq!(d[3 + r][c], 2.0 * sd[c][r]);
-                assert_eq!(d[6 + r][3 + c], -sd[r][c]);
+                let stored = base.row_idx()[base.col_ptr()[c]..base.col_ptr()[c + 1]].contains(&r);
+                if stored {
+                    assert_eq!(d[r][c], 2.0 * sd[r][c] + 2.0 * td[r][c]);
+                    assert_eq!(d[r][3 + c], 2.0 * sd[r][c]);
+                    assert_eq!(d[3 + r][c], 2.0 * sd[c][r]);
+                    assert_eq!(d[6 + r][3 + c], 2.0 * td[c][r]);
+                    assert_eq!(d[3 + r][3 + c], 0.0);
+                    assert_eq!(d[3 + r][6 + c], 0.0);
+                    assert_eq!(d[6 + r][6 + c], 0.0);
+                }
                 assert_eq!(d[r][6 + c], 0.0);
-                assert_eq!(d[3 + r][3 + c], 0.0);
             }
         }
+        assert!(out.val().iter().all(|v| v.is_finite()));
     }
 }

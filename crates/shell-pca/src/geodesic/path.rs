@@ -15,11 +15,13 @@
 //! free shape. The solve stops on the *full* gradient norm, so every interior
 //! shape satisfies its Euler–Lagrange equation to the tolerance.
 
+use std::cmp::Ordering;
+
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use shell_energy::{EnergyError, ShellEnergy};
 
 use super::GeodesicError;
-use super::blocks::BlockTridiagonal;
+use super::blocks::{BlockTerm, BlockTridiagonal};
 use crate::align::{align_to, rigid_alignment};
 use crate::mean::frame::PinnedFrame;
 use crate::mean::{MeanInit, MeanOptions, single_level_mean};
@@ -326,26 +328,43 @@ impl Objective for GeodesicObjective<'_> {
         Ok(())
     }
 
+    /// Every block of the path (`∂₂²W + ∂₁²W` of the two segments at each
+    /// interior shape, the mixed `∂₁∂₂W` of each segment between two
+    /// interior shapes) is computed on its own, in parallel on native
+    /// targets, then written into `out` block column by block column
+    /// (FAUST `K = 8`: 0.24 → 0.16–0.18 s on two cores, where the blocks
+    /// one after the other each had one core scattering while the other
+    /// computed). The `2K − 3` blocks are held at once: two thirds of the
+    /// path matrix's own size.
     fn hessian(&self, x: &[f64], out: &mut SparseColMat<usize, f64>) -> Result<(), EnergyError> {
-        let scale = self.segments as f64;
-        let mut block = self.energy.pattern().zeros();
-        let values = out.val_mut();
-        values.fill(0.0);
-        let p = &self.pattern;
-        // Diagonal block of interior shape k: ∂₂²W of the segment before it
-        // plus ∂₁²W of the one after it, in one pass.
-        for k in 1..self.segments {
-            let (a, y, b) = (self.shape(x, k - 1), self.shape(x, k), self.shape(x, k + 1));
-            self.energy.hessian_middle(a, y, b, &mut block)?;
-            p.add(values, (k - 1, k - 1), &block, scale, false);
-        }
-        // Off-diagonal blocks of the segments between two interior shapes.
-        for s in 2..self.segments {
-            let (a, b) = (self.shape(x, s - 1), self.shape(x, s));
-            self.energy.hessian_mixed(a, b, &mut block)?;
-            p.add(values, (s - 2, s - 1), &block, scale, false);
-            p.add(values, (s - 1, s - 2), &block, scale, true);
-        }
+        let interior = self.segments - 1;
+        // Blocks 0 … B−1: the diagonal block of interior shape k = b + 1;
+        // blocks B … 2B−2: the mixed block of segment s = b − B + 2.
+        let blocks = in_parallel((2 * interior).saturating_sub(1), |b| {
+            let mut block = self.energy.pattern().zeros();
+            if b < interior {
+                let k = b + 1;
+                let (a, y, c) = (self.shape(x, k - 1), self.shape(x, k), self.shape(x, k + 1));
+                self.energy.hessian_middle(a, y, c, &mut block)?;
+            } else {
+                let s = b - interior + 2;
+                self.energy
+                    .hessian_mixed(self.shape(x, s - 1), self.shape(x, s), &mut block)?;
+            }
+            Ok(block)
+        })?;
+        let (diagonal, mixed) = blocks.split_at(interior);
+        let term = |matrix, transpose| BlockTerm { matrix, transpose };
+        // Block (i, i + 1) is the mixed block of segment i + 2 (reference
+        // y_{i+1}, deformed y_{i+2}); block (i + 1, i) its transpose.
+        self.pattern
+            .assemble(out.val_mut(), self.segments as f64, |i, j| {
+                match j.cmp(&i) {
+                    Ordering::Equal => vec![term(&diagonal[i], false)],
+                    Ordering::Greater => vec![term(&mixed[i], false)],
+                    Ordering::Less => vec![term(&mixed[j], true)],
+                }
+            });
         Ok(())
     }
 
@@ -390,25 +409,29 @@ impl Objective for GeodesicObjective<'_> {
         x: &[f64],
         out: &mut SparseColMat<usize, f64>,
     ) -> Result<bool, EnergyError> {
-        let scale = self.segments as f64;
-        let mut joint = self.energy.joint_hessian_zeros();
-        let values = out.val_mut();
-        values.fill(0.0);
-        let p = &self.pattern;
-        for s in 1..=self.segments {
-            let (a, b) = (self.shape(x, s - 1), self.shape(x, s));
+        // Joint blocks of segment s = j + 1 (shapes y_{s−1}, y_s), in
+        // parallel as in `hessian` (3K blocks held at once, about the size
+        // of the path matrix).
+        let joints = in_parallel(self.segments, |j| {
+            let mut joint = self.energy.joint_hessian_zeros();
+            let (a, b) = (self.shape(x, j), self.shape(x, j + 1));
             self.energy.hessian_joint_projected(a, b, &mut joint)?;
-            if s >= 2 {
-                p.add(values, (s - 2, s - 2), &joint.reference, scale, false);
-            }
-            if s < self.segments {
-                p.add(values, (s - 1, s - 1), &joint.deformed, scale, false);
-            }
-            if s >= 2 && s < self.segments {
-                p.add(values, (s - 2, s - 1), &joint.mixed, scale, false);
-                p.add(values, (s - 1, s - 2), &joint.mixed, scale, true);
-            }
-        }
+            Ok(joint)
+        })?;
+        let term = |matrix, transpose| BlockTerm { matrix, transpose };
+        // Interior shape i + 1 is the deformed shape of segment i + 1 and
+        // the reference shape of segment i + 2, which couples it to i + 2.
+        self.pattern
+            .assemble(out.val_mut(), self.segments as f64, |i, j| {
+                match j.cmp(&i) {
+                    Ordering::Equal => vec![
+                        term(&joints[i].deformed, false),
+                        term(&joints[i + 1].reference, false),
+                    ],
+                    Ordering::Greater => vec![term(&joints[i + 1].mixed, false)],
+                    Ordering::Less => vec![term(&joints[j + 1].mixed, true)],
+                }
+            });
         Ok(true)
     }
 }
@@ -503,7 +526,9 @@ fn geodesic_with(
         GeodesicInit::LinearMidpoints | GeodesicInit::LinearBlend => None,
     };
     if refine_start.is_some() {
-        let interior = independent_averages(k0 - 1, |i| {
+        // The averages are independent Newton solves whose factorisations
+        // are sequential, so two at once keep both cores busy.
+        let interior = in_parallel(k0 - 1, |i| {
             elastic_average(
                 energy,
                 start,
@@ -719,7 +744,7 @@ fn refine_by_averages(
     from: AverageStart,
     reports: &mut Vec<NewtonReport>,
 ) -> Result<Vec<Vec<f64>>, GeodesicError> {
-    let mids = independent_averages(path.len() - 1, |i| {
+    let mids = in_parallel(path.len() - 1, |i| {
         elastic_average(
             energy,
             &path[i],
@@ -739,21 +764,20 @@ fn refine_by_averages(
     Ok(out)
 }
 
-/// `[average(0), …, average(count − 1)]`, the first error in index order.
-/// The averages are independent, so on native targets they run in
-/// parallel (each is what it would be alone: a Newton solve whose
-/// factorisations are sequential, so two at once keep both cores busy).
-fn independent_averages<T: Send>(
+/// `[f(0), …, f(count − 1)]`, the first error in index order, the items
+/// computed in parallel on native targets (each is what it would be
+/// alone).
+fn in_parallel<T: Send, E: Send>(
     count: usize,
-    average: impl Fn(usize) -> Result<T, GeodesicError> + Sync + Send,
-) -> Result<Vec<T>, GeodesicError> {
+    f: impl Fn(usize) -> Result<T, E> + Sync + Send,
+) -> Result<Vec<T>, E> {
     #[cfg(not(target_arch = "wasm32"))]
     let results: Vec<_> = {
         use rayon::prelude::*;
-        (0..count).into_par_iter().map(average).collect()
+        (0..count).into_par_iter().map(f).collect()
     };
     #[cfg(target_arch = "wasm32")]
-    let results: Vec<_> = (0..count).map(average).collect();
+    let results: Vec<_> = (0..count).map(f).collect();
     results.into_iter().collect()
 }
 
