@@ -4,7 +4,7 @@
 //! each shape with itself and its two neighbours only. Every block has the
 //! single-shape pattern `P` of the topology ([`shell_energy::HessianPattern`];
 //! all three Hessian kinds share it), so the path pattern is `P` repeated on
-//! the diagonal and the two off-diagonals. Values of block `(i, j)` are added
+//! the diagonal and the two off-diagonals. Values of block `(i, j)` are written
 //! by offset arithmetic: column `c` of block column `j` stores the rows of
 //! block rows `j−1, j, j+1` (those that exist) one after the other, each a
 //! copy of column `c` of `P`.
