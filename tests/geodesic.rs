@@ -714,6 +714,28 @@ fn csc_matvec(a: &faer::sparse::SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64>
     y
 }
 
+/// The interior shapes of a `segments`-segment path from `a` to `b`: the
+/// linear blend, every coordinate wobbled by a seeded random `±1 %` of
+/// `size`.
+fn wobbled_interior(
+    a: &[f64],
+    b: &[f64],
+    segments: usize,
+    size: f64,
+    rng: &mut impl rand::Rng,
+) -> Vec<f64> {
+    (1..segments)
+        .flat_map(|k| {
+            let t = k as f64 / segments as f64;
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| p + t * (q - p))
+                .collect::<Vec<_>>()
+        })
+        .map(|v| v + 0.01 * size * rng.random_range(-1.0..1.0))
+        .collect()
+}
+
 /// The path's convex stand-in, assembled block column by block column in
 /// parallel, against the sum of its segments' joint stand-ins applied one
 /// by one (`K Σ_s` of the segment's `[R M; Mᵀ D]` on `(v_{s−1}, v_s)`, the
@@ -741,16 +763,7 @@ fn path_stand_in_is_the_sum_of_its_segments_joint_stand_ins() {
     };
     for segments in 2..=5 {
         let objective = GeodesicObjective::new(&energy, &a, &b, segments);
-        let x: Vec<f64> = (1..segments)
-            .flat_map(|k| {
-                let t = k as f64 / segments as f64;
-                a.iter()
-                    .zip(&b)
-                    .map(|(p, q)| p + t * (q - p))
-                    .collect::<Vec<_>>()
-            })
-            .map(|v| v + 0.01 * size * rng.random_range(-1.0..1.0))
-            .collect();
+        let x = wobbled_interior(&a, &b, segments, size, &mut rng);
         let v: Vec<f64> = (0..x.len()).map(|_| rng.random_range(-1.0..1.0)).collect();
         let pattern = objective.hessian_pattern();
         let mut h = faer::sparse::SparseColMat::new(
@@ -838,17 +851,7 @@ fn path_hessian_matches_finite_differences_of_the_path_gradient() {
         let mut rng = rand::rngs::StdRng::seed_from_u64(4);
         for segments in 2..=4 {
             let objective = GeodesicObjective::new(&energy, a, b, segments);
-            // Interior shapes: the blend plus a random wobble each.
-            let x: Vec<f64> = (1..segments)
-                .flat_map(|k| {
-                    let t = k as f64 / segments as f64;
-                    a.iter()
-                        .zip(b)
-                        .map(|(p, q)| p + t * (q - p))
-                        .collect::<Vec<_>>()
-                })
-                .map(|v| v + 0.01 * size * rng.random_range(-1.0..1.0))
-                .collect();
+            let x = wobbled_interior(a, b, segments, size, &mut rng);
             let v: Vec<f64> = (0..x.len()).map(|_| rng.random_range(-1.0..1.0)).collect();
             let pattern = objective.hessian_pattern();
             // Stale values: the assembly overwrites every entry.

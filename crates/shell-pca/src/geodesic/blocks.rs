@@ -148,59 +148,53 @@ impl BlockTridiagonal {
                 dst.fill(0.0);
                 continue;
             };
-            head.write(dst, bp[c]..bp[c + 1], &self.base_transpose, scale);
-            for t in tail {
-                t.add(dst, bp[c]..bp[c + 1], &self.base_transpose, scale);
+            let t = &self.base_transpose;
+            for (d, k) in dst.iter_mut().zip(bp[c]..bp[c + 1]) {
+                *d = scale * head.entry(k, t);
+            }
+            for term in tail {
+                for (d, k) in dst.iter_mut().zip(bp[c]..bp[c + 1]) {
+                    *d += scale * term.entry(k, t);
+                }
             }
         }
     }
 }
 
 /// One term of a block in [`BlockTridiagonal::assemble`]: a matrix `S` of
-/// the base pattern, or its transpose `Sᵀ`.
+/// the base pattern ([`BlockTerm::of`]), or its transpose `Sᵀ`
+/// ([`BlockTerm::transpose_of`]).
 #[derive(Debug, Clone, Copy)]
 pub struct BlockTerm<'a> {
-    /// `S`.
-    pub matrix: &'a SparseColMat<usize, f64>,
-    /// Whether the term is `Sᵀ`.
-    pub transpose: bool,
+    matrix: &'a SparseColMat<usize, f64>,
+    transpose: bool,
 }
 
-impl BlockTerm<'_> {
+impl<'a> BlockTerm<'a> {
+    /// The term `S`.
+    pub fn of(matrix: &'a SparseColMat<usize, f64>) -> Self {
+        Self {
+            matrix,
+            transpose: false,
+        }
+    }
+
+    /// The term `Sᵀ`.
+    pub fn transpose_of(matrix: &'a SparseColMat<usize, f64>) -> Self {
+        Self {
+            matrix,
+            transpose: true,
+        }
+    }
+
     /// Entry `k` of the base pattern of this term (`S_k`, or the entry of
-    /// `S` at the transposed position).
+    /// `S` at the transposed position, `transpose_of[k]`).
     fn entry(&self, k: usize, transpose_of: &[usize]) -> f64 {
         let v = self.matrix.val();
         if self.transpose {
             v[transpose_of[k]]
         } else {
             v[k]
-        }
-    }
-
-    /// `dst = scale · term` on base entries `range`.
-    fn write(
-        &self,
-        dst: &mut [f64],
-        range: std::ops::Range<usize>,
-        transpose_of: &[usize],
-        scale: f64,
-    ) {
-        for (d, k) in dst.iter_mut().zip(range) {
-            *d = scale * self.entry(k, transpose_of);
-        }
-    }
-
-    /// `dst += scale · term` on base entries `range`.
-    fn add(
-        &self,
-        dst: &mut [f64],
-        range: std::ops::Range<usize>,
-        transpose_of: &[usize],
-        scale: f64,
-    ) {
-        for (d, k) in dst.iter_mut().zip(range) {
-            *d += scale * self.entry(k, transpose_of);
         }
     }
 }
@@ -241,12 +235,11 @@ mod tests {
             path.symbolic().clone(),
             vec![f64::NAN; path.symbolic().row_idx().len()],
         );
-        let term = |matrix, transpose| BlockTerm { matrix, transpose };
         path.assemble(out.val_mut(), 2.0, |i, j| match (i, j) {
-            (0, 0) => vec![term(&s, false), term(&t, false)],
-            (0, 1) => vec![term(&s, false)],
-            (1, 0) => vec![term(&s, true)],
-            (2, 1) => vec![term(&t, true)],
+            (0, 0) => vec![BlockTerm::of(&s), BlockTerm::of(&t)],
+            (0, 1) => vec![BlockTerm::of(&s)],
+            (1, 0) => vec![BlockTerm::transpose_of(&s)],
+            (2, 1) => vec![BlockTerm::transpose_of(&t)],
             _ => Vec::new(),
         });
         let d = dense(&out);

@@ -354,15 +354,14 @@ impl Objective for GeodesicObjective<'_> {
             Ok(block)
         })?;
         let (diagonal, mixed) = blocks.split_at(interior);
-        let term = |matrix, transpose| BlockTerm { matrix, transpose };
         // Block (i, i + 1) is the mixed block of segment i + 2 (reference
         // y_{i+1}, deformed y_{i+2}); block (i + 1, i) its transpose.
         self.pattern
             .assemble(out.val_mut(), self.segments as f64, |i, j| {
                 match j.cmp(&i) {
-                    Ordering::Equal => vec![term(&diagonal[i], false)],
-                    Ordering::Greater => vec![term(&mixed[i], false)],
-                    Ordering::Less => vec![term(&mixed[j], true)],
+                    Ordering::Equal => vec![BlockTerm::of(&diagonal[i])],
+                    Ordering::Greater => vec![BlockTerm::of(&mixed[i])],
+                    Ordering::Less => vec![BlockTerm::transpose_of(&mixed[j])],
                 }
             });
         Ok(())
@@ -418,18 +417,17 @@ impl Objective for GeodesicObjective<'_> {
             self.energy.hessian_joint_projected(a, b, &mut joint)?;
             Ok(joint)
         })?;
-        let term = |matrix, transpose| BlockTerm { matrix, transpose };
         // Interior shape i + 1 is the deformed shape of segment i + 1 and
         // the reference shape of segment i + 2, which couples it to i + 2.
         self.pattern
             .assemble(out.val_mut(), self.segments as f64, |i, j| {
                 match j.cmp(&i) {
                     Ordering::Equal => vec![
-                        term(&joints[i].deformed, false),
-                        term(&joints[i + 1].reference, false),
+                        BlockTerm::of(&joints[i].deformed),
+                        BlockTerm::of(&joints[i + 1].reference),
                     ],
-                    Ordering::Greater => vec![term(&joints[i + 1].mixed, false)],
-                    Ordering::Less => vec![term(&joints[j + 1].mixed, true)],
+                    Ordering::Greater => vec![BlockTerm::of(&joints[i + 1].mixed)],
+                    Ordering::Less => vec![BlockTerm::transpose_of(&joints[j + 1].mixed)],
                 }
             });
         Ok(true)
