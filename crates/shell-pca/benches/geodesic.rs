@@ -136,7 +136,7 @@ fn faust_path_system(
                     bch.iter(|| {
                         cg.factorize(&h, 0.0).expect("positive definite blocks");
                         let mut v = rhs.clone();
-                        cg.solve_in_place(&mut v, tolerance, 500)
+                        cg.solve_in_place(&h, &mut v, tolerance, 500)
                             .expect("positive definite");
                         v
                     })

@@ -205,9 +205,29 @@ impl ShiftedCholesky {
         h: &SparseColMat<usize, f64>,
         shift: f64,
     ) -> Result<(), FactorizationError> {
+        let floor = diagonal_floor(h, &self.fixed, &self.diagonal);
+        self.factorize_with_floor(h, shift, floor)
+    }
+
+    /// [`Self::factorize`] with `ε` given: the diagonal block of a larger
+    /// matrix is shifted by that matrix's `ε`
+    /// ([`super::BlockJacobiCg::factorize`]).
+    pub(crate) fn factorize_with_floor(
+        &mut self,
+        h: &SparseColMat<usize, f64>,
+        shift: f64,
+        floor: f64,
+    ) -> Result<(), FactorizationError> {
         self.factored = false;
         self.single.clear();
-        shift_and_pin(h, self.work.val_mut(), &self.fixed, &self.diagonal, shift);
+        shift_and_pin(
+            h,
+            self.work.val_mut(),
+            &self.fixed,
+            &self.diagonal,
+            shift,
+            floor,
+        );
         match self.symbolic.factorize_numeric_llt::<f64>(
             &mut self.values,
             self.work.as_ref(),
@@ -315,17 +335,27 @@ fn diagonal_scale(h: &SparseColMat<usize, f64>, fixed: &[bool], diagonal: &[usiz
     }
 }
 
+/// `ε = 1e-8 · mean|H_cc|` over the free DOFs: the floor of the shift's
+/// `D = diag(|H_cc| + ε)`.
+pub(crate) fn diagonal_floor(
+    h: &SparseColMat<usize, f64>,
+    fixed: &[bool],
+    diagonal: &[usize],
+) -> f64 {
+    1e-8 * diagonal_scale(h, fixed, diagonal)
+}
+
 /// Writes the values of `H + τD` into `dst` (the pattern of `h`), with the
 /// rows and columns of the `fixed` DOFs replaced by those of the identity;
-/// `D = diag(|H_cc| + ε)`, `ε = 1e-8 · mean|H_cc|` over the free DOFs.
-pub(crate) fn shift_and_pin(
+/// `D = diag(|H_cc| + floor)` ([`diagonal_floor`]).
+fn shift_and_pin(
     h: &SparseColMat<usize, f64>,
     dst: &mut [f64],
     fixed: &[bool],
     diagonal: &[usize],
     shift: f64,
+    floor: f64,
 ) {
-    let floor = 1e-8 * diagonal_scale(h, fixed, diagonal);
     let src = h.val();
     pin_to_identity(h, dst, fixed, diagonal);
     for (c, &k) in diagonal.iter().enumerate() {

@@ -13,7 +13,7 @@
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
 use super::linear::{
-    FactorizationError, ShiftedCholesky, SolvePrecision, diagonal_positions, shift_and_pin,
+    FactorizationError, ShiftedCholesky, SolvePrecision, diagonal_floor, diagonal_positions,
 };
 
 /// What one [`BlockJacobiCg::solve_in_place`] did.
@@ -26,7 +26,8 @@ pub struct CgReport {
 }
 
 /// One diagonal block: its pattern, where its entries come from in the
-/// full matrix, and its factorisation.
+/// full matrix, and its factorisation (which pins the block's fixed DOFs
+/// and adds the shift).
 struct Block {
     offset: usize,
     matrix: SparseColMat<usize, f64>,
@@ -39,12 +40,20 @@ struct Block {
 /// (fixed DOFs as identity rows and columns, the shift as in
 /// [`ShiftedCholesky::factorize`]), for matrices `H` of one pattern split
 /// into `blocks` equal diagonal blocks.
+///
+/// CG multiplies by `H` itself, pinning and shifting in the product, so
+/// no copy of the (large) matrix is kept: for FAUST `K = 8` that copy and
+/// its pattern were 245 MB, and writing it ≈ 31 ms of every ≈ 230 ms
+/// factorisation.
 pub struct BlockJacobiCg {
-    /// `H + τD` with the fixed DOFs pinned (the matrix CG multiplies by).
-    work: SparseColMat<usize, f64>,
+    /// Entries of the pattern (the length of the values of `H`).
+    len: usize,
     diagonal: Vec<usize>,
     fixed: Vec<bool>,
     blocks: Vec<Block>,
+    /// `τ` and `ε` of the last factorisation (`D = diag(|H_cc| + ε)`).
+    shift: f64,
+    floor: f64,
     factored: bool,
     /// CG vectors: residual, preconditioned residual (and the previous
     /// one), search direction and its product with the matrix.
@@ -88,15 +97,17 @@ impl BlockJacobiCg {
         }
         let mut built: Vec<Block> = Vec::with_capacity(blocks);
         for b in 0..blocks {
-            let block = diagonal_block(pattern, b * m, m, precision, &built)?;
+            let block = diagonal_block(pattern, b * m, m, &mask, precision, &built)?;
             built.push(block);
         }
         let blocks = built;
         Ok(Self {
-            work: SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]),
+            len: pattern.row_idx().len(),
             diagonal,
             fixed: mask,
             blocks,
+            shift: 0.0,
+            floor: 0.0,
             factored: false,
             r: vec![0.0; n],
             z: vec![0.0; n],
@@ -106,21 +117,25 @@ impl BlockJacobiCg {
         })
     }
 
-    /// Forms `H + τD` on the free DOFs (see [`ShiftedCholesky::factorize`])
-    /// and factorises its diagonal blocks.
+    /// Factorises the diagonal blocks of `H + τD` on the free DOFs (see
+    /// [`ShiftedCholesky::factorize`]; `ε` that of the whole of `h`).
     ///
     /// Errors: [`FactorizationError::NotPositiveDefinite`] when a diagonal
     /// block is not positive definite (`index` counts from the start of the
     /// whole matrix, in the block's permuted order); then `H + τD` is not
     /// positive definite either.
+    ///
+    /// # Panics
+    /// If `h` does not have the pattern given to [`Self::new`].
     pub fn factorize(
         &mut self,
         h: &SparseColMat<usize, f64>,
         shift: f64,
     ) -> Result<(), FactorizationError> {
+        assert_eq!(h.val().len(), self.len, "h has another pattern");
         self.factored = false;
-        shift_and_pin(h, self.work.val_mut(), &self.fixed, &self.diagonal, shift);
-        let full = self.work.val();
+        let floor = diagonal_floor(h, &self.fixed, &self.diagonal);
+        let full = h.val();
         for_each_block(&mut self.blocks, |block| {
             let values = block.matrix.val_mut();
             for (v, &s) in values.iter_mut().zip(&block.source) {
@@ -128,7 +143,7 @@ impl BlockJacobiCg {
             }
             block
                 .cholesky
-                .factorize(&block.matrix, 0.0)
+                .factorize_with_floor(&block.matrix, shift, floor)
                 .map_err(|e| match e {
                     FactorizationError::NotPositiveDefinite { index } => {
                         FactorizationError::NotPositiveDefinite {
@@ -138,12 +153,15 @@ impl BlockJacobiCg {
                     other => other,
                 })
         })?;
+        (self.shift, self.floor) = (shift, floor);
         self.factored = true;
         Ok(())
     }
 
-    /// Solves `(H + τD) d = rhs` in place (`rhs` zero at the fixed DOFs) by
-    /// CG from `d = 0` until `|r| ≤ tolerance · |rhs|` or `max_iterations`
+    /// Solves `(H + τD) d = rhs` in place (`rhs` taken as zero at the fixed
+    /// DOFs, where `d` is zero; `h` the matrix of the last factorisation,
+    /// unchanged) by CG from `d = 0`
+    /// until `|r| ≤ tolerance · |rhs|` or `max_iterations`
     /// products; the last iterate is returned in either case (every CG
     /// iterate of a positive definite system is a descent direction of the
     /// quadratic model).
@@ -159,9 +177,10 @@ impl BlockJacobiCg {
     /// definite).
     ///
     /// # Panics
-    /// If no factorisation succeeded yet.
+    /// If no factorisation succeeded yet, or `h` or `rhs` does not fit.
     pub fn solve_in_place(
         &mut self,
+        h: &SparseColMat<usize, f64>,
         rhs: &mut [f64],
         tolerance: f64,
         max_iterations: usize,
@@ -170,15 +189,22 @@ impl BlockJacobiCg {
             self.factored,
             "solve_in_place needs a successful factorize first"
         );
-        let b_norm = dot(rhs, rhs).sqrt();
+        assert_eq!(h.val().len(), self.len, "h has another pattern");
+        assert_eq!(rhs.len(), self.fixed.len(), "rhs has another dimension");
+        self.r.copy_from_slice(rhs);
+        for (r, &f) in self.r.iter_mut().zip(&self.fixed) {
+            if f {
+                *r = 0.0;
+            }
+        }
+        rhs.fill(0.0);
+        let b_norm = dot(&self.r, &self.r).sqrt();
         if b_norm == 0.0 {
             return Ok(CgReport {
                 iterations: 0,
                 relative_residual: 0.0,
             });
         }
-        self.r.copy_from_slice(rhs);
-        rhs.fill(0.0);
         let x = rhs;
         self.precondition();
         self.p.copy_from_slice(&self.z);
@@ -187,7 +213,9 @@ impl BlockJacobiCg {
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
-            symmetric_mul_into(&self.work, &self.p, &mut self.q);
+            let mut q = std::mem::take(&mut self.q);
+            self.mul_into(h, &self.p, &mut q);
+            self.q = q;
             let curvature = dot(&self.p, &self.q);
             if curvature.is_nan() || curvature <= 0.0 {
                 return Err(FactorizationError::NegativeCurvature {
@@ -216,6 +244,43 @@ impl BlockJacobiCg {
             iterations,
             relative_residual: residual / b_norm,
         })
+    }
+
+    /// `q = (H + τD) p` with the fixed DOFs pinned, for `p` zero at the
+    /// fixed DOFs (as every CG search direction is: the residual is zero
+    /// there and the pinned blocks' factors map it to zero). Column by
+    /// column, `q_c = Σ_k H_{r_k c} p_{r_k}` (`H` symmetric, both triangles
+    /// stored) plus the shift, or `p_c` at a fixed DOF, so every entry of
+    /// `q` is written by one task (in parallel on native targets; the same
+    /// bits for any number of threads). With `τ = 0` these are the bits of
+    /// the product with the pinned matrix.
+    fn mul_into(&self, h: &SparseColMat<usize, f64>, p: &[f64], q: &mut [f64]) {
+        let (sym, val) = h.parts();
+        let (cp, ri) = (sym.col_ptr(), sym.row_idx());
+        let (shift, floor) = (self.shift, self.floor);
+        let column = |c: usize| -> f64 {
+            if self.fixed[c] {
+                return p[c];
+            }
+            let sum: f64 = (cp[c]..cp[c + 1]).map(|k| val[k] * p[ri[k]]).sum();
+            if shift == 0.0 {
+                sum
+            } else {
+                sum + shift * (val[self.diagonal[c]].abs() + floor) * p[c]
+            }
+        };
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            use rayon::prelude::*;
+            q.par_iter_mut()
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(c, qc)| *qc = column(c));
+        }
+        #[cfg(target_arch = "wasm32")]
+        for (c, qc) in q.iter_mut().enumerate() {
+            *qc = column(c);
+        }
     }
 
     /// `z = M⁻¹ r` with `M` the block diagonal of the matrix.
@@ -249,13 +314,15 @@ impl BlockJacobiCg {
     }
 }
 
-/// The diagonal block of `pattern` on DOFs `offset .. offset + m`, with
-/// its symbolic Cholesky analysis: that of the first block in `earlier`
-/// of the same pattern, shared, else its own.
+/// The diagonal block of `pattern` on DOFs `offset .. offset + m` (those
+/// flagged in `fixed` pinned), with its symbolic Cholesky analysis: that
+/// of the first block in `earlier` of the same pattern, shared, else its
+/// own.
 fn diagonal_block(
     pattern: &SymbolicSparseColMat<usize>,
     offset: usize,
     m: usize,
+    fixed: &[bool],
     precision: SolvePrecision,
     earlier: &[Block],
 ) -> Result<Block, FactorizationError> {
@@ -279,9 +346,10 @@ fn diagonal_block(
         p.col_ptr() == col_ptr.as_slice() && p.row_idx() == row_idx.as_slice()
     });
     let symbolic = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
+    let local_fixed: Vec<usize> = (0..m).filter(|&i| fixed[offset + i]).collect();
     let mut cholesky = match same {
-        Some(b) => b.cholesky.with_same_pattern(&[])?,
-        None => ShiftedCholesky::new(&symbolic, &[])?,
+        Some(b) => b.cholesky.with_same_pattern(&local_fixed)?,
+        None => ShiftedCholesky::new(&symbolic, &local_fixed)?,
     };
     cholesky.set_solve_precision(precision);
     let values = vec![0.0; source.len()];
@@ -311,26 +379,4 @@ fn for_each_block<T: Send>(
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// `y = A x` for a *symmetric* CSC matrix `A` (both triangles stored):
-/// `y_c = Σ_k A_{r_k c} x_{r_k}` column by column, so every entry of `y` is
-/// written by one task (in parallel on native targets; the same bits for
-/// any number of threads).
-fn symmetric_mul_into(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
-    let (sym, val) = a.parts();
-    let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-    let column = |c: usize| -> f64 { (cp[c]..cp[c + 1]).map(|k| val[k] * x[ri[k]]).sum() };
-    #[cfg(not(target_arch = "wasm32"))]
-    {
-        use rayon::prelude::*;
-        y.par_iter_mut()
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(c, yc)| *yc = column(c));
-    }
-    #[cfg(target_arch = "wasm32")]
-    for (c, yc) in y.iter_mut().enumerate() {
-        *yc = column(c);
-    }
 }

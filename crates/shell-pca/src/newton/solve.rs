@@ -83,13 +83,15 @@ impl System {
             Self::Cholesky(c) => c.factorize(h, shift)?,
             Self::Cg { solver, .. } => solver.factorize(h, shift)?,
         }
-        self.resolve(grad, forcing, dir)
+        self.resolve(h, grad, forcing, dir)
     }
 
     /// [`Self::solve`] with the matrix of the last successful
-    /// factorisation (nothing assembled or factorised).
+    /// factorisation (nothing assembled or factorised; `h` that matrix,
+    /// unchanged since, for CG's products).
     fn resolve(
         &mut self,
+        h: &faer::sparse::SparseColMat<usize, f64>,
         grad: &[f64],
         forcing: Forcing,
         dir: &mut [f64],
@@ -107,7 +109,7 @@ impl System {
                 max_forcing,
                 max_iterations,
             } => Ok(solver
-                .solve_in_place(dir, forcing.eta(*max_forcing), *max_iterations)?
+                .solve_in_place(h, dir, forcing.eta(*max_forcing), *max_iterations)?
                 .iterations),
         }
     }
@@ -287,7 +289,7 @@ pub fn minimize<O: Objective>(
         // The last factorised matrix again, if the last step earned it.
         let mut reused = false;
         if reuse_next {
-            match system.resolve(&grad, forcing, &mut dir) {
+            match system.resolve(&hess, &grad, forcing, &mut dir) {
                 Ok(cg) => {
                     reused = true;
                     linear_iterations = cg;

@@ -471,7 +471,15 @@ fn cg_and_cholesky(
     let mut cg = BlockJacobiCg::new(&pattern, fixed, blocks, precision).unwrap();
     cg.factorize(a, shift).unwrap();
     let mut x = rhs.clone();
-    let report = cg.solve_in_place(&mut x, tolerance, 1000).unwrap();
+    let report = cg.solve_in_place(a, &mut x, tolerance, 1000).unwrap();
+    // Entries of the right-hand side at the fixed DOFs are taken as zero.
+    let mut nonzero_at_fixed = rhs.clone();
+    for &p in fixed {
+        nonzero_at_fixed[p] = 7.0;
+    }
+    cg.solve_in_place(a, &mut nonzero_at_fixed, tolerance, 1000)
+        .unwrap();
+    assert_eq!(nonzero_at_fixed, x);
     let mut chol = ShiftedCholesky::new(&pattern, fixed).unwrap();
     chol.factorize(a, shift).unwrap();
     let mut y = rhs;
@@ -716,7 +724,7 @@ fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
         .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
         .collect();
     assert!(matches!(
-        cg.solve_in_place(&mut x, 1e-10, 100),
+        cg.solve_in_place(&a, &mut x, 1e-10, 100),
         Err(FactorizationError::NegativeCurvature { iteration: 1 })
     ));
     // 4 × 4 blocks of tridiag(3, 1, 3) are indefinite themselves.
