@@ -57,7 +57,9 @@ pub mod params;
 pub mod pattern;
 pub mod topology;
 
-pub use energy::{EnergyParts, JointHessianBlocks, ShellEnergy, hessian::HessianKind};
+pub use energy::{
+    EnergyParts, JointHessianBlocks, JointHessianValues, ShellEnergy, hessian::HessianKind,
+};
 pub use error::{EnergyError, TopologyError};
 pub use params::{
     DEFAULT_BENDING_FACTOR, DEFAULT_BENDING_RULE, ShellParams, default_bending_weight,

@@ -141,6 +141,18 @@ impl HessianPattern {
         Ok(())
     }
 
+    /// Checks that `values` has one entry per stored entry of this pattern
+    /// (the values of a matrix of this pattern, kept without its own copy
+    /// of the pattern).
+    pub fn check_values(&self, values: &[f64]) -> Result<(), EnergyError> {
+        if values.len() != self.nnz() {
+            return Err(EnergyError::PatternMismatch {
+                reason: "value count differs",
+            });
+        }
+        Ok(())
+    }
+
     /// Block offsets of face `f`.
     pub(crate) fn face_blocks(&self, f: usize) -> &[u32] {
         &self.face_blocks[f]

@@ -501,3 +501,70 @@ fn the_middle_hessian_of_a_path_is_the_sum_of_its_two_terms() {
         );
     }
 }
+
+/// The value-only entry points (`hessian_values`, `hessian_middle_values`,
+/// `hessian_joint_projected_values`) write the same bits as the matrix
+/// ones into arrays with stale values, and refuse arrays of another
+/// length with a typed error.
+#[test]
+fn value_only_hessians_equal_the_matrix_ones() {
+    use shell_energy::{EnergyError, HessianKind, JointHessianValues};
+    for case in synthetic_cases() {
+        let x = &case.positions;
+        let e = case.energy(params(x));
+        let (y, z) = (deform(x, &case.faces, 7), deform(x, &case.faces, 8));
+        let nnz = e.pattern().nnz();
+        let stale = || vec![f64::NAN; nnz];
+        let mut m = e.pattern().zeros();
+        for kind in [
+            HessianKind::Reference,
+            HessianKind::Deformed,
+            HessianKind::Mixed,
+        ] {
+            e.hessian(kind, x, &y, &mut m).unwrap();
+            let mut v = stale();
+            e.hessian_values(kind, x, &y, &mut v).unwrap();
+            assert_eq!(v, m.val(), "{} {kind:?}", case.name);
+        }
+        e.hessian_middle(x, &y, &z, &mut m).unwrap();
+        let mut v = stale();
+        e.hessian_middle_values(x, &y, &z, &mut v).unwrap();
+        assert_eq!(v, m.val(), "{} middle", case.name);
+        let mut blocks = e.joint_hessian_zeros();
+        e.hessian_joint_projected(x, &y, &mut blocks).unwrap();
+        let (mut r, mut d, mut mx) = (stale(), stale(), stale());
+        e.hessian_joint_projected_values(
+            x,
+            &y,
+            JointHessianValues {
+                reference: &mut r,
+                deformed: &mut d,
+                mixed: &mut mx,
+            },
+        )
+        .unwrap();
+        assert_eq!(r, blocks.reference.val(), "{} joint reference", case.name);
+        assert_eq!(d, blocks.deformed.val(), "{} joint deformed", case.name);
+        assert_eq!(mx, blocks.mixed.val(), "{} joint mixed", case.name);
+        let mut short = vec![0.0; nnz - 1];
+        let mismatch = |r: Result<(), EnergyError>| {
+            assert!(
+                matches!(r, Err(EnergyError::PatternMismatch { .. })),
+                "{}: {r:?}",
+                case.name
+            )
+        };
+        mismatch(e.hessian_values(HessianKind::Deformed, x, &y, &mut short));
+        mismatch(e.hessian_middle_values(x, &y, &z, &mut short));
+        let (mut a, mut b) = (stale(), stale());
+        mismatch(e.hessian_joint_projected_values(
+            x,
+            &y,
+            JointHessianValues {
+                reference: &mut a,
+                deformed: &mut b,
+                mixed: &mut short,
+            },
+        ));
+    }
+}

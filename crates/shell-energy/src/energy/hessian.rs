@@ -92,12 +92,27 @@ impl ShellEnergy {
         deformed: &[f64],
         out: &mut SparseColMat<usize, f64>,
     ) -> Result<(), EnergyError> {
+        self.pattern.check(out)?;
+        self.hessian_values(kind, reference, deformed, out.val_mut())
+    }
+
+    /// [`Self::hessian`] into the values of a matrix of this energy's
+    /// pattern (one entry per stored entry, in its order;
+    /// [`crate::HessianPattern::check_values`]), for callers that keep
+    /// many such matrices without a copy of the pattern each.
+    pub fn hessian_values(
+        &self,
+        kind: HessianKind,
+        reference: &[f64],
+        deformed: &[f64],
+        values: &mut [f64],
+    ) -> Result<(), EnergyError> {
         self.check_pair(reference, deformed)?;
         let t = &self.topology;
         let mem = self.membrane();
         let bend = self.bending();
         self.assemble_hessian(
-            out,
+            values,
             |k| {
                 let f = &t.faces()[k];
                 let (r, d) = (gather(reference, f), gather(deformed, f));
@@ -133,13 +148,26 @@ impl ShellEnergy {
         next: &[f64],
         out: &mut SparseColMat<usize, f64>,
     ) -> Result<(), EnergyError> {
+        self.pattern.check(out)?;
+        self.hessian_middle_values(previous, middle, next, out.val_mut())
+    }
+
+    /// [`Self::hessian_middle`] into the values of a matrix of this
+    /// energy's pattern (as [`Self::hessian_values`]).
+    pub fn hessian_middle_values(
+        &self,
+        previous: &[f64],
+        middle: &[f64],
+        next: &[f64],
+        values: &mut [f64],
+    ) -> Result<(), EnergyError> {
         self.check_pair(previous, middle)?;
         self.check_pair(middle, next)?;
         let t = &self.topology;
         let mem = self.membrane();
         let bend = self.bending();
         self.assemble_hessian(
-            out,
+            values,
             |k| {
                 let f = &t.faces()[k];
                 let (p, m, n) = (gather(previous, f), gather(middle, f), gather(next, f));
@@ -153,17 +181,16 @@ impl ShellEnergy {
         )
     }
 
-    /// Overwrites `out` (checked against this energy's pattern) with the
-    /// sum of every face's `face(k)` and every hinge's `γ · hinge(k)`: the
-    /// assembly shared by all Hessians of one shape.
+    /// Overwrites `values` (of this energy's pattern, its length checked)
+    /// with the sum of every face's `face(k)` and every hinge's
+    /// `γ · hinge(k)`: the assembly shared by all Hessians of one shape.
     pub(crate) fn assemble_hessian(
         &self,
-        out: &mut SparseColMat<usize, f64>,
+        values: &mut [f64],
         face: impl Fn(usize) -> SMatrix<f64, 9, 9> + Sync + Send,
         hinge: impl Fn(usize) -> SMatrix<f64, 12, 12> + Sync + Send,
     ) -> Result<(), EnergyError> {
-        self.pattern.check(out)?;
-        let values = out.val_mut();
+        self.pattern.check_values(values)?;
         values.fill(0.0);
         self.assemble_faces(values, 1.0, face);
         self.assemble_hinges(values, self.params.bending_weight, hinge);

@@ -24,14 +24,21 @@ pub struct JointHessianBlocks {
     pub mixed: SparseColMat<usize, f64>,
 }
 
-/// The three value arrays one element's blocks are scattered into.
-struct Targets<'a> {
-    reference: &'a mut [f64],
-    deformed: &'a mut [f64],
-    mixed: &'a mut [f64],
+/// The values of the three blocks of a joint Hessian (as
+/// [`JointHessianBlocks`], each array one entry per stored entry of the
+/// energy's [`crate::HessianPattern`], in its order), for callers that
+/// keep many such blocks without a copy of the pattern each.
+#[derive(Debug)]
+pub struct JointHessianValues<'a> {
+    /// Reference–reference (symmetric).
+    pub reference: &'a mut [f64],
+    /// Deformed–deformed (symmetric).
+    pub deformed: &'a mut [f64],
+    /// Reference rows, deformed columns.
+    pub mixed: &'a mut [f64],
 }
 
-impl Targets<'_> {
+impl JointHessianValues<'_> {
     /// Adds `scale ·` one element's three blocks (local DOFs of `vertices`,
     /// pattern positions `blocks`) into the three value arrays.
     fn scatter<const V: usize, const N: usize>(
@@ -75,15 +82,32 @@ impl ShellEnergy {
         deformed: &[f64],
         out: &mut JointHessianBlocks,
     ) -> Result<(), EnergyError> {
-        self.check_pair(reference, deformed)?;
         for m in [&out.reference, &out.deformed, &out.mixed] {
             self.pattern.check(m)?;
         }
-        let mut targets = Targets {
-            reference: out.reference.val_mut(),
-            deformed: out.deformed.val_mut(),
-            mixed: out.mixed.val_mut(),
-        };
+        self.hessian_joint_projected_values(
+            reference,
+            deformed,
+            JointHessianValues {
+                reference: out.reference.val_mut(),
+                deformed: out.deformed.val_mut(),
+                mixed: out.mixed.val_mut(),
+            },
+        )
+    }
+
+    /// [`Self::hessian_joint_projected`] into the values of the three
+    /// blocks (each array's length checked against the pattern).
+    pub fn hessian_joint_projected_values(
+        &self,
+        reference: &[f64],
+        deformed: &[f64],
+        mut targets: JointHessianValues<'_>,
+    ) -> Result<(), EnergyError> {
+        self.check_pair(reference, deformed)?;
+        for v in [&*targets.reference, &*targets.deformed, &*targets.mixed] {
+            self.pattern.check_values(v)?;
+        }
         targets.reference.fill(0.0);
         targets.deformed.fill(0.0);
         targets.mixed.fill(0.0);
@@ -95,12 +119,13 @@ impl ShellEnergy {
             let f = &faces[k];
             mem.hessian_joint_projected(&gather(reference, f), &gather(deformed, f))
         };
-        let face_scatter = |out: &mut Targets, start: usize, mats: &[JointHessian<9>]| {
-            for (i, m) in mats.iter().enumerate() {
-                let k = start + i;
-                out.scatter(self, &faces[k], self.pattern.face_blocks(k), m, 1.0);
-            }
-        };
+        let face_scatter =
+            |out: &mut JointHessianValues, start: usize, mats: &[JointHessian<9>]| {
+                for (i, m) in mats.iter().enumerate() {
+                    let k = start + i;
+                    out.scatter(self, &faces[k], self.pattern.face_blocks(k), m, 1.0);
+                }
+            };
         pipelined(faces.len(), &face_local, &mut targets, face_scatter);
         let gamma = self.params.bending_weight;
         let hinges = t.hinges();
@@ -108,18 +133,19 @@ impl ShellEnergy {
             let v = &hinges[k].vertices;
             bend.hessian_joint_gauss_newton(&gather(reference, v), &gather(deformed, v))
         };
-        let hinge_scatter = |out: &mut Targets, start: usize, mats: &[JointHessian<12>]| {
-            for (i, m) in mats.iter().enumerate() {
-                let k = start + i;
-                out.scatter(
-                    self,
-                    &hinges[k].vertices,
-                    self.pattern.hinge_blocks(k),
-                    m,
-                    gamma,
-                );
-            }
-        };
+        let hinge_scatter =
+            |out: &mut JointHessianValues, start: usize, mats: &[JointHessian<12>]| {
+                for (i, m) in mats.iter().enumerate() {
+                    let k = start + i;
+                    out.scatter(
+                        self,
+                        &hinges[k].vertices,
+                        self.pattern.hinge_blocks(k),
+                        m,
+                        gamma,
+                    );
+                }
+            };
         pipelined(hinges.len(), &hinge_local, &mut targets, hinge_scatter);
         Ok(())
     }

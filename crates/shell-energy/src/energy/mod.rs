@@ -28,7 +28,7 @@ mod joint;
 mod sum;
 mod value;
 
-pub use joint::JointHessianBlocks;
+pub use joint::{JointHessianBlocks, JointHessianValues};
 pub use value::EnergyParts;
 
 use crate::error::EnergyError;

@@ -237,6 +237,7 @@ impl ShellEnergy {
                 }
             }
         };
-        self.assemble_hessian(out, face, hinge)
+        self.pattern.check(out)?;
+        self.assemble_hessian(out.val_mut(), face, hinge)
     }
 }
