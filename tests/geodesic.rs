@@ -770,6 +770,12 @@ fn path_stand_in_is_the_sum_of_its_segments_joint_stand_ins() {
             pattern.clone(),
             vec![f64::NAN; pattern.row_idx().len()],
         );
+        // Both assemblies at another point first: the objective keeps the
+        // blocks' value arrays between assemblies, and stale values must
+        // not leak into the next one.
+        let elsewhere = wobbled_interior(&a, &b, segments, size, &mut rng);
+        objective.hessian(&elsewhere, &mut h).unwrap();
+        assert!(objective.convex_hessian(&elsewhere, &mut h).unwrap());
         assert!(objective.convex_hessian(&x, &mut h).unwrap());
         let hv = csc_matvec(&h, &v);
         let shape = |k: usize| -> &[f64] {
@@ -854,11 +860,14 @@ fn path_hessian_matches_finite_differences_of_the_path_gradient() {
             let x = wobbled_interior(a, b, segments, size, &mut rng);
             let v: Vec<f64> = (0..x.len()).map(|_| rng.random_range(-1.0..1.0)).collect();
             let pattern = objective.hessian_pattern();
-            // Stale values: the assembly overwrites every entry.
+            // Stale values: the assembly overwrites every entry (and the
+            // blocks' value arrays, kept from an assembly elsewhere).
             let mut h = faer::sparse::SparseColMat::new(
                 pattern.clone(),
                 vec![f64::NAN; pattern.row_idx().len()],
             );
+            let elsewhere = wobbled_interior(a, b, segments, size, &mut rng);
+            objective.convex_hessian(&elsewhere, &mut h).unwrap();
             objective.hessian(&x, &mut h).unwrap();
             let hv = csc_matvec(&h, &v);
             let gradient_at = |t: f64| {

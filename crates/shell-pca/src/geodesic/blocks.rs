@@ -9,7 +9,7 @@
 //! block rows `j−1, j, j+1` (those that exist) one after the other, each a
 //! copy of column `c` of `P`.
 
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::sparse::SymbolicSparseColMat;
 
 /// A `B × B` block-tridiagonal pattern with blocks of one base pattern.
 #[derive(Debug, Clone)]
@@ -110,7 +110,7 @@ impl BlockTridiagonal {
                 let terms = terms(i, j);
                 for t in &terms {
                     assert_eq!(
-                        t.matrix.val().len(),
+                        t.values.len(),
                         self.base_transpose.len(),
                         "a block term must have the base pattern"
                     );
@@ -163,26 +163,27 @@ impl BlockTridiagonal {
 
 /// One term of a block in [`BlockTridiagonal::assemble`]: a matrix `S` of
 /// the base pattern ([`BlockTerm::of`]), or its transpose `Sᵀ`
-/// ([`BlockTerm::transpose_of`]).
+/// ([`BlockTerm::transpose_of`]), given by its values (one per stored
+/// entry of the base pattern, in its order).
 #[derive(Debug, Clone, Copy)]
 pub struct BlockTerm<'a> {
-    matrix: &'a SparseColMat<usize, f64>,
+    values: &'a [f64],
     transpose: bool,
 }
 
 impl<'a> BlockTerm<'a> {
-    /// The term `S`.
-    pub fn of(matrix: &'a SparseColMat<usize, f64>) -> Self {
+    /// The term `S` with these values.
+    pub fn of(values: &'a [f64]) -> Self {
         Self {
-            matrix,
+            values,
             transpose: false,
         }
     }
 
-    /// The term `Sᵀ`.
-    pub fn transpose_of(matrix: &'a SparseColMat<usize, f64>) -> Self {
+    /// The term `Sᵀ`, `S` with these values.
+    pub fn transpose_of(values: &'a [f64]) -> Self {
         Self {
-            matrix,
+            values,
             transpose: true,
         }
     }
@@ -190,7 +191,7 @@ impl<'a> BlockTerm<'a> {
     /// Entry `k` of the base pattern of this term (`S_k`, or the entry of
     /// `S` at the transposed position, `transpose_of[k]`).
     fn entry(&self, k: usize, transpose_of: &[usize]) -> f64 {
-        let v = self.matrix.val();
+        let v = self.values;
         if self.transpose {
             v[transpose_of[k]]
         } else {
@@ -201,6 +202,8 @@ impl<'a> BlockTerm<'a> {
 
 #[cfg(test)]
 mod tests {
+    use faer::sparse::SparseColMat;
+
     use super::*;
 
     /// Dense copy of a CSC matrix.
@@ -236,10 +239,10 @@ mod tests {
             vec![f64::NAN; path.symbolic().row_idx().len()],
         );
         path.assemble(out.val_mut(), 2.0, |i, j| match (i, j) {
-            (0, 0) => vec![BlockTerm::of(&s), BlockTerm::of(&t)],
-            (0, 1) => vec![BlockTerm::of(&s)],
-            (1, 0) => vec![BlockTerm::transpose_of(&s)],
-            (2, 1) => vec![BlockTerm::transpose_of(&t)],
+            (0, 0) => vec![BlockTerm::of(s.val()), BlockTerm::of(t.val())],
+            (0, 1) => vec![BlockTerm::of(s.val())],
+            (1, 0) => vec![BlockTerm::transpose_of(s.val())],
+            (2, 1) => vec![BlockTerm::transpose_of(t.val())],
             _ => Vec::new(),
         });
         let d = dense(&out);

@@ -16,9 +16,10 @@
 //! shape satisfies its Euler–Lagrange equation to the tolerance.
 
 use std::cmp::Ordering;
+use std::sync::{Mutex, PoisonError};
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use shell_energy::{EnergyError, ShellEnergy};
+use shell_energy::{EnergyError, HessianKind, JointHessianValues, ShellEnergy};
 
 use super::GeodesicError;
 use super::blocks::{BlockTerm, BlockTridiagonal};
@@ -252,6 +253,45 @@ pub struct GeodesicObjective<'a> {
     end: &'a [f64],
     segments: usize,
     pattern: BlockTridiagonal,
+    blocks: BlockValues,
+}
+
+/// Value arrays of the one-shape Hessian pattern for the blocks of the
+/// path Hessian and its stand-in, kept between assemblies (at most as many
+/// as one assembly holds at once: `3K` for the stand-in). Fresh arrays
+/// each time cost their allocation and first touch: on FAUST one joint
+/// stand-in of a segment took 70 ms with fresh matrices against 40 ms
+/// with reused ones.
+#[derive(Debug)]
+struct BlockValues {
+    len: usize,
+    spare: Mutex<Vec<Vec<f64>>>,
+}
+
+impl BlockValues {
+    fn new(len: usize) -> Self {
+        Self {
+            len,
+            spare: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// A kept array (stale values), or a new one.
+    fn take(&self) -> Vec<f64> {
+        self.spare
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .pop()
+            .unwrap_or_else(|| vec![0.0; self.len])
+    }
+
+    /// Keeps `arrays` for the next assembly.
+    fn keep(&self, arrays: impl IntoIterator<Item = Vec<f64>>) {
+        self.spare
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .extend(arrays);
+    }
 }
 
 impl<'a> GeodesicObjective<'a> {
@@ -263,6 +303,7 @@ impl<'a> GeodesicObjective<'a> {
             end,
             segments,
             pattern: BlockTridiagonal::new(energy.pattern().symbolic(), segments - 1),
+            blocks: BlockValues::new(energy.pattern().nnz()),
         }
     }
 
@@ -334,22 +375,26 @@ impl Objective for GeodesicObjective<'_> {
     /// targets, then written into `out` block column by block column
     /// (FAUST `K = 8`: 0.24 → 0.16–0.18 s on two cores, where the blocks
     /// one after the other each had one core scattering while the other
-    /// computed). The `2K − 3` blocks are held at once: two thirds of the
-    /// path matrix's own size.
+    /// computed). The `2K − 3` blocks' values are held at once (kept for
+    /// the next assembly): a third of the path matrix's own size.
     fn hessian(&self, x: &[f64], out: &mut SparseColMat<usize, f64>) -> Result<(), EnergyError> {
         let interior = self.segments - 1;
         // Blocks 0 … B−1: the diagonal block of interior shape k = b + 1;
         // blocks B … 2B−2: the mixed block of segment s = b − B + 2.
         let blocks = in_parallel((2 * interior).saturating_sub(1), |b| {
-            let mut block = self.energy.pattern().zeros();
+            let mut block = self.blocks.take();
             if b < interior {
                 let k = b + 1;
                 let (a, y, c) = (self.shape(x, k - 1), self.shape(x, k), self.shape(x, k + 1));
-                self.energy.hessian_middle(a, y, c, &mut block)?;
+                self.energy.hessian_middle_values(a, y, c, &mut block)?;
             } else {
                 let s = b - interior + 2;
-                self.energy
-                    .hessian_mixed(self.shape(x, s - 1), self.shape(x, s), &mut block)?;
+                self.energy.hessian_values(
+                    HessianKind::Mixed,
+                    self.shape(x, s - 1),
+                    self.shape(x, s),
+                    &mut block,
+                )?;
             }
             Ok(block)
         })?;
@@ -364,6 +409,7 @@ impl Objective for GeodesicObjective<'_> {
                     Ordering::Less => vec![BlockTerm::transpose_of(&mixed[j])],
                 }
             });
+        self.blocks.keep(blocks);
         Ok(())
     }
 
@@ -408,28 +454,42 @@ impl Objective for GeodesicObjective<'_> {
         x: &[f64],
         out: &mut SparseColMat<usize, f64>,
     ) -> Result<bool, EnergyError> {
-        // Joint blocks of segment s = j + 1 (shapes y_{s−1}, y_s), in
-        // parallel as in `hessian` (3K blocks held at once, about the size
-        // of the path matrix).
+        // Joint blocks [reference, deformed, mixed] of segment s = j + 1
+        // (shapes y_{s−1}, y_s), in parallel as in `hessian` (the values of
+        // 3K blocks held at once, about half the size of the path matrix,
+        // and kept for the next assembly).
         let joints = in_parallel(self.segments, |j| {
-            let mut joint = self.energy.joint_hessian_zeros();
+            let mut joint = [self.blocks.take(), self.blocks.take(), self.blocks.take()];
+            let [reference, deformed, mixed] = &mut joint;
             let (a, b) = (self.shape(x, j), self.shape(x, j + 1));
-            self.energy.hessian_joint_projected(a, b, &mut joint)?;
+            self.energy.hessian_joint_projected_values(
+                a,
+                b,
+                JointHessianValues {
+                    reference,
+                    deformed,
+                    mixed,
+                },
+            )?;
             Ok(joint)
         })?;
+        const REFERENCE: usize = 0;
+        const DEFORMED: usize = 1;
+        const MIXED: usize = 2;
         // Interior shape i + 1 is the deformed shape of segment i + 1 and
         // the reference shape of segment i + 2, which couples it to i + 2.
         self.pattern
             .assemble(out.val_mut(), self.segments as f64, |i, j| {
                 match j.cmp(&i) {
                     Ordering::Equal => vec![
-                        BlockTerm::of(&joints[i].deformed),
-                        BlockTerm::of(&joints[i + 1].reference),
+                        BlockTerm::of(&joints[i][DEFORMED]),
+                        BlockTerm::of(&joints[i + 1][REFERENCE]),
                     ],
-                    Ordering::Greater => vec![BlockTerm::of(&joints[i + 1].mixed)],
-                    Ordering::Less => vec![BlockTerm::transpose_of(&joints[j + 1].mixed)],
+                    Ordering::Greater => vec![BlockTerm::of(&joints[i + 1][MIXED])],
+                    Ordering::Less => vec![BlockTerm::transpose_of(&joints[j + 1][MIXED])],
                 }
             });
+        self.blocks.keep(joints.into_iter().flatten());
         Ok(true)
     }
 }
