@@ -95,12 +95,37 @@ impl BlockJacobiCg {
         for &p in fixed {
             mask[p] = true;
         }
-        let mut built: Vec<Block> = Vec::with_capacity(blocks);
-        for b in 0..blocks {
-            let block = diagonal_block(pattern, b * m, m, &mask, precision, &built)?;
-            built.push(block);
-        }
-        let blocks = built;
+        // The blocks' patterns (in parallel), the first block of each
+        // distinct pattern analysed (in parallel), then every other block
+        // sharing the analysis of the first of its pattern (in parallel):
+        // FAUST `K = 8`, 0.30 s sequential.
+        let patterns = map_blocks((0..blocks).collect(), |b| {
+            Ok(BlockPattern::of(pattern, b * m, m))
+        })?;
+        let first_of_pattern: Vec<usize> = (0..blocks)
+            .map(|b| {
+                (0..b)
+                    .find(|&e| patterns[e].same_as(&patterns[b]))
+                    .unwrap_or(b)
+            })
+            .collect();
+        let (firsts, others): (Vec<_>, Vec<_>) = patterns
+            .into_iter()
+            .enumerate()
+            .partition(|&(b, _)| first_of_pattern[b] == b);
+        let firsts = map_blocks(firsts, |(b, p)| {
+            Ok((b, diagonal_block(p, &mask, precision, None)?))
+        })?;
+        let others = map_blocks(others, |(b, p)| {
+            let first = firsts
+                .iter()
+                .find(|(f, _)| *f == first_of_pattern[b])
+                .map(|(_, block)| &block.cholesky);
+            Ok((b, diagonal_block(p, &mask, precision, first)?))
+        })?;
+        let mut blocks: Vec<(usize, Block)> = firsts.into_iter().chain(others).collect();
+        blocks.sort_by_key(|&(b, _)| b);
+        let blocks = blocks.into_iter().map(|(_, block)| block).collect();
         Ok(Self {
             len: pattern.row_idx().len(),
             diagonal,
@@ -314,41 +339,68 @@ impl BlockJacobiCg {
     }
 }
 
-/// The diagonal block of `pattern` on DOFs `offset .. offset + m` (those
-/// flagged in `fixed` pinned), with its symbolic Cholesky analysis: that
-/// of the first block in `earlier` of the same pattern, shared, else its
-/// own.
-fn diagonal_block(
-    pattern: &SymbolicSparseColMat<usize>,
+/// The pattern of the diagonal block of a matrix on DOFs
+/// `offset .. offset + m`, and where its entries come from.
+struct BlockPattern {
     offset: usize,
     m: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// For every entry: its index in the whole matrix's values.
+    source: Vec<usize>,
+}
+
+impl BlockPattern {
+    fn of(pattern: &SymbolicSparseColMat<usize>, offset: usize, m: usize) -> Self {
+        let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
+        let most = cp[offset + m] - cp[offset];
+        let mut col_ptr = Vec::with_capacity(m + 1);
+        let (mut row_idx, mut source) = (Vec::with_capacity(most), Vec::with_capacity(most));
+        col_ptr.push(0);
+        for c in offset..offset + m {
+            for k in cp[c]..cp[c + 1] {
+                let r = ri[k];
+                if (offset..offset + m).contains(&r) {
+                    row_idx.push(r - offset);
+                    source.push(k);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        Self {
+            offset,
+            m,
+            col_ptr,
+            row_idx,
+            source,
+        }
+    }
+
+    fn same_as(&self, other: &Self) -> bool {
+        self.col_ptr == other.col_ptr && self.row_idx == other.row_idx
+    }
+}
+
+/// The block of `pattern` (the DOFs flagged in `fixed` pinned), with a
+/// symbolic Cholesky analysis of its own, or shared with `analysed` (a
+/// block of the same pattern).
+fn diagonal_block(
+    pattern: BlockPattern,
     fixed: &[bool],
     precision: SolvePrecision,
-    earlier: &[Block],
+    analysed: Option<&ShiftedCholesky>,
 ) -> Result<Block, FactorizationError> {
-    let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
-    let mut col_ptr = Vec::with_capacity(m + 1);
-    let mut row_idx = Vec::new();
-    let mut source = Vec::new();
-    col_ptr.push(0);
-    for c in offset..offset + m {
-        for k in cp[c]..cp[c + 1] {
-            let r = ri[k];
-            if (offset..offset + m).contains(&r) {
-                row_idx.push(r - offset);
-                source.push(k);
-            }
-        }
-        col_ptr.push(row_idx.len());
-    }
-    let same = earlier.iter().find(|b| {
-        let p = b.matrix.symbolic();
-        p.col_ptr() == col_ptr.as_slice() && p.row_idx() == row_idx.as_slice()
-    });
+    let BlockPattern {
+        offset,
+        m,
+        col_ptr,
+        row_idx,
+        source,
+    } = pattern;
     let symbolic = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
     let local_fixed: Vec<usize> = (0..m).filter(|&i| fixed[offset + i]).collect();
-    let mut cholesky = match same {
-        Some(b) => b.cholesky.with_same_pattern(&local_fixed)?,
+    let mut cholesky = match analysed {
+        Some(c) => c.with_same_pattern(&local_fixed)?,
         None => ShiftedCholesky::new(&symbolic, &local_fixed)?,
     };
     cholesky.set_solve_precision(precision);
@@ -359,6 +411,22 @@ fn diagonal_block(
         source,
         cholesky,
     })
+}
+
+/// `f` of every item, in item order (in parallel on native targets), or
+/// the first error in item order.
+fn map_blocks<T: Send, U: Send>(
+    items: Vec<T>,
+    f: impl Fn(T) -> Result<U, FactorizationError> + Sync + Send,
+) -> Result<Vec<U>, FactorizationError> {
+    #[cfg(not(target_arch = "wasm32"))]
+    let results: Vec<_> = {
+        use rayon::prelude::*;
+        items.into_par_iter().map(f).collect()
+    };
+    #[cfg(target_arch = "wasm32")]
+    let results: Vec<_> = items.into_iter().map(f).collect();
+    results.into_iter().collect()
 }
 
 /// Runs `f` on every item (in parallel on native targets), returning the
