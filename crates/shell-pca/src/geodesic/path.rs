@@ -294,6 +294,14 @@ impl BlockValues {
     }
 }
 
+/// The values of one segment's joint stand-in blocks
+/// ([`ShellEnergy::hessian_joint_projected_values`]).
+struct JointBlocks {
+    reference: Vec<f64>,
+    deformed: Vec<f64>,
+    mixed: Vec<f64>,
+}
+
 impl<'a> GeodesicObjective<'a> {
     /// The objective between `start` and `end` with `segments ≥ 2`.
     pub fn new(energy: &'a ShellEnergy, start: &'a [f64], end: &'a [f64], segments: usize) -> Self {
@@ -454,42 +462,47 @@ impl Objective for GeodesicObjective<'_> {
         x: &[f64],
         out: &mut SparseColMat<usize, f64>,
     ) -> Result<bool, EnergyError> {
-        // Joint blocks [reference, deformed, mixed] of segment s = j + 1
-        // (shapes y_{s−1}, y_s), in parallel as in `hessian` (the values of
-        // 3K blocks held at once, about half the size of the path matrix,
-        // and kept for the next assembly).
+        // Joint blocks of segment s = j + 1 (shapes y_{s−1}, y_s), in
+        // parallel as in `hessian` (the values of 3K blocks held at once,
+        // about two thirds of the path matrix's size with its pattern, and
+        // kept for the next assembly).
         let joints = in_parallel(self.segments, |j| {
-            let mut joint = [self.blocks.take(), self.blocks.take(), self.blocks.take()];
-            let [reference, deformed, mixed] = &mut joint;
+            let [mut reference, mut deformed, mut mixed] =
+                [self.blocks.take(), self.blocks.take(), self.blocks.take()];
             let (a, b) = (self.shape(x, j), self.shape(x, j + 1));
             self.energy.hessian_joint_projected_values(
                 a,
                 b,
                 JointHessianValues {
-                    reference,
-                    deformed,
-                    mixed,
+                    reference: &mut reference,
+                    deformed: &mut deformed,
+                    mixed: &mut mixed,
                 },
             )?;
-            Ok(joint)
+            Ok(JointBlocks {
+                reference,
+                deformed,
+                mixed,
+            })
         })?;
-        const REFERENCE: usize = 0;
-        const DEFORMED: usize = 1;
-        const MIXED: usize = 2;
         // Interior shape i + 1 is the deformed shape of segment i + 1 and
         // the reference shape of segment i + 2, which couples it to i + 2.
         self.pattern
             .assemble(out.val_mut(), self.segments as f64, |i, j| {
                 match j.cmp(&i) {
                     Ordering::Equal => vec![
-                        BlockTerm::of(&joints[i][DEFORMED]),
-                        BlockTerm::of(&joints[i + 1][REFERENCE]),
+                        BlockTerm::of(&joints[i].deformed),
+                        BlockTerm::of(&joints[i + 1].reference),
                     ],
-                    Ordering::Greater => vec![BlockTerm::of(&joints[i + 1][MIXED])],
-                    Ordering::Less => vec![BlockTerm::transpose_of(&joints[j + 1][MIXED])],
+                    Ordering::Greater => vec![BlockTerm::of(&joints[i + 1].mixed)],
+                    Ordering::Less => vec![BlockTerm::transpose_of(&joints[j + 1].mixed)],
                 }
             });
-        self.blocks.keep(joints.into_iter().flatten());
+        self.blocks.keep(
+            joints
+                .into_iter()
+                .flat_map(|j| [j.reference, j.deformed, j.mixed]),
+        );
         Ok(true)
     }
 }

@@ -52,8 +52,7 @@ pub struct BlockJacobiCg {
     fixed: Vec<bool>,
     blocks: Vec<Block>,
     /// `τ` and `ε` of the last factorisation (`D = diag(|H_cc| + ε)`).
-    shift: f64,
-    floor: f64,
+    shift: Shift,
     factored: bool,
     /// CG vectors: residual, preconditioned residual (and the previous
     /// one), search direction and its product with the matrix.
@@ -131,8 +130,10 @@ impl BlockJacobiCg {
             diagonal,
             fixed: mask,
             blocks,
-            shift: 0.0,
-            floor: 0.0,
+            shift: Shift {
+                tau: 0.0,
+                floor: 0.0,
+            },
             factored: false,
             r: vec![0.0; n],
             z: vec![0.0; n],
@@ -178,7 +179,7 @@ impl BlockJacobiCg {
                     other => other,
                 })
         })?;
-        (self.shift, self.floor) = (shift, floor);
+        self.shift = Shift { tau: shift, floor };
         self.factored = true;
         Ok(())
     }
@@ -238,9 +239,14 @@ impl BlockJacobiCg {
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
-            let mut q = std::mem::take(&mut self.q);
-            self.mul_into(h, &self.p, &mut q);
-            self.q = q;
+            pinned_mul_into(
+                h,
+                &self.fixed,
+                &self.diagonal,
+                self.shift,
+                &self.p,
+                &mut self.q,
+            );
             let curvature = dot(&self.p, &self.q);
             if curvature.is_nan() || curvature <= 0.0 {
                 return Err(FactorizationError::NegativeCurvature {
@@ -269,43 +275,6 @@ impl BlockJacobiCg {
             iterations,
             relative_residual: residual / b_norm,
         })
-    }
-
-    /// `q = (H + τD) p` with the fixed DOFs pinned, for `p` zero at the
-    /// fixed DOFs (as every CG search direction is: the residual is zero
-    /// there and the pinned blocks' factors map it to zero). Column by
-    /// column, `q_c = Σ_k H_{r_k c} p_{r_k}` (`H` symmetric, both triangles
-    /// stored) plus the shift, or `p_c` at a fixed DOF, so every entry of
-    /// `q` is written by one task (in parallel on native targets; the same
-    /// bits for any number of threads). With `τ = 0` these are the bits of
-    /// the product with the pinned matrix.
-    fn mul_into(&self, h: &SparseColMat<usize, f64>, p: &[f64], q: &mut [f64]) {
-        let (sym, val) = h.parts();
-        let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-        let (shift, floor) = (self.shift, self.floor);
-        let column = |c: usize| -> f64 {
-            if self.fixed[c] {
-                return p[c];
-            }
-            let sum: f64 = (cp[c]..cp[c + 1]).map(|k| val[k] * p[ri[k]]).sum();
-            if shift == 0.0 {
-                sum
-            } else {
-                sum + shift * (val[self.diagonal[c]].abs() + floor) * p[c]
-            }
-        };
-        #[cfg(not(target_arch = "wasm32"))]
-        {
-            use rayon::prelude::*;
-            q.par_iter_mut()
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(c, qc)| *qc = column(c));
-        }
-        #[cfg(target_arch = "wasm32")]
-        for (c, qc) in q.iter_mut().enumerate() {
-            *qc = column(c);
-        }
     }
 
     /// `z = M⁻¹ r` with `M` the block diagonal of the matrix.
@@ -443,6 +412,57 @@ fn for_each_block<T: Send>(
     #[cfg(target_arch = "wasm32")]
     let results: Vec<_> = items.iter_mut().map(f).collect();
     results.into_iter().collect()
+}
+
+/// The shift `τD`, `D = diag(|H_cc| + floor)`, of a product.
+#[derive(Debug, Clone, Copy)]
+struct Shift {
+    tau: f64,
+    floor: f64,
+}
+
+/// `q = (H + τD) p` with the DOFs flagged in `fixed` pinned (identity rows
+/// and columns), for `p` zero at the fixed DOFs (as every CG search
+/// direction is: the residual is zero there and the pinned blocks' factors
+/// map it to zero); `diagonal` the positions of `H`'s diagonal entries.
+/// Column by column, `q_c = Σ_k H_{r_k c} p_{r_k}` (`H` symmetric, both
+/// triangles stored) plus the shift, or `p_c` at a fixed DOF, so every
+/// entry of `q` is written by one task (in parallel on native targets; the
+/// same bits for any number of threads). With `τ = 0` these are the bits
+/// of the product with the pinned matrix.
+fn pinned_mul_into(
+    h: &SparseColMat<usize, f64>,
+    fixed: &[bool],
+    diagonal: &[usize],
+    shift: Shift,
+    p: &[f64],
+    q: &mut [f64],
+) {
+    let (sym, val) = h.parts();
+    let (cp, ri) = (sym.col_ptr(), sym.row_idx());
+    let column = |c: usize| -> f64 {
+        if fixed[c] {
+            return p[c];
+        }
+        let sum: f64 = (cp[c]..cp[c + 1]).map(|k| val[k] * p[ri[k]]).sum();
+        if shift.tau == 0.0 {
+            sum
+        } else {
+            sum + shift.tau * (val[diagonal[c]].abs() + shift.floor) * p[c]
+        }
+    };
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use rayon::prelude::*;
+        q.par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(c, qc)| *qc = column(c));
+    }
+    #[cfg(target_arch = "wasm32")]
+    for (c, qc) in q.iter_mut().enumerate() {
+        *qc = column(c);
+    }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
