@@ -37,6 +37,7 @@ pub mod mean;
 pub mod model;
 pub mod multires;
 pub mod newton;
+mod parallel;
 pub mod patch;
 pub mod synthetic;
 

@@ -31,6 +31,7 @@ use crate::newton::{
     AfterDampedStep, FirstStep, HessianReuse, HessianUsed, Iteration, LinearSolver,
     LocalRelaxation, NewtonOptions, NewtonReport, Objective, minimize,
 };
+use crate::parallel::try_map;
 use crate::patch::VertexPatch;
 
 /// How the interior shapes of a geodesic are initialised.
@@ -389,7 +390,7 @@ impl Objective for GeodesicObjective<'_> {
         let interior = self.segments - 1;
         // Blocks 0 … B−1: the diagonal block of interior shape k = b + 1;
         // blocks B … 2B−2: the mixed block of segment s = b − B + 2.
-        let blocks = in_parallel((2 * interior).saturating_sub(1), |b| {
+        let blocks = try_map((0..(2 * interior).saturating_sub(1)).collect(), |b| {
             let mut block = self.blocks.take();
             if b < interior {
                 let k = b + 1;
@@ -466,7 +467,7 @@ impl Objective for GeodesicObjective<'_> {
         // parallel as in `hessian` (the values of 3K blocks held at once,
         // about two thirds of the path matrix's size with its pattern, and
         // kept for the next assembly).
-        let joints = in_parallel(self.segments, |j| {
+        let joints = try_map((0..self.segments).collect(), |j| {
             let [mut reference, mut deformed, mut mixed] =
                 [self.blocks.take(), self.blocks.take(), self.blocks.take()];
             let (a, b) = (self.shape(x, j), self.shape(x, j + 1));
@@ -599,7 +600,7 @@ fn geodesic_with(
     if refine_start.is_some() {
         // The averages are independent Newton solves whose factorisations
         // are sequential, so two at once keep both cores busy.
-        let interior = in_parallel(k0 - 1, |i| {
+        let interior = try_map((0..k0 - 1).collect(), |i| {
             elastic_average(
                 energy,
                 start,
@@ -815,7 +816,7 @@ fn refine_by_averages(
     from: AverageStart,
     reports: &mut Vec<NewtonReport>,
 ) -> Result<Vec<Vec<f64>>, GeodesicError> {
-    let mids = in_parallel(path.len() - 1, |i| {
+    let mids = try_map((0..path.len() - 1).collect(), |i| {
         elastic_average(
             energy,
             &path[i],
@@ -833,23 +834,6 @@ fn refine_by_averages(
     }
     out.extend(path.last().cloned());
     Ok(out)
-}
-
-/// `[f(0), …, f(count − 1)]`, the first error in index order, the items
-/// computed in parallel on native targets (each is what it would be
-/// alone).
-fn in_parallel<T: Send, E: Send>(
-    count: usize,
-    f: impl Fn(usize) -> Result<T, E> + Sync + Send,
-) -> Result<Vec<T>, E> {
-    #[cfg(not(target_arch = "wasm32"))]
-    let results: Vec<_> = {
-        use rayon::prelude::*;
-        (0..count).into_par_iter().map(f).collect()
-    };
-    #[cfg(target_arch = "wasm32")]
-    let results: Vec<_> = (0..count).map(f).collect();
-    results.into_iter().collect()
 }
 
 /// Solves for the interior shapes of `path` (its ends fixed) in place; each

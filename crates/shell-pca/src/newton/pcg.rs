@@ -10,11 +10,14 @@
 //! preconditioned CG to a relative residual chosen by the caller (inexact
 //! Newton).
 
+use std::convert::Infallible;
+
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
 use super::linear::{
     FactorizationError, ShiftedCholesky, SolvePrecision, diagonal_floor, diagonal_positions,
 };
+use crate::parallel::try_map;
 
 /// What one [`BlockJacobiCg::solve_in_place`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,7 +101,7 @@ impl BlockJacobiCg {
         // distinct pattern analysed (in parallel), then every other block
         // sharing the analysis of the first of its pattern (in parallel):
         // FAUST `K = 8`, 0.30 s sequential.
-        let patterns = map_blocks((0..blocks).collect(), |b| {
+        let patterns = try_map((0..blocks).collect(), |b| {
             Ok(BlockPattern::of(pattern, b * m, m))
         })?;
         let first_of_pattern: Vec<usize> = (0..blocks)
@@ -112,10 +115,10 @@ impl BlockJacobiCg {
             .into_iter()
             .enumerate()
             .partition(|&(b, _)| first_of_pattern[b] == b);
-        let firsts = map_blocks(firsts, |(b, p)| {
+        let firsts = try_map(firsts, |(b, p)| {
             Ok((b, diagonal_block(p, &mask, precision, None)?))
         })?;
-        let others = map_blocks(others, |(b, p)| {
+        let others = try_map(others, |(b, p)| {
             let first = firsts
                 .iter()
                 .find(|(f, _)| *f == first_of_pattern[b])
@@ -162,7 +165,7 @@ impl BlockJacobiCg {
         self.factored = false;
         let floor = diagonal_floor(h, &self.fixed, &self.diagonal);
         let full = h.val();
-        for_each_block(&mut self.blocks, |block| {
+        try_map(self.blocks.iter_mut().collect(), |block| {
             let values = block.matrix.val_mut();
             for (v, &s) in values.iter_mut().zip(&block.source) {
                 *v = full[s];
@@ -281,13 +284,15 @@ impl BlockJacobiCg {
     fn precondition(&mut self) {
         self.z.copy_from_slice(&self.r);
         let m = self.z.len() / self.blocks.len();
-        let mut parts: Vec<(&mut Block, &mut [f64])> =
+        let parts: Vec<(&mut Block, &mut [f64])> =
             self.blocks.iter_mut().zip(self.z.chunks_mut(m)).collect();
-        for_each_block(&mut parts, |(block, z)| {
+        let solved = try_map(parts, |(block, z)| {
             block.cholesky.solve_in_place(z);
-            Ok(())
-        })
-        .expect("block solves do not fail");
+            Ok::<_, Infallible>(())
+        });
+        if let Err(never) = solved {
+            match never {}
+        }
     }
 
     /// Whether DOF `p` is fixed.
@@ -380,38 +385,6 @@ fn diagonal_block(
         source,
         cholesky,
     })
-}
-
-/// `f` of every item, in item order (in parallel on native targets), or
-/// the first error in item order.
-fn map_blocks<T: Send, U: Send>(
-    items: Vec<T>,
-    f: impl Fn(T) -> Result<U, FactorizationError> + Sync + Send,
-) -> Result<Vec<U>, FactorizationError> {
-    #[cfg(not(target_arch = "wasm32"))]
-    let results: Vec<_> = {
-        use rayon::prelude::*;
-        items.into_par_iter().map(f).collect()
-    };
-    #[cfg(target_arch = "wasm32")]
-    let results: Vec<_> = items.into_iter().map(f).collect();
-    results.into_iter().collect()
-}
-
-/// Runs `f` on every item (in parallel on native targets), returning the
-/// first error in item order.
-fn for_each_block<T: Send>(
-    items: &mut [T],
-    f: impl Fn(&mut T) -> Result<(), FactorizationError> + Sync + Send,
-) -> Result<(), FactorizationError> {
-    #[cfg(not(target_arch = "wasm32"))]
-    let results: Vec<_> = {
-        use rayon::prelude::*;
-        items.par_iter_mut().map(f).collect()
-    };
-    #[cfg(target_arch = "wasm32")]
-    let results: Vec<_> = items.iter_mut().map(f).collect();
-    results.into_iter().collect()
 }
 
 /// The shift `τD`, `D = diag(|H_cc| + floor)`, of a product.
