@@ -20,6 +20,21 @@ pub struct NewtonOptions {
     pub backtracking: f64,
     /// Smallest step size tried before the line search gives up.
     pub min_step: f64,
+    /// Relative resolution of the objective's value (dimensionless): where
+    /// a step's predicted decrease `−∇fᵀd` is at most
+    /// `value_resolution · |f|`, the value's round-off can no longer tell a
+    /// good step from a bad one, and a full step that fails the Armijo test
+    /// is taken if it lowers `|∇f|`. An energy summed over 10⁵ elements,
+    /// each a small difference of `O(1)` terms (a near-isometric membrane
+    /// term), is resolved only to about `1e-13 · |f|`, well above
+    /// `f64::EPSILON · |f|`. Measured on FAUST `tr_reg_003 → tr_reg_025`
+    /// (`K = 8`, repaired; one face left at 5 % of its area, its stiffness
+    /// ≈ 1e9 times the rest), an exact step left `|∇E| = 3.4e-3` whose
+    /// next steps predicted decreases of `3.9e-14 · |E|`: with `64 ε` as
+    /// the limit every later line search backtracked to `α ≈ 1e-9` on the
+    /// value's noise and the solve failed; with `1e-12` the next full step
+    /// brought `|∇E|` to `4.8e-6`.
+    pub value_resolution: f64,
     /// First (relative) shift `τ` of `H + τD` tried when the Hessian is not
     /// positive definite (`D` = absolute diagonal of `H`).
     pub initial_shift: f64,
@@ -248,6 +263,7 @@ impl Default for NewtonOptions {
             armijo: 1e-4,
             backtracking: 0.5,
             min_step: 1e-10,
+            value_resolution: 1e-12,
             initial_shift: 1e-4,
             shift_factor: 10.0,
             max_exact_skip: 2,

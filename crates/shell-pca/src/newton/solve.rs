@@ -172,10 +172,12 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// and the iteration after a damped exact step if
 /// [`NewtonOptions::after_damped_step`] say so. Then Armijo backtracking
 /// from `α = 1`, where a trial point with a NaN or `+∞` value counts as no
-/// decrease. Convergence is tested on the
-/// *full* gradient norm (fixed DOFs included), so an objective invariant
-/// under motions that the fixed DOFs gauge away converges to a true
-/// critical point.
+/// decrease, and where a step's predicted decrease is below the value's
+/// round-off ([`NewtonOptions::value_resolution`]) a full step that lowers
+/// the gradient norm is taken even if Armijo rejects it. Convergence is
+/// tested on the *full* gradient norm (fixed DOFs included), so an
+/// objective invariant under motions that the fixed DOFs gauge away
+/// converges to a true critical point.
 ///
 /// Each system is solved as [`NewtonOptions::linear_solver`] says: by the
 /// sparse Cholesky factorisation, or (for an objective of several
@@ -378,10 +380,11 @@ pub fn minimize<O: Objective>(
         let slope: f64 = grad.iter().zip(&dir).map(|(g, d)| g * d).sum();
 
         // Armijo backtracking; NaN/+∞ never accepted. Near the minimum the
-        // predicted decrease `−slope` drops to the round-off of the energy
-        // (a few ε·|F|) and Armijo can no longer tell a good step from a bad
-        // one: the full step is then taken if it lowers the gradient norm.
-        let unresolved = -slope <= 64.0 * f64::EPSILON * value.abs();
+        // predicted decrease `−slope` drops to the round-off of the value
+        // (`value_resolution · |f|`) and Armijo can no longer tell a good
+        // step from a bad one: the full step is then taken if it lowers the
+        // gradient norm.
+        let unresolved = -slope <= options.value_resolution * value.abs();
         let mut alpha = 1.0;
         let mut steps = 0;
         let mut trial_grad_ready = false;

@@ -360,6 +360,89 @@ fn infinite_trial_values_are_rejected() {
     }
 }
 
+/// `1 + ½ Σ λᵢ xᵢ²` (minimiser 0) with round-off `q = 1e-13` in its value
+/// everywhere but at `low`: as at a point that a line search accepted on
+/// the value's round-off, the other points' values come out `q` higher
+/// (the gradient and Hessian exact). A sum of 10⁵ element energies is
+/// resolved only to about `1e-13 · |f|`.
+struct NoisyQuadratic {
+    pattern: SymbolicSparseColMat<usize>,
+    stiffness: Vec<f64>,
+    low: Vec<f64>,
+}
+
+impl Objective for NoisyQuadratic {
+    type Error = NoError;
+    fn dim(&self) -> usize {
+        self.pattern.ncols()
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.pattern
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
+        let exact = 1.0
+            + 0.5
+                * x.iter()
+                    .zip(&self.stiffness)
+                    .map(|(v, l)| l * v * v)
+                    .sum::<f64>();
+        Ok(if x == self.low.as_slice() {
+            exact
+        } else {
+            exact + 1e-13
+        })
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
+        for ((g, v), l) in g.iter_mut().zip(x).zip(&self.stiffness) {
+            *g = l * v;
+        }
+        Ok(())
+    }
+    fn hessian(&self, _: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
+        h.val_mut().fill(0.0);
+        for (i, &l) in self.stiffness.iter().enumerate() {
+            set(h, i, i, l);
+        }
+        Ok(())
+    }
+}
+
+/// Issue 4 (FAUST `tr_reg_003 → tr_reg_025`): a stiff direction whose
+/// gradient is far above the tolerance while the step's decrease is below
+/// the value's round-off. The full Newton step must be judged by the
+/// gradient norm; judged by Armijo alone every trial fails.
+#[test]
+fn issue_4_steps_below_the_value_resolution_are_judged_by_the_gradient() {
+    // |∇f| = 9e-3; the Newton step's decrease ½ λ x² = 4.05e-14 is below
+    // the round-off, and its prediction −∇fᵀd = 8.1e-14 above 64 ε |f|.
+    let start = vec![0.0, 0.0, 9e-12];
+    let f = NoisyQuadratic {
+        pattern: tridiagonal(3),
+        stiffness: vec![1.0, 1e3, 1e9],
+        low: start.clone(),
+    };
+    let opts = NewtonOptions {
+        absolute_tolerance: 1e-12,
+        ..Default::default()
+    };
+    let mut x = start.clone();
+    let r = minimize(&f, &mut x, &[], &opts, |_| {}).unwrap();
+    assert_eq!(r.termination, Termination::Converged, "{r:?}");
+    assert_eq!(r.iterations, 1);
+    assert_eq!(r.history[0].step_size, 1.0);
+    assert!(x.iter().all(|v| v.abs() < 1e-20), "{x:?}");
+
+    // Taken as resolved to 64 ε (the rule before): no trial step passes.
+    let strict = NewtonOptions {
+        value_resolution: 64.0 * f64::EPSILON,
+        ..opts
+    };
+    let mut x = start.clone();
+    let r = minimize(&f, &mut x, &[], &strict, |_| {}).unwrap();
+    assert_eq!(r.termination, Termination::LineSearchFailed, "{r:?}");
+    assert_eq!(x, start);
+}
+
 #[test]
 fn fixed_dofs_stay_put() {
     let f = Barrier(tridiagonal(4));
