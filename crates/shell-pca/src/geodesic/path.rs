@@ -70,7 +70,16 @@ pub enum GeodesicInit {
     /// solve dominates). Not the default: with the repair's creases left in
     /// (`RepairCreases::Ignored`) the same pair goes to another, lower
     /// minimum (0.1689 against 0.1942) but only after 155 `K = 8`
-    /// iterations (195 s instead of 37 s).
+    /// iterations (195 s instead of 37 s). Measured again in session 24,
+    /// `K = 8`, against the default start: `tr_reg_000 → tr_reg_003`
+    /// (repaired) the lower minimum after 76 iterations, 95 s against
+    /// 17.7 s; `→ tr_reg_012` the same energy, 25.4 s against 29.1 s;
+    /// `tr_reg_003 → tr_reg_025` a lower minimum (0.35689 against
+    /// 0.36551), 37.6 s against 58.7 s; finger0 → finger1 and the cactus
+    /// pairs the same energies, 1.5 / 4.9 / 4.9 s against 2.2 / 7.3 /
+    /// 6.2 s. With `RepairCreases::Smoothed` the three FAUST pairs take
+    /// 12.4–12.8 s, 17.6 s and 16.6–17.9 s (E = 0.12914, 0.32178,
+    /// 0.34032; their repaired ends differ from the default repair's).
     ElasticAveragesFromMidpoints,
     /// Coarse to fine in `K` as above, each inserted shape the midpoint of
     /// its neighbours (the second rigidly aligned to the first), the
