@@ -286,13 +286,11 @@ impl BlockJacobiCg {
         let m = self.z.len() / self.blocks.len();
         let parts: Vec<(&mut Block, &mut [f64])> =
             self.blocks.iter_mut().zip(self.z.chunks_mut(m)).collect();
-        let solved = try_map(parts, |(block, z)| {
+        // The block solves cannot fail: the error type has no values.
+        let Ok(_) = try_map(parts, |(block, z)| {
             block.cholesky.solve_in_place(z);
             Ok::<_, Infallible>(())
         });
-        if let Err(never) = solved {
-            match never {}
-        }
     }
 
     /// Whether DOF `p` is fixed.
