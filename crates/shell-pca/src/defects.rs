@@ -89,6 +89,31 @@ impl Default for DefectOptions {
 /// 124°, below the fold threshold but of the opposite sign to
 /// `tr_reg_003`'s, so the `K = 8` geodesic between the two turned them
 /// through the flat fold (its first segment costing 4× the others).
+///
+/// Why [`RepairCreases::Ignored`] stays the default, measured on the shared
+/// sets in session 25 (`cargo run --release -p shell-pca --example
+/// repair_displacement`; the repair's default thresholds and 10 rounds;
+/// "creases": hinges left beyond a right angle that the input had within
+/// one; displacement in mean edge lengths of the shape):
+///
+/// | set | vertices moved | mean / max displacement | creases left | defects left |
+/// | --- | --- | --- | --- | --- |
+/// | FAUST 10 | 1003 → 2842 | 0.41 / 1.82 → 0.78 / 2.16 | 117 → 319 | 1 → 403 |
+/// | horse gallop (49) | 2946 → 7246 | 0.88 / 3.27 → 0.84 / 3.89 | 252 → 0 | 0 → 0 |
+/// | face poses (10) | 7594 → 10804 | 5.54 / 79.2 → 4.41 / 81.3 | 541 → 0 | 199 → 115 |
+/// | crane (40) | 2905 → 5568 | 0.60 / 2.23 → 0.56 / 2.37 | 252 → 59 | 313 → 449 |
+/// | cat poses (10) | 4005 → 7698 | 1.07 / 7.89 → 1.18 / 8.26 | 309 → 54 | 53 → 109 |
+/// | elephant (6) | 352 → 580 | 0.55 / 1.47 → 0.62 / 1.87 | 20 → 2 | 0 → 2 |
+/// | ICT faces (5) | 154 → 542 | 0.59 / 3.00 → 0.52 / 3.68 | 19 → 13 | 0 → 13 |
+/// | cactus (19) | 24 → 47 | 0.46 / 1.35 → 0.51 / 1.75 | 1 → 0 | 0 → 0 |
+///
+/// Smoothing the creases removes most of them on six sets, but on FAUST,
+/// whose registrations have slivers next to the folds, the widening rings
+/// of umbrella smoothing make new ones faster than they flatten (a hinge
+/// at 7° in `tr_reg_000` turned to 116°), and 403 defects are left in ten
+/// rounds against 1. (The FAUST `K = 8` geodesics it speeds up, see
+/// [`crate::geodesic::GeodesicInit::ElasticAveragesFromMidpoints`], are
+/// between shapes repaired differently.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RepairCreases {
     /// Only the input criterion ([`find_defects`]) decides what is
