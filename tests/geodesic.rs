@@ -6,8 +6,8 @@ mod common;
 use shell_energy::{ShellEnergy, ShellParams, Topology};
 use shell_pca::align::{RigidMotion, align_to, aligned_rms_distance, rms_distance};
 use shell_pca::geodesic::{
-    Exp2Options, Exp2Solver, FinerLevelStart, GeodesicError, GeodesicObjective, GeodesicOptions,
-    discrete_exp, discrete_geodesic, discrete_log, shoot,
+    Exp2Options, Exp2Restart, Exp2Solver, Exp2Start, FinerLevelStart, GeodesicError,
+    GeodesicObjective, GeodesicOptions, discrete_exp, discrete_geodesic, discrete_log, shoot,
 };
 use shell_pca::newton::{HessianUsed, LinearSolver, Objective};
 use shell_pca::synthetic::bent_tube;
@@ -393,6 +393,71 @@ fn issue_4_accelerated_exp2_step_matches_the_newton_step() {
     let near: Vec<f64> = y0.iter().zip(&y1).map(|(p, q)| p + 0.1 * (q - p)).collect();
     let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(y0));
     check(&energy, y0, &near, false);
+}
+
+/// Issue 4 (`Exp2` robust on large steps; the reference implementation's
+/// second step of finger0 → finger1 stalls): the first step, bending the
+/// finger on by about as much again, did not converge from the linear
+/// extrapolation nor by the load continuation; restarted from the repeated
+/// face motions it does, and the frame it returns solves `F = 0`
+/// (checked independently) and keeps the finger's area to 5 %.
+#[test]
+fn issue_4_finger_shooting_step_converges_from_the_repeated_face_motions() {
+    let Some(set) =
+        finger_pair("issue_4_finger_shooting_step_converges_from_the_repeated_face_motions")
+    else {
+        return;
+    };
+    let (y0, y1) = (&set.shapes[0], &set.shapes[1]);
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(y0));
+    let (z, report) = Exp2Solver::new(&energy, Exp2Options::default())
+        .unwrap()
+        .step(y0, y1)
+        .unwrap();
+    assert_eq!(report.start, Exp2Start::RepeatedFaceMotions, "{report:?}");
+    let (res, force) = exp2_residual(&energy, &align_to(y0, y1), y1, &z);
+    assert!(res <= 1e-8 * force * 1.01, "{res:e} vs force {force:e}");
+    // A bend, not a stretch: the surface area stays within 5 % of y1's.
+    let area = |x: &[f64]| {
+        energy
+            .topology()
+            .faces()
+            .iter()
+            .map(|f| {
+                let p = |v: u32| {
+                    nalgebra::Vector3::from_column_slice(&x[3 * v as usize..3 * v as usize + 3])
+                };
+                0.5 * (p(f[1]) - p(f[0])).cross(&(p(f[2]) - p(f[0]))).norm()
+            })
+            .sum::<f64>()
+    };
+    let ratio = area(&z) / area(y1);
+    assert!((ratio - 1.0).abs() < 0.05, "area ratio {ratio}");
+    // Three faces on the inside of the bend are crushed (to 0.08–4 % of
+    // their area in the two given shapes): `shoot` warns about such frames.
+    let crushed = shell_pca::defects::defects_relative_to(
+        energy.topology(),
+        &[y0.as_slice(), y1.as_slice()],
+        &z,
+        &Default::default(),
+    );
+    assert!((1..=5).contains(&crushed.len()), "{crushed:?}");
+
+    // Without the restart the step fails, and says so with its residual.
+    let continuation_only = Exp2Options {
+        restart: Exp2Restart::Never,
+        ..Default::default()
+    };
+    match Exp2Solver::new(&energy, continuation_only)
+        .unwrap()
+        .step(y0, y1)
+    {
+        Err(GeodesicError::Exp2NotConverged { report, .. }) => {
+            assert_eq!(report.start, Exp2Start::Continuation);
+            assert!(report.residual > report.tolerance, "{report:?}");
+        }
+        other => panic!("the continuation alone converged: {:?}", other.map(|r| r.1)),
+    }
 }
 
 /// Single-level and multiresolution geodesics between `a` and `b`; asserts

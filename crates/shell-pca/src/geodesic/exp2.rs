@@ -54,9 +54,18 @@
 //! **Large steps.** Far from the solution (a large rotation of a limb, say)
 //! the Newton direction is dominated by soft bending modes and no step along
 //! it reduces `|F|`. Then the solve falls back to a continuation in the
-//! load: `F_s(z) = s ∂₂W[y_{k−1}, y_k] + ∂₁W[y_k, z]` is solved by `z = y_k`
-//! at `s = 0`, and `s` is raised to 1 in adaptive increments, each predicted
-//! along the tangent and corrected by Newton.
+//! load: `F_s(z) = s ∂₂W[y_{k−1}, y_k] + ∂₁W[y_k, z]` is solved by
+//! `z = y_k` at `s = 0`, and `s` is raised to 1 in adaptive increments,
+//! each predicted along the tangent and corrected by Newton; it follows
+//! the solution from `y_k` on. Where it fails too, Newton restarts from
+//! the shape that repeats each face's motion from `y_{k−1}` to `y_k`
+//! ([`super::predict::repeated_face_motions`], [`Exp2Restart`]): the linear
+//! extrapolation carries a turning limb on along the chord of its turn and
+//! stretches it. Measured on `goast-finger` finger0 → finger1 (the finger
+//! bent at its middle by 38°, the step bending it by another 33°): from
+//! the extrapolation (`|F|` = 4.6 there) 12 Newton iterations and the
+//! continuation's 42 did not converge (`|F|` = 2.3 at the end); from the
+//! repeated motions (`|F|` = 2.3 there) Newton converges in 11.
 //! A solve that does not reach the tolerance is an error carrying the
 //! report (residual history), never a silently wrong shape.
 
@@ -64,6 +73,7 @@ use faer::sparse::SparseColMat;
 use shell_energy::{EnergyError, ShellEnergy};
 
 use super::GeodesicError;
+use super::predict::repeated_face_motions;
 use crate::align::{align_to, rigid_alignment};
 use crate::mean::frame::PinnedFrame;
 use crate::newton::{Anderson, PinnedLu, ShiftedCholesky};
@@ -75,8 +85,11 @@ pub struct Exp2Options {
     pub relative_tolerance: f64,
     /// … or `|F| ≤ absolute_tolerance` (units of a force, energy / length).
     pub absolute_tolerance: f64,
-    /// Newton iteration limit (accelerated preconditioner iterations,
-    /// each cutting `|F|` by `anderson_contraction`, are not counted).
+    /// Newton iteration limit of the solve from the linear extrapolation
+    /// and the load continuation (accelerated preconditioner iterations,
+    /// each cutting `|F|` by `anderson_contraction`, are not counted; a
+    /// restart, [`Exp2Options::restart`], has as many again, at most
+    /// `direct_iterations`).
     pub max_iterations: usize,
     /// Sufficient decrease constant `c` of the residual line search.
     pub armijo: f64,
@@ -123,6 +136,32 @@ pub struct Exp2Options {
     /// Largest ratio `|F(z_new)| / |F(z)|` an accelerated iterate may
     /// have to be kept.
     pub anderson_contraction: f64,
+    /// What follows a load continuation that did not converge either.
+    pub restart: Exp2Restart,
+}
+
+/// What an `Exp2` solve tries when neither Newton from the linear
+/// extrapolation `2 y_k − y_{k−1}` nor the load continuation converged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Exp2Restart {
+    /// Newton again, for at most `min(direct_iterations, max_iterations)`
+    /// more, from [`super::predict::repeated_face_motions`]:
+    /// every face moved once more as it moved from `y_{k−1}` to `y_k`.
+    #[default]
+    RepeatedFaceMotions,
+    /// Nothing: the step fails.
+    Never,
+}
+
+/// Which start the returned shape of an `Exp2` solve was reached from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exp2Start {
+    /// The linear extrapolation `2 y_k − y_{k−1}`.
+    LinearExtrapolation,
+    /// `y_k` at load 0, by the load continuation.
+    Continuation,
+    /// The repeated face motions ([`Exp2Restart::RepeatedFaceMotions`]).
+    RepeatedFaceMotions,
 }
 
 impl Default for Exp2Options {
@@ -143,6 +182,7 @@ impl Default for Exp2Options {
             gmres_max_forcing: 0.1,
             anderson_depth: 5,
             anderson_contraction: 0.5,
+            restart: Exp2Restart::default(),
         }
     }
 }
@@ -186,6 +226,9 @@ pub struct Exp2Report {
     pub residual: f64,
     /// The tolerance `|F|` was compared with.
     pub tolerance: f64,
+    /// The start of the Newton iterations that reached the returned shape
+    /// (of the last ones tried when none did).
+    pub start: Exp2Start,
     /// Accepted load steps of the continuation (0 when plain Newton from
     /// the linear extrapolation converged).
     pub continuation_steps: usize,
@@ -605,6 +648,7 @@ impl<'a> Exp2Solver<'a> {
             initial_residual,
             residual: initial_residual,
             tolerance,
+            start: Exp2Start::LinearExtrapolation,
             continuation_steps: 0,
             chord_steps: 0,
             accelerated_steps: 0,
@@ -622,10 +666,28 @@ impl<'a> Exp2Solver<'a> {
             o.direct_iterations.min(o.max_iterations),
             &mut report,
         )?;
-        if direct != Exp2Termination::Converged {
+        report.termination = direct;
+        if !report.converged() {
+            report.start = Exp2Start::Continuation;
             report.termination = self.continuation(&force, &b, &mut z, tolerance, &mut report)?;
-        } else {
-            report.termination = direct;
+        }
+        if !report.converged() && o.restart == Exp2Restart::RepeatedFaceMotions {
+            let mut restart = repeated_face_motions(self.energy.topology(), &a, &b)?;
+            if self.residual(&force, 1.0, &b, &restart, &mut f)?.is_some() {
+                report.start = Exp2Start::RepeatedFaceMotions;
+                report.termination = self.newton(
+                    &force,
+                    1.0,
+                    &b,
+                    &mut restart,
+                    tolerance,
+                    o.direct_iterations.min(o.max_iterations),
+                    &mut report,
+                )?;
+                if report.converged() {
+                    z = restart;
+                }
+            }
         }
         if !report.converged() {
             return Err(GeodesicError::Exp2NotConverged {

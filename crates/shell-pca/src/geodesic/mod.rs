@@ -6,7 +6,8 @@
 //!   `LOG^K_y(z) = K (y_1 − y)`.
 //! - [`Exp2Solver`]: one shooting step `y_{k+1}` from `y_{k−1}, y_k` (Newton
 //!   on the mixed Jacobian: Cholesky-preconditioned GMRES, sparse LU as
-//!   fallback); [`shoot()`] repeats it and
+//!   fallback; where it and a load continuation fail, restarted from
+//!   [`repeated_face_motions`]); [`shoot()`] repeats it and
 //!   [`discrete_exp`] is `EXP^K_y(v)`.
 //!
 //! Every free shape has its rigid motions removed exactly by 3-2-1 pinning;
@@ -16,6 +17,7 @@
 pub mod blocks;
 pub mod exp2;
 pub mod path;
+pub mod predict;
 pub mod shoot;
 
 use shell_energy::EnergyError;
@@ -23,11 +25,14 @@ use thiserror::Error;
 
 use crate::newton::{FactorizationError, NewtonError, NewtonReport};
 
-pub use exp2::{Exp2Iteration, Exp2Options, Exp2Report, Exp2Solver, Exp2Termination};
+pub use exp2::{
+    Exp2Iteration, Exp2Options, Exp2Report, Exp2Restart, Exp2Solver, Exp2Start, Exp2Termination,
+};
 pub use path::{
     FinerLevelStart, Geodesic, GeodesicInit, GeodesicMeshLevel, GeodesicObjective, GeodesicOptions,
     discrete_geodesic, discrete_log, path_energy,
 };
+pub use predict::repeated_face_motions;
 pub use shoot::{ShootPath, discrete_exp, shoot};
 
 /// Why a geodesic, shooting step or logarithm could not be computed.
