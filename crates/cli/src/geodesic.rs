@@ -8,8 +8,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use shell_energy::ShellEnergy;
 use shell_pca::geodesic::{
-    Exp2Options, FinerLevelStart, GeodesicError, GeodesicInit, GeodesicOptions, discrete_geodesic,
-    path_energy, shoot,
+    Exp2Options, Exp2Start, FinerLevelStart, GeodesicError, GeodesicInit, GeodesicOptions,
+    discrete_geodesic, path_energy, shoot,
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
 use shell_pca::newton::{
@@ -206,8 +206,9 @@ pub struct ShootArgs {
     /// Relative residual tolerance of each Exp2 solve.
     #[arg(long, default_value_t = 1e-8)]
     tolerance: f64,
-    /// Newton iteration limit per Exp2 step (continuation included);
-    /// the library's default.
+    /// Newton iteration limit per Exp2 step (continuation included; a
+    /// restart from the repeated face motions, where the continuation
+    /// fails, has as many again, at most 12); the library's default.
     #[arg(long, default_value_t = shell_pca::geodesic::Exp2Options::default().max_iterations)]
     max_iterations: usize,
     #[command(flatten)]
@@ -402,10 +403,10 @@ pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
     let result = shoot(&energy, &a, &b, args.steps, &options, |k, r| {
         steps.push(step_json(r, 1e3 * last.elapsed().as_secs_f64()));
         eprintln!(
-            "step {k:3}: {} Newton + {} accelerated iterations ({} continuation steps), residual {:.3e} -> {:.3e} (force {:.3e}), {:.0} ms",
+            "step {k:3}: {} Newton + {} accelerated iterations ({}), residual {:.3e} -> {:.3e} (force {:.3e}), {:.0} ms",
             r.newton_iterations(),
             r.accelerated_steps,
-            r.continuation_steps,
+            start_text(r),
             r.initial_residual,
             r.residual,
             r.force,
@@ -437,11 +438,13 @@ pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
     let files = write_frames(&args.output, &frames, &set.faces, args.format)?;
     let refs: Vec<&[f64]> = frames.iter().map(Vec::as_slice).collect();
     let (_, segments) = path_energy(&energy, &refs)?;
+    let frame_defects = warn_shot_frame_defects(&set, &frames, &files, &args.defects);
     let seconds = t.elapsed().as_secs_f64();
     if args.json {
         let v = serde_json::json!({
             "output": args.output,
             "frames": files,
+            "frame_defects": frame_defects,
             "converged": failure.is_none(),
             "error": failure,
             "segment_energies": segments,
@@ -476,6 +479,63 @@ pub fn shoot_command(args: &ShootArgs) -> Result<ExitCode> {
     }
 }
 
+/// Warns about every shot frame (after the two given ones) with faces
+/// collapsed or hinges folded relative to the two given shapes (`shoot`
+/// extrapolates a motion until the equations have no solution left: a
+/// solution can still be a shape whose faces the motion has crushed).
+/// Returns each frame's number of such defects (0 for the given two).
+fn warn_shot_frame_defects(
+    set: &shell_pca::io::MeshSet,
+    frames: &[Vec<f64>],
+    files: &[PathBuf],
+    defects: &crate::defects::DefectArgs,
+) -> Vec<usize> {
+    let given = set.shape_slices();
+    frames
+        .iter()
+        .zip(files)
+        .enumerate()
+        .map(|(k, (frame, file))| {
+            if k < 2 {
+                return 0;
+            }
+            let found = shell_pca::defects::defects_relative_to(
+                &set.topology,
+                &given,
+                frame,
+                &defects.thresholds.options(),
+            );
+            if let Some(worst) = found.first() {
+                eprintln!(
+                    "warning: {}: {} defect{} relative to the two given shapes, worst: {worst}",
+                    file.display(),
+                    found.len(),
+                    if found.len() == 1 { "" } else { "s" }
+                );
+            }
+            found.len()
+        })
+        .collect()
+}
+
+/// Where an Exp2 step's shape came from, for the step's log line.
+fn start_text(r: &shell_pca::geodesic::Exp2Report) -> String {
+    match r.start {
+        Exp2Start::LinearExtrapolation => "from the linear extrapolation".to_owned(),
+        Exp2Start::RepeatedFaceMotions => "restarted from the repeated face motions".to_owned(),
+        Exp2Start::Continuation => format!("{} continuation steps", r.continuation_steps),
+    }
+}
+
+/// The JSON name of an Exp2 step's start.
+fn start_name(start: Exp2Start) -> &'static str {
+    match start {
+        Exp2Start::LinearExtrapolation => "linear-extrapolation",
+        Exp2Start::RepeatedFaceMotions => "repeated-face-motions",
+        Exp2Start::Continuation => "continuation",
+    }
+}
+
 /// One Exp2 step's report as JSON (`shoot --json`).
 fn step_json(r: &shell_pca::geodesic::Exp2Report, milliseconds: f64) -> serde_json::Value {
     serde_json::json!({
@@ -484,6 +544,7 @@ fn step_json(r: &shell_pca::geodesic::Exp2Report, milliseconds: f64) -> serde_js
         "newton_iterations": r.newton_iterations(),
         "accelerated_iterations": r.accelerated_steps,
         "chord_steps": r.chord_steps,
+        "start": start_name(r.start),
         "continuation_steps": r.continuation_steps,
         "initial_residual": r.initial_residual,
         "residual": r.residual,

@@ -116,11 +116,19 @@ fn shoot_extrapolates_and_reports_each_step() {
     assert_eq!(v["converged"], true);
     assert_eq!(v["frames"].as_array().unwrap().len(), 5);
     assert!(out_dir.join("frame_004.obj").exists());
+    // No shot frame crushes a face of the tube.
+    assert_eq!(
+        v["frame_defects"],
+        serde_json::json!([0, 0, 0, 0, 0]),
+        "{v}"
+    );
+    assert!(!stderr.contains("warning"), "{stderr}");
     // One report per Exp2 step, each converged to its tolerance.
     let steps = v["steps"].as_array().unwrap();
     assert_eq!(steps.len(), 3, "{v}");
     for s in steps {
         assert_eq!(s["converged"], true, "{s}");
+        assert_eq!(s["start"], "linear-extrapolation", "{s}");
         assert!(s["residual"].as_f64().unwrap() <= s["tolerance"].as_f64().unwrap());
         let iterations = s["newton_iterations"].as_u64().unwrap()
             + s["accelerated_iterations"].as_u64().unwrap();
