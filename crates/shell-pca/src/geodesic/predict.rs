@@ -27,7 +27,7 @@ use crate::newton::{FactorizationError, ShiftedCholesky};
 /// face edges (each edge counted once per face), solved by sparse Cholesky
 /// with the translations fixed by a regularisation `ε I` (`ε = 1e-10 ·`
 /// largest degree) towards the linear extrapolation `2c − p`, to which the
-/// result is then rigidly aligned. A face degenerate in `previous` keeps
+/// result is then rigidly aligned. A face degenerate in either shape keeps
 /// `T_f = I` (its edges are those of `current`).
 ///
 /// Errors: a failed factorisation (the mesh graph's Laplacian with the
