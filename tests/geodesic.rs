@@ -419,16 +419,8 @@ fn issue_4_finger_shooting_step_converges_from_the_repeated_face_motions() {
     assert!(res <= 1e-8 * force * 1.01, "{res:e} vs force {force:e}");
     // A bend, not a stretch: the surface area stays within 5 % of y1's.
     let area = |x: &[f64]| {
-        energy
-            .topology()
-            .faces()
+        shell_energy::geometry::face_areas(energy.topology(), x)
             .iter()
-            .map(|f| {
-                let p = |v: u32| {
-                    nalgebra::Vector3::from_column_slice(&x[3 * v as usize..3 * v as usize + 3])
-                };
-                0.5 * (p(f[1]) - p(f[0])).cross(&(p(f[2]) - p(f[0]))).norm()
-            })
             .sum::<f64>()
     };
     let ratio = area(&z) / area(y1);

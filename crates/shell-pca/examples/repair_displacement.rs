@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use shell_energy::geometry::hinge_dihedral_angles;
+use shell_energy::geometry::{edge_lengths, hinge_dihedral_angles};
 use shell_pca::defects::{
     DEFAULT_REPAIR_ROUNDS, DefectOptions, RepairCreases, find_defects, repair_defects,
 };
@@ -89,16 +89,6 @@ fn main() {
 
 /// Mean length of `t`'s edges in `x`.
 fn mean_edge_length(t: &shell_energy::Topology, x: &[f64]) -> f64 {
-    let edges = t.edges();
-    edges
-        .iter()
-        .map(|e| {
-            let (a, b) = (e[0] as usize, e[1] as usize);
-            (0..3)
-                .map(|c| (x[3 * a + c] - x[3 * b + c]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .sum::<f64>()
-        / edges.len() as f64
+    let lengths = edge_lengths(t, x);
+    lengths.iter().sum::<f64>() / lengths.len() as f64
 }

@@ -6,8 +6,9 @@
 //! more by its own motion keeps the limb's length.
 
 use faer::sparse::{SparseColMat, Triplet};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use shell_energy::Topology;
+use shell_energy::geometry::vertex_point;
 
 use crate::align::rigid_alignment;
 use crate::newton::{FactorizationError, ShiftedCholesky};
@@ -38,10 +39,7 @@ pub fn repeated_face_motions(
     current: &[f64],
 ) -> Result<Vec<f64>, FactorizationError> {
     let n = topology.vertex_count();
-    let point = |x: &[f64], v: u32| {
-        let v = v as usize;
-        Vector3::new(x[3 * v], x[3 * v + 1], x[3 * v + 2])
-    };
+    let point = |x: &[f64], v: u32| vertex_point(x, v as usize);
     let frame = |x: &[f64], f: &[u32; 3]| {
         let (a, b, c) = (point(x, f[0]), point(x, f[1]), point(x, f[2]));
         let (e1, e2) = (b - a, c - a);
@@ -85,9 +83,13 @@ pub fn repeated_face_motions(
                 message: format!("{e:?}"),
             }
         })?;
-    let (symbolic, values) = laplacian.into_parts();
-    let laplacian = SparseColMat::new(symbolic.clone(), values);
-    let mut cholesky = ShiftedCholesky::new(&symbolic, &[])?;
+    let pattern = laplacian
+        .symbolic()
+        .to_owned()
+        .map_err(|e| FactorizationError::Solver {
+            message: format!("{e:?}"),
+        })?;
+    let mut cholesky = ShiftedCholesky::new(&pattern, &[])?;
     cholesky.factorize(&laplacian, 0.0)?;
     let mut z = vec![0.0; 3 * n];
     let mut column = vec![0.0; n];
@@ -105,7 +107,7 @@ pub fn repeated_face_motions(
 
 #[cfg(test)]
 mod tests {
-    use nalgebra::{Rotation3, Unit};
+    use nalgebra::{Rotation3, Unit, Vector3};
     use shell_energy::Topology;
 
     use super::*;
