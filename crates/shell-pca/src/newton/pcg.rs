@@ -403,8 +403,9 @@ struct Shift {
 /// the pattern of a path Hessian (the block-tridiagonal one of
 /// [`crate::geodesic::discrete_geodesic`]), whose global row indices (8
 /// bytes per entry) a product then need not stream — only the base
-/// pattern's (4 bytes each, a seventh as many for `K = 8`, small enough to
-/// stay in cache) and each column's block rows.
+/// pattern's (4 bytes each, one block's worth: a nineteenth as many for
+/// `K = 8`'s seven diagonal and twelve off-diagonal blocks, small enough
+/// to stay in cache) and each column's block rows.
 struct BlockRows {
     m: usize,
     base_ptr: Vec<usize>,
