@@ -1,5 +1,6 @@
 //! Issue 2 benchmarks on real data: energy, `∂₂W`, `∂₂²W` assembly, mixed
-//! block, and the 19-shape Hessian sum, on `cactus0 → cactus1` and
+//! block, the projected joint Hessian (a path segment's convex stand-in)
+//! and the 19-shape Hessian sum, on `cactus0 → cactus1` and
 //! `faust tr_reg_000 → tr_reg_003`, with one thread and with all threads.
 //!
 //! Needs `../shared/data` (or `SHELLPCA_DATA`); says so and does nothing
@@ -44,6 +45,7 @@ fn bench(c: &mut Criterion) {
         let refs = set.shape_slices();
         let mut grad = vec![0.0; x0.len()];
         let mut hess = energy.pattern().zeros();
+        let mut joint = energy.joint_hessian_zeros();
         for threads in [1, all] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -65,6 +67,11 @@ fn bench(c: &mut Criterion) {
             });
             g.bench_function("hessian_mixed", |bn| {
                 bn.iter(|| run(&mut || energy.hessian_mixed(x0, x1, &mut hess).unwrap()))
+            });
+            // The convex stand-in of a path segment (every face's joint
+            // membrane Hessian projected, the hinges' Gauss–Newton one).
+            g.bench_function("hessian_joint_projected", |bn| {
+                bn.iter(|| run(&mut || energy.hessian_joint_projected(x0, x1, &mut joint).unwrap()))
             });
             if refs.len() > 2 {
                 g.bench_function(format!("hessian_deformed_sum_{}", refs.len()), |bn| {

@@ -22,7 +22,30 @@ macro_rules! projector {
 
 projector!(project_psd_9, 9);
 projector!(project_psd_6, 6);
-projector!(project_psd_2, 2);
+#[cfg(test)]
+projector!(project_psd_2_by_eigen, 2);
+
+/// The nearest positive semi-definite matrix to the symmetric 2x2 `m`, in
+/// closed form (the same as the general projector's `V max(Λ, 0) Vᵀ`,
+/// without its iterative eigensolver: two of these per face in every
+/// projected joint membrane Hessian). With eigenvalues
+/// `λ± = (a + c)/2 ± √(((a − c)/2)² + b²)` of `m = [[a, b], [b, c]]`: `m`
+/// itself when `λ− ≥ 0`, zero when `λ+ ≤ 0`, else
+/// `λ+ v vᵀ = λ+ (m − λ− I) / (λ+ − λ−)`.
+pub fn project_psd_2(m: &SMatrix<f64, 2, 2>) -> SMatrix<f64, 2, 2> {
+    let (a, b, c) = (m[(0, 0)], 0.5 * (m[(0, 1)] + m[(1, 0)]), m[(1, 1)]);
+    let mean = 0.5 * (a + c);
+    let radius = (0.5 * (a - c)).hypot(b);
+    let (upper, lower) = (mean + radius, mean - radius);
+    if lower >= 0.0 {
+        return *m;
+    }
+    if upper <= 0.0 {
+        return SMatrix::zeros();
+    }
+    let shifted = SMatrix::<f64, 2, 2>::new(a - lower, b, b, c - lower);
+    shifted * (upper / (upper - lower))
+}
 
 /// Orthonormal basis (9x6) of the triangle DOFs orthogonal to the three
 /// translations, DOF order `[x0, y0, z0, x1, …, z2]`: columns `u_j ⊗ e_c`
@@ -90,6 +113,42 @@ mod tests {
             }
         }
         assert!(clamped >= 10, "only {clamped} indefinite cases");
+    }
+
+    #[test]
+    fn the_closed_form_2x2_projection_is_the_eigen_one() {
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut kinds = [0usize; 3];
+        for i in 0..300 {
+            let scale = 10f64.powi(i % 7 - 3);
+            let (a, b, c) = (next() * scale, next() * scale, next() * scale);
+            let m = SMatrix::<f64, 2, 2>::new(a, b, b, c);
+            let closed = project_psd_2(&m);
+            let eigen = project_psd_2_by_eigen(&m);
+            assert!(
+                (closed - eigen).norm() <= 1e-12 * m.norm(),
+                "{m:?}: {closed:?} vs {eigen:?}"
+            );
+            let negative = m
+                .symmetric_eigen()
+                .eigenvalues
+                .iter()
+                .filter(|&&l| l < 0.0)
+                .count();
+            kinds[negative] += 1;
+        }
+        // Definite, indefinite and negative definite cases all met.
+        assert!(kinds.iter().all(|&k| k >= 30), "{kinds:?}");
+        // Repeated eigenvalues: a multiple of the identity either side.
+        let i2 = SMatrix::<f64, 2, 2>::identity();
+        assert_eq!(project_psd_2(&(2.0 * i2)), 2.0 * i2);
+        assert_eq!(project_psd_2(&(-2.0 * i2)), SMatrix::<f64, 2, 2>::zeros());
     }
 
     #[test]
