@@ -479,7 +479,7 @@ impl BlockRows {
 /// same bits for any number of threads), each sum in [`LANES`] partial
 /// sums. With `block_rows` (`H`'s pattern by blocks) the rows come from
 /// its base pattern (FAUST `K = 8`, the whole geodesic's products
-/// 1.5–1.7 → 1.3–1.4 s against the global rows with the same partial
+/// 1.5–1.7 → 1.2–1.4 s against the global rows with the same partial
 /// sums).
 fn pinned_mul_into(
     h: &SparseColMat<usize, f64>,
