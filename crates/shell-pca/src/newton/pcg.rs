@@ -564,9 +564,10 @@ fn gather_into<R: Copy>(acc: &mut [f64; LANES], values: &[f64], rows: &[R], x: i
     }
 }
 
-/// The sum of the partial sums, pairwise.
+/// The sum of the partial sums, pairwise (written out for four lanes).
 #[inline]
 fn lanes_sum(acc: [f64; LANES]) -> f64 {
+    const { assert!(LANES == 4, "lanes_sum adds exactly four partial sums") };
     (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
@@ -581,31 +582,36 @@ mod tests {
     use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
     use super::*;
+    use crate::geodesic::blocks::BlockTridiagonal;
 
-    /// The block-tridiagonal pattern of `blocks` blocks of the `m × m`
-    /// pattern with rows `c − 2 … c + 1` in column `c` (structurally not
-    /// symmetric, which the product does not need), and values from a
-    /// seeded sequence, made diagonally dominant.
+    /// Rows `c − 2 … c + 2` of column `c` of an `m × m` band.
+    fn band_rows(m: usize, c: usize) -> std::ops::Range<usize> {
+        c.saturating_sub(2)..(c + 3).min(m)
+    }
+
+    /// The path Hessian pattern ([`BlockTridiagonal`]) of `blocks` blocks
+    /// of the `m × m` band, with values from a seeded sequence, made
+    /// diagonally dominant.
     fn block_tridiagonal(m: usize, blocks: usize) -> SparseColMat<usize, f64> {
-        let base = |c: usize| (c.saturating_sub(2)..(c + 2).min(m)).collect::<Vec<_>>();
-        let n = m * blocks;
-        let (mut col_ptr, mut rows, mut values) = (vec![0], Vec::new(), Vec::new());
-        let mut seed = 7u64;
-        for col in 0..n {
-            let (j, c) = (col / m, col % m);
-            for i in j.saturating_sub(1)..(j + 2).min(blocks) {
-                for r in base(c) {
-                    seed = seed
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    let v = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                    rows.push(i * m + r);
-                    values.push(if i * m + r == col { 10.0 + v } else { v });
-                }
-            }
+        let (mut col_ptr, mut rows) = (vec![0], Vec::new());
+        for c in 0..m {
+            rows.extend(band_rows(m, c));
             col_ptr.push(rows.len());
         }
-        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows);
+        let base = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, rows);
+        let symbolic = BlockTridiagonal::new(&base, blocks).symbolic().clone();
+        let mut seed = 7u64;
+        let mut values: Vec<f64> = (0..symbolic.row_idx().len())
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        for k in diagonal_positions(symbolic.as_ref()).unwrap() {
+            values[k] += 10.0;
+        }
         SparseColMat::new(symbolic, values)
     }
 
@@ -615,9 +621,7 @@ mod tests {
         let h = block_tridiagonal(m, blocks);
         let pattern = h.symbolic().to_owned().unwrap();
         let rows = BlockRows::of(&pattern, m).expect("a block pattern");
-        let base_entries: usize = (0..m)
-            .map(|c| (c.saturating_sub(2)..(c + 2).min(m)).count())
-            .sum();
+        let base_entries: usize = (0..m).map(|c| band_rows(m, c).len()).sum();
         assert_eq!(rows.base_rows.len(), base_entries);
         assert_eq!(rows.blocks.len(), m * (3 * blocks - 2));
         // Not a block pattern at another block size.
@@ -659,7 +663,8 @@ mod tests {
                     (cp[c]..cp[c + 1]).map(|k| val[k] * p[ri[k]]).sum::<f64>()
                         + shift.tau * (val[diagonal[c]].abs() + shift.floor) * p[c]
                 };
-                // Round-off of a dozen terms of magnitude ≤ 11.
+                // Round-off of up to fifteen terms of magnitude ≤ 11 summed
+                // in another order (far below this in practice).
                 let tolerance = 16.0 * f64::EPSILON * 11.0 * 12.0;
                 for got in [by_blocks[c], whole[c]] {
                     assert!(
