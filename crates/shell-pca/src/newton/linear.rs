@@ -6,8 +6,11 @@ use std::sync::Arc;
 
 use dyn_stack::MemStack;
 use faer::linalg::cholesky::llt::factor::LltError as DenseLltError;
-use faer::sparse::linalg::cholesky::{LltRef, SymbolicCholesky, factorize_symbolic_cholesky};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat, SymbolicSparseColMatRef};
+use faer::sparse::linalg::amd;
+use faer::sparse::linalg::cholesky::{
+    LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use thiserror::Error;
 
@@ -73,12 +76,22 @@ pub enum SolvePrecision {
 /// zeroes both on each call: for a 20 670-DOF FAUST Hessian that was a
 /// fresh ≈ 40 MB per factorisation). Solvers of matrices of one pattern
 /// can share that analysis ([`ShiftedCholesky::with_same_pattern`]).
+///
+/// Each factorisation writes the lower triangle of the pinned, shifted
+/// matrix straight into the AMD order ([`Analysis`]), which faer then
+/// factorises as it is; the solves permute the right-hand side.
 pub struct ShiftedCholesky {
-    /// The symbolic analysis, shared by the solvers made from this one by
-    /// [`ShiftedCholesky::with_same_pattern`].
-    symbolic: Arc<SymbolicCholesky<usize>>,
-    work: SparseColMat<usize, f64>,
-    diagonal: Vec<usize>,
+    /// The ordering and symbolic analysis, shared by the solvers made from
+    /// this one by [`ShiftedCholesky::with_same_pattern`].
+    analysis: Arc<Analysis>,
+    /// For every entry of the permuted lower triangle: its index in the
+    /// values the factorisation reads (those of the analysed pattern, or
+    /// of a larger matrix after [`Self::gather_from`]).
+    source: Vec<usize>,
+    /// What every entry of the permuted lower triangle is after pinning.
+    roles: Vec<Role>,
+    /// Values of the permuted, pinned and shifted lower triangle.
+    work: Vec<f64>,
     fixed: Vec<bool>,
     /// Values of `L` (valid when `factored`).
     values: Vec<f64>,
@@ -90,57 +103,187 @@ pub struct ShiftedCholesky {
     /// `values` rounded to `f32` when the last factorisation is solved in
     /// single precision, else empty.
     single: Vec<f32>,
-    /// The right-hand side of a single-precision solve.
+    /// The permuted right-hand side of a solve.
+    rhs_double: Vec<f64>,
     rhs_single: Vec<f32>,
 }
 
+/// The analysis of one pattern `A` (full storage, rows sorted, with its
+/// diagonal): its AMD ordering `P` and the symbolic Cholesky factorisation
+/// of the lower triangle of `P A Pᵀ` in that order. faer's numeric
+/// factorisation reads a matrix given in its analysis's own order and
+/// triangle as it is; given one in another order it first writes a
+/// permuted copy of it (`permute_self_adjoint_to_unsorted`, ≈ 2.6 % of
+/// a whole FAUST `K = 8` geodesic, behind the copy that pinned and
+/// shifted the whole matrix).
+struct Analysis {
+    symbolic: SymbolicCholesky<usize>,
+    /// The lower triangle of `P A Pᵀ` (rows sorted).
+    lower: SymbolicSparseColMat<usize>,
+    /// For every entry of `lower`: its index in the values of `A`.
+    source: Vec<usize>,
+    /// The DOF of `A` at every position of `P A Pᵀ`: entry `(i, j)` of
+    /// `P A Pᵀ` is `A[perm[i], perm[j]]`.
+    perm: Vec<usize>,
+    /// The value index of every diagonal entry of `A`.
+    diagonal: Vec<usize>,
+    /// The number of values of `A`.
+    len: usize,
+}
+
+/// An entry of the permuted lower triangle after pinning the fixed DOFs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Role {
+    /// Off the diagonal, its row and column free: the entry of `H`.
+    Free,
+    /// On the diagonal of a free DOF: shifted.
+    FreeDiagonal,
+    /// Off the diagonal, in the row or column of a fixed DOF: zero.
+    Pinned,
+    /// On the diagonal of a fixed DOF: one.
+    PinnedDiagonal,
+}
+
+impl Analysis {
+    fn new(pattern: SymbolicSparseColMatRef<'_, usize>) -> Result<Self, FactorizationError> {
+        let solver_error = |e: &dyn std::fmt::Debug| FactorizationError::Solver {
+            message: format!("{e:?}"),
+        };
+        let n = pattern.ncols();
+        let diagonal = diagonal_positions(pattern)?;
+        let (mut perm, mut perm_inv) = (vec![0usize; n], vec![0usize; n]);
+        let nnz = pattern.row_idx().len();
+        let mut stack = dyn_stack::MemBuffer::try_new(amd::order_scratch::<usize>(n, nnz))
+            .map_err(|e| solver_error(&e))?;
+        amd::order(
+            &mut perm,
+            &mut perm_inv,
+            pattern,
+            amd::Control::default(),
+            MemStack::new(&mut stack),
+        )
+        .map_err(|e| solver_error(&e))?;
+        // The entries of A's lower triangle (the triangle the numeric
+        // factorisation reads), each placed in the lower triangle of P A Pᵀ
+        // as (column, row, index in A's values).
+        let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
+        let mut placed = Vec::with_capacity(nnz / 2 + n);
+        for c in 0..n {
+            for k in cp[c]..cp[c + 1] {
+                let r = ri[k];
+                if r >= c {
+                    let (i, j) = (perm_inv[r], perm_inv[c]);
+                    placed.push((i.min(j), i.max(j), k));
+                }
+            }
+        }
+        let (lower, source) = compressed_columns(n, &placed);
+        // faer's symbolic analysis without an ordering reads the upper
+        // triangle of the matrix as it is given.
+        let transposed: Vec<_> = placed.iter().map(|&(j, i, _)| (i, j, 0)).collect();
+        let (upper, _) = compressed_columns(n, &transposed);
+        let symbolic = factorize_symbolic_cholesky(
+            upper.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Identity,
+            Default::default(),
+        )
+        .map_err(|e| solver_error(&e))?;
+        Ok(Self {
+            symbolic,
+            lower,
+            source,
+            perm,
+            diagonal,
+            len: nnz,
+        })
+    }
+
+    /// The role of every entry of `lower` with the DOFs in `fixed` pinned.
+    fn roles(&self, fixed: &[bool]) -> Vec<Role> {
+        let (cp, ri) = (self.lower.col_ptr(), self.lower.row_idx());
+        let mut roles = Vec::with_capacity(ri.len());
+        for j in 0..self.lower.ncols() {
+            for &i in &ri[cp[j]..cp[j + 1]] {
+                let pinned = fixed[self.perm[i]] || fixed[self.perm[j]];
+                roles.push(match (i == j, pinned) {
+                    (false, false) => Role::Free,
+                    (true, false) => Role::FreeDiagonal,
+                    (false, true) => Role::Pinned,
+                    (true, true) => Role::PinnedDiagonal,
+                });
+            }
+        }
+        roles
+    }
+}
+
+/// The `n × n` pattern with an entry at every `(column, row, _)` of
+/// `entries` (no duplicates), rows sorted, and the third member of every
+/// entry in the pattern's order.
+fn compressed_columns(
+    n: usize,
+    entries: &[(usize, usize, usize)],
+) -> (SymbolicSparseColMat<usize>, Vec<usize>) {
+    let mut col_ptr = vec![0usize; n + 1];
+    for &(c, _, _) in entries {
+        col_ptr[c + 1] += 1;
+    }
+    for c in 0..n {
+        col_ptr[c + 1] += col_ptr[c];
+    }
+    let mut next = col_ptr.clone();
+    let mut sorted = vec![(0usize, 0usize); entries.len()];
+    for &(c, r, k) in entries {
+        sorted[next[c]] = (r, k);
+        next[c] += 1;
+    }
+    for c in 0..n {
+        sorted[col_ptr[c]..col_ptr[c + 1]].sort_unstable();
+    }
+    let (row_idx, payload): (Vec<usize>, Vec<usize>) = sorted.into_iter().unzip();
+    (
+        SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx),
+        payload,
+    )
+}
+
 impl ShiftedCholesky {
-    /// Symbolic analysis of `pattern` (which must contain its diagonal).
+    /// Symbolic analysis of `pattern` (full storage, rows sorted, containing
+    /// its diagonal).
     pub fn new(
         pattern: &SymbolicSparseColMat<usize>,
         fixed: &[usize],
     ) -> Result<Self, FactorizationError> {
-        let symbolic = factorize_symbolic_cholesky(
-            pattern.as_ref(),
-            Side::Lower,
-            Default::default(),
-            Default::default(),
-        )
-        .map_err(|e| FactorizationError::Solver {
-            message: format!("{e:?}"),
-        })?;
-        Self::with_analysis(Arc::new(symbolic), pattern.as_ref(), fixed)
+        Self::with_analysis(Arc::new(Analysis::new(pattern.as_ref())?), fixed)
     }
 
     /// A solver for other matrices of this one's pattern, with the DOFs in
     /// `fixed` fixed, sharing its symbolic analysis (no AMD ordering,
     /// elimination tree or supernodes computed again: ≈ 0.07–0.08 s for a
     /// 20 670-DOF FAUST Hessian on a slow machine). Its factorisations and
-    /// solves are independent of `self`'s.
+    /// solves are independent of `self`'s, and it reads the values of the
+    /// analysed pattern (whatever [`Self::gather_from`] did to `self`).
     pub fn with_same_pattern(&self, fixed: &[usize]) -> Result<Self, FactorizationError> {
-        Self::with_analysis(Arc::clone(&self.symbolic), self.work.symbolic(), fixed)
+        Self::with_analysis(Arc::clone(&self.analysis), fixed)
     }
 
     /// Whether `self` and `other` share one symbolic analysis.
     pub fn shares_analysis_with(&self, other: &Self) -> bool {
-        Arc::ptr_eq(&self.symbolic, &other.symbolic)
+        Arc::ptr_eq(&self.analysis, &other.analysis)
     }
 
-    /// The solver of `pattern`, whose analysis `symbolic` is.
-    fn with_analysis(
-        symbolic: Arc<SymbolicCholesky<usize>>,
-        pattern: SymbolicSparseColMatRef<'_, usize>,
-        fixed: &[usize],
-    ) -> Result<Self, FactorizationError> {
-        let n = pattern.ncols();
+    /// The solver of the pattern that `analysis` analysed.
+    fn with_analysis(analysis: Arc<Analysis>, fixed: &[usize]) -> Result<Self, FactorizationError> {
+        let n = analysis.perm.len();
         let solver_error = |e: &dyn std::fmt::Debug| FactorizationError::Solver {
             message: format!("{e:?}"),
         };
-        let diagonal = diagonal_positions(pattern)?;
         let mut mask = vec![false; n];
         for &p in fixed {
             mask[p] = true;
         }
+        let symbolic = &analysis.symbolic;
         let scratch_bytes = symbolic
             .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
             .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
@@ -148,21 +291,35 @@ impl ShiftedCholesky {
             .unaligned_bytes_required();
         let values = filled(symbolic.len_val(), 0.0).map_err(|e| solver_error(&e))?;
         let scratch = filled(scratch_bytes, MaybeUninit::uninit()).map_err(|e| solver_error(&e))?;
+        let work = filled(analysis.source.len(), 0.0).map_err(|e| solver_error(&e))?;
         Ok(Self {
-            symbolic,
-            work: SparseColMat::new(
-                pattern.to_owned().map_err(|e| solver_error(&e))?,
-                vec![0.0; pattern.row_idx().len()],
-            ),
-            diagonal,
+            source: analysis.source.clone(),
+            roles: analysis.roles(&mask),
+            analysis,
+            work,
             fixed: mask,
             values,
             scratch,
             factored: false,
             precision: SolvePrecision::Double,
             single: Vec::new(),
+            rhs_double: vec![0.0; n],
             rhs_single: Vec::new(),
         })
+    }
+
+    /// Makes [`Self::factorize_values`] read the entry that was at index
+    /// `k` of the analysed pattern's values at index `outer[k]` instead:
+    /// the diagonal block of a larger matrix read from that matrix's values
+    /// (`outer[k]` the index there of the block's entry `k`), with no copy
+    /// of the block.
+    ///
+    /// # Panics
+    /// If `outer` is shorter than the analysed pattern's values.
+    pub(crate) fn gather_from(&mut self, outer: &[usize]) {
+        for (s, &k) in self.source.iter_mut().zip(&self.analysis.source) {
+            *s = outer[k];
+        }
     }
 
     /// Sets the precision of the solves after the next factorisation.
@@ -184,12 +341,13 @@ impl ShiftedCholesky {
         for &p in fixed {
             self.fixed[p] = true;
         }
+        self.roles = self.analysis.roles(&self.fixed);
         self.factored = false;
     }
 
     /// Mean absolute diagonal entry of the free DOFs of `h`.
     pub fn diagonal_scale(&self, h: &SparseColMat<usize, f64>) -> f64 {
-        diagonal_scale(h, &self.fixed, &self.diagonal)
+        diagonal_scale(h, &self.fixed, &self.analysis.diagonal)
     }
 
     /// Factorises `H + τ D` on the free DOFs (fixed ones replaced by the
@@ -200,37 +358,49 @@ impl ShiftedCholesky {
     /// small triangles have diagonal entries spread over many orders of
     /// magnitude, and a uniform `τ I` large enough to fix the stiff ones
     /// would freeze all the others.
+    ///
+    /// # Panics
+    /// If `h` does not have the analysed pattern.
     pub fn factorize(
         &mut self,
         h: &SparseColMat<usize, f64>,
         shift: f64,
     ) -> Result<(), FactorizationError> {
-        let floor = diagonal_floor(h, &self.fixed, &self.diagonal);
-        self.factorize_with_floor(h, shift, floor)
+        assert_eq!(h.val().len(), self.analysis.len, "h has another pattern");
+        let floor = diagonal_floor(h, &self.fixed, &self.analysis.diagonal);
+        self.factorize_values(h.val(), shift, floor)
     }
 
-    /// [`Self::factorize`] with `ε` given: the diagonal block of a larger
-    /// matrix is shifted by that matrix's `ε`
-    /// ([`super::BlockJacobiCg::factorize`]).
-    pub(crate) fn factorize_with_floor(
+    /// [`Self::factorize`] of the matrix whose entries `values` holds where
+    /// [`Self::gather_from`] says (the analysed pattern's values by
+    /// default), with `ε` given: the diagonal block of a larger matrix is
+    /// shifted by that matrix's `ε` ([`super::BlockJacobiCg::factorize`]).
+    ///
+    /// # Panics
+    /// If `values` is too short for the gathered entries.
+    pub(crate) fn factorize_values(
         &mut self,
-        h: &SparseColMat<usize, f64>,
+        values: &[f64],
         shift: f64,
         floor: f64,
     ) -> Result<(), FactorizationError> {
         self.factored = false;
         self.single.clear();
-        shift_and_pin(
-            h,
-            self.work.val_mut(),
-            &self.fixed,
-            &self.diagonal,
-            shift,
-            floor,
-        );
-        match self.symbolic.factorize_numeric_llt::<f64>(
+        for ((w, &k), &role) in self.work.iter_mut().zip(&self.source).zip(&self.roles) {
+            *w = match role {
+                Role::Free => values[k],
+                Role::FreeDiagonal => {
+                    let v = values[k];
+                    v + shift * (v.abs() + floor)
+                }
+                Role::Pinned => 0.0,
+                Role::PinnedDiagonal => 1.0,
+            };
+        }
+        let analysis = &*self.analysis;
+        match analysis.symbolic.factorize_numeric_llt::<f64>(
             &mut self.values,
-            self.work.as_ref(),
+            SparseColMatRef::new(analysis.lower.as_ref(), &self.work),
             Side::Lower,
             Default::default(),
             Par::Seq,
@@ -263,12 +433,19 @@ impl ShiftedCholesky {
             return;
         }
         let n = rhs.len();
-        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+        let perm = &self.analysis.perm;
+        for (b, &p) in self.rhs_double.iter_mut().zip(perm) {
+            *b = rhs[p];
+        }
+        LltRef::new(&self.analysis.symbolic, &self.values).solve_in_place_with_conj(
             Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, n, 1),
+            MatMut::from_column_major_slice_mut(&mut self.rhs_double, n, 1),
             Par::Seq,
             MemStack::new(&mut self.scratch),
         );
+        for (&b, &p) in self.rhs_double.iter().zip(perm) {
+            rhs[p] = b;
+        }
     }
 
     /// The solve with the `f32` factor, of `rhs / s` with `s = max|rhs|` (so
@@ -281,10 +458,11 @@ impl ShiftedCholesky {
             return false;
         }
         let n = rhs.len();
+        let perm = &self.analysis.perm;
         self.rhs_single.clear();
         self.rhs_single
-            .extend(rhs.iter().map(|&v| (v / scale) as f32));
-        LltRef::new(&self.symbolic, &self.single).solve_in_place_with_conj(
+            .extend(perm.iter().map(|&p| (rhs[p] / scale) as f32));
+        LltRef::new(&self.analysis.symbolic, &self.single).solve_in_place_with_conj(
             Conj::No,
             MatMut::from_column_major_slice_mut(&mut self.rhs_single, n, 1),
             Par::Seq,
@@ -293,8 +471,8 @@ impl ShiftedCholesky {
         if !self.rhs_single.iter().all(|v| v.is_finite()) {
             return false;
         }
-        for (r, &v) in rhs.iter_mut().zip(&self.rhs_single) {
-            *r = f64::from(v) * scale;
+        for (&v, &p) in self.rhs_single.iter().zip(perm) {
+            rhs[p] = f64::from(v) * scale;
         }
         true
     }
@@ -343,26 +521,6 @@ pub(crate) fn diagonal_floor(
     diagonal: &[usize],
 ) -> f64 {
     1e-8 * diagonal_scale(h, fixed, diagonal)
-}
-
-/// Writes the values of `H + τD` into `dst` (the pattern of `h`), with the
-/// rows and columns of the `fixed` DOFs replaced by those of the identity;
-/// `D = diag(|H_cc| + floor)` ([`diagonal_floor`]).
-fn shift_and_pin(
-    h: &SparseColMat<usize, f64>,
-    dst: &mut [f64],
-    fixed: &[bool],
-    diagonal: &[usize],
-    shift: f64,
-    floor: f64,
-) {
-    let src = h.val();
-    pin_to_identity(h, dst, fixed, diagonal);
-    for (c, &k) in diagonal.iter().enumerate() {
-        if !fixed[c] {
-            dst[k] += shift * (src[k].abs() + floor);
-        }
-    }
 }
 
 /// `vec![value; len]`, or the allocation error instead of an abort.
@@ -429,5 +587,125 @@ pub fn sparse_mul_into(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
         for k in sym.col_ptr()[c]..sym.col_ptr()[c + 1] {
             y[sym.row_idx()[k]] += val[k] * xc;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::Triplet;
+
+    /// A symmetric positive definite 2D grid matrix (`side × side`
+    /// points, each coupled to its four neighbours with seeded weights):
+    /// AMD reorders it, unlike a band.
+    fn grid(side: usize) -> SparseColMat<usize, f64> {
+        let n = side * side;
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut triplets = Vec::new();
+        let mut diagonal = vec![0.1; n];
+        for y in 0..side {
+            for x in 0..side {
+                let p = y * side + x;
+                for q in [
+                    (x + 1 < side).then(|| p + 1),
+                    (y + 1 < side).then(|| p + side),
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    let w = 0.5 + next();
+                    triplets.push(Triplet::new(p, q, -w));
+                    triplets.push(Triplet::new(q, p, -w));
+                    diagonal[p] += w;
+                    diagonal[q] += w;
+                }
+            }
+        }
+        triplets.extend(
+            diagonal
+                .iter()
+                .enumerate()
+                .map(|(p, &d)| Triplet::new(p, p, d)),
+        );
+        SparseColMat::try_new_from_triplets(n, n, &triplets).unwrap()
+    }
+
+    #[test]
+    fn issue_4_the_amd_ordered_factorisation_solves_the_pinned_shifted_system() {
+        let h = grid(9);
+        let n = h.ncols();
+        let fixed = [0, 17, 40];
+        let pattern = h.symbolic().to_owned().unwrap();
+        let mut chol = ShiftedCholesky::new(&pattern, &fixed).unwrap();
+        let perm = &chol.analysis.perm;
+        assert!(
+            perm.iter().enumerate().any(|(i, &p)| i != p),
+            "the ordering should move DOFs"
+        );
+        // The dense matrix, to check the residual of every solve.
+        let mut dense = vec![vec![0.0; n]; n];
+        let (sym, val) = h.parts();
+        for c in 0..n {
+            for k in sym.col_ptr()[c]..sym.col_ptr()[c + 1] {
+                dense[sym.row_idx()[k]][c] = val[k];
+            }
+        }
+        let floor = 1e-8
+            * (0..n)
+                .filter(|p| !fixed.contains(p))
+                .map(|p| dense[p][p].abs())
+                .sum::<f64>()
+            / (n - fixed.len()) as f64;
+        for precision in [SolvePrecision::Double, SolvePrecision::Single] {
+            chol.set_solve_precision(precision);
+            for shift in [0.0, 0.3] {
+                chol.factorize(&h, shift).unwrap();
+                let rhs: Vec<f64> = (0..n)
+                    .map(|p| {
+                        if fixed.contains(&p) {
+                            0.0
+                        } else {
+                            (0.7 * p as f64).cos()
+                        }
+                    })
+                    .collect();
+                let mut x = rhs.clone();
+                chol.solve_in_place(&mut x);
+                let tolerance = match precision {
+                    SolvePrecision::Double => 1e-12,
+                    SolvePrecision::Single => 1e-5,
+                };
+                for p in 0..n {
+                    if fixed.contains(&p) {
+                        assert!(x[p].abs() <= tolerance, "fixed DOF {p} moved: {}", x[p]);
+                        continue;
+                    }
+                    let hx: f64 = (0..n)
+                        .filter(|q| !fixed.contains(q))
+                        .map(|q| dense[p][q] * x[q])
+                        .sum::<f64>()
+                        + shift * (dense[p][p].abs() + floor) * x[p];
+                    assert!(
+                        (hx - rhs[p]).abs() <= tolerance * 4.0,
+                        "{precision:?}, shift {shift}, DOF {p}: {hx} vs {}",
+                        rhs[p]
+                    );
+                }
+            }
+        }
+        // An indefinite matrix is reported, not factorised.
+        let mut bad = h.clone();
+        let diagonal = diagonal_positions(pattern.as_ref()).unwrap();
+        bad.val_mut()[diagonal[30]] = -1.0;
+        assert!(matches!(
+            chol.factorize(&bad, 0.0),
+            Err(FactorizationError::NotPositiveDefinite { .. })
+        ));
     }
 }

@@ -28,14 +28,11 @@ pub struct CgReport {
     pub relative_residual: f64,
 }
 
-/// One diagonal block: its pattern, where its entries come from in the
-/// full matrix, and its factorisation (which pins the block's fixed DOFs
-/// and adds the shift).
+/// One diagonal block: where it starts, and its factorisation (which reads
+/// the block's entries from the full matrix's values, pins the block's
+/// fixed DOFs and adds the shift).
 struct Block {
     offset: usize,
-    matrix: SparseColMat<usize, f64>,
-    /// For every entry of `matrix`: its index in the full matrix's values.
-    source: Vec<usize>,
     cholesky: ShiftedCholesky,
 }
 
@@ -170,13 +167,9 @@ impl BlockJacobiCg {
         let floor = diagonal_floor(h, &self.fixed, &self.diagonal);
         let full = h.val();
         try_map(self.blocks.iter_mut().collect(), |block| {
-            let values = block.matrix.val_mut();
-            for (v, &s) in values.iter_mut().zip(&block.source) {
-                *v = full[s];
-            }
             block
                 .cholesky
-                .factorize_with_floor(&block.matrix, shift, floor)
+                .factorize_values(full, shift, floor)
                 .map_err(|e| match e {
                     FactorizationError::NotPositiveDefinite { index } => {
                         FactorizationError::NotPositiveDefinite {
@@ -381,13 +374,8 @@ fn diagonal_block(
         None => ShiftedCholesky::new(&symbolic, &local_fixed)?,
     };
     cholesky.set_solve_precision(precision);
-    let values = vec![0.0; source.len()];
-    Ok(Block {
-        offset,
-        matrix: SparseColMat::new(symbolic, values),
-        source,
-        cholesky,
-    })
+    cholesky.gather_from(&source);
+    Ok(Block { offset, cholesky })
 }
 
 /// The shift `τD`, `D = diag(|H_cc| + floor)`, of a product.
