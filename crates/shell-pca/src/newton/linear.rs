@@ -114,8 +114,8 @@ pub struct ShiftedCholesky {
 /// factorisation reads a matrix given in its analysis's own order and
 /// triangle as it is; given one in another order it first writes a
 /// permuted copy of it (`permute_self_adjoint_to_unsorted`, ≈ 2.6 % of
-/// a whole FAUST `K = 8` geodesic, behind the copy that pinned and
-/// shifted the whole matrix).
+/// a whole FAUST `K = 8` geodesic, on top of the copy that pinned and
+/// shifted the whole matrix before).
 struct Analysis {
     symbolic: SymbolicCholesky<usize>,
     /// The lower triangle of `P A Pᵀ` (rows sorted).
