@@ -127,6 +127,20 @@ fn faust_path_system(
     );
     for precision in [SolvePrecision::Double, SolvePrecision::Single] {
         let mut cg = BlockJacobiCg::new(pattern, &fixed, k - 1, precision).expect("analysis");
+        cg.factorize(&h, 0.0).expect("positive definite blocks");
+        group.bench_function(
+            format!(
+                "FAUST K = 8 path system (145k DOFs): block-Jacobi CG ({precision:?} preconditioner) to 1e-3, solve only"
+            ),
+            |bch| {
+                bch.iter(|| {
+                    let mut v = rhs.clone();
+                    cg.solve_in_place(&h, &mut v, 1e-3, 500)
+                        .expect("positive definite");
+                    v
+                })
+            },
+        );
         for tolerance in [1e-1, 1e-3] {
             group.bench_function(
                 format!(

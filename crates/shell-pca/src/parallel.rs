@@ -18,6 +18,34 @@ pub(crate) fn try_map<T: Send, U: Send, E: Send>(
     results.into_iter().collect()
 }
 
+/// `(a(), b())`, in parallel on native targets (one after the other on
+/// wasm32).
+pub(crate) fn join<A: Send, B: Send>(
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        rayon::join(a, b)
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        (a(), b())
+    }
+}
+
+/// The number of threads [`try_map`] and [`join`] share (1 on wasm32).
+pub(crate) fn threads() -> usize {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        rayon::current_num_threads()
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        1
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::try_map;

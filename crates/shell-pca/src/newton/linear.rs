@@ -7,8 +7,9 @@ use std::sync::Arc;
 use dyn_stack::MemStack;
 use faer::linalg::cholesky::llt::factor::LltError as DenseLltError;
 use faer::sparse::linalg::amd;
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
 use faer::sparse::linalg::cholesky::{
-    LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+    LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
@@ -106,6 +107,21 @@ pub struct ShiftedCholesky {
     /// The permuted right-hand side of a solve.
     rhs_double: Vec<f64>,
     rhs_single: Vec<f32>,
+    /// What [`Self::solve_forward_in_place`] left for the backward half.
+    pending: Pending,
+}
+
+/// The state of a solve split into its halves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Pending {
+    /// No forward half done.
+    Nothing,
+    /// `rhs_double` holds `L⁻¹ P r`.
+    Double,
+    /// `rhs_single` holds `L⁻¹ P r / scale` in `f32`.
+    Single { scale: f64 },
+    /// The whole solve is left to the backward half (a simplicial factor).
+    Whole,
 }
 
 /// The analysis of one pattern `A` (full storage, rows sorted, with its
@@ -305,6 +321,7 @@ impl ShiftedCholesky {
             single: Vec::new(),
             rhs_double: vec![0.0; n],
             rhs_single: Vec::new(),
+            pending: Pending::Nothing,
         })
     }
 
@@ -385,6 +402,7 @@ impl ShiftedCholesky {
         floor: f64,
     ) -> Result<(), FactorizationError> {
         self.factored = false;
+        self.pending = Pending::Nothing;
         self.single.clear();
         for ((w, &k), &role) in self.work.iter_mut().zip(&self.source).zip(&self.roles) {
             *w = match role {
@@ -432,12 +450,112 @@ impl ShiftedCholesky {
         if !self.single.is_empty() && self.solve_single(rhs) {
             return;
         }
+        self.solve_double(rhs);
+    }
+
+    /// The solve with the `f64` factor.
+    fn solve_double(&mut self, rhs: &mut [f64]) {
         let n = rhs.len();
         let perm = &self.analysis.perm;
         for (b, &p) in self.rhs_double.iter_mut().zip(perm) {
             *b = rhs[p];
         }
         LltRef::new(&self.analysis.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut self.rhs_double, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.scratch),
+        );
+        for (&b, &p) in self.rhs_double.iter().zip(perm) {
+            rhs[p] = b;
+        }
+    }
+
+    /// The first half of [`Self::solve_in_place`]: the solve with `L`,
+    /// kept inside `self` (`rhs` is not changed) for
+    /// [`Self::solve_backward_in_place`] with the same `rhs`, which ends
+    /// the solve with the same result bit for bit. The halves let a
+    /// caller balance the solves of several factors over its threads.
+    /// (A simplicial factor leaves its whole solve to the second half.)
+    ///
+    /// # Panics
+    /// If no factorisation succeeded yet.
+    pub(crate) fn solve_forward_in_place(&mut self, rhs: &[f64]) {
+        assert!(
+            self.factored,
+            "solve_forward_in_place needs a successful factorize first"
+        );
+        let SymbolicCholeskyRaw::Supernodal(symbolic) = self.analysis.symbolic.raw() else {
+            self.pending = Pending::Whole;
+            return;
+        };
+        let n = rhs.len();
+        let perm = &self.analysis.perm;
+        let scale = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        self.pending = if !self.single.is_empty() && scale != 0.0 && scale.is_finite() {
+            self.rhs_single.clear();
+            self.rhs_single
+                .extend(perm.iter().map(|&p| (rhs[p] / scale) as f32));
+            SupernodalLltRef::new(symbolic, &self.single).l_solve_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(&mut self.rhs_single, n, 1),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+            );
+            Pending::Single { scale }
+        } else {
+            for (b, &p) in self.rhs_double.iter_mut().zip(perm) {
+                *b = rhs[p];
+            }
+            SupernodalLltRef::new(symbolic, &self.values).l_solve_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(&mut self.rhs_double, n, 1),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+            );
+            Pending::Double
+        };
+    }
+
+    /// The second half of the solve begun by
+    /// [`Self::solve_forward_in_place`] (with the same, unchanged `rhs`):
+    /// the solve with `Lᵀ` and the permutation back into `rhs`. An `f32`
+    /// solve whose result is not finite is redone in `f64`, as
+    /// [`Self::solve_in_place`] does.
+    ///
+    /// # Panics
+    /// If no forward half is pending.
+    pub(crate) fn solve_backward_in_place(&mut self, rhs: &mut [f64]) {
+        let pending = std::mem::replace(&mut self.pending, Pending::Nothing);
+        let symbolic = match (pending, self.analysis.symbolic.raw()) {
+            (Pending::Nothing, _) => {
+                panic!("solve_backward_in_place needs solve_forward_in_place first")
+            }
+            (Pending::Whole, _) | (_, SymbolicCholeskyRaw::Simplicial(_)) => {
+                self.solve_in_place(rhs);
+                return;
+            }
+            (_, SymbolicCholeskyRaw::Supernodal(symbolic)) => symbolic,
+        };
+        let n = rhs.len();
+        let perm = &self.analysis.perm;
+        if let Pending::Single { scale } = pending {
+            SupernodalLltRef::new(symbolic, &self.single).l_transpose_solve_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(&mut self.rhs_single, n, 1),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+            );
+            if self.rhs_single.iter().all(|v| v.is_finite()) {
+                for (&v, &p) in self.rhs_single.iter().zip(perm) {
+                    rhs[p] = f64::from(v) * scale;
+                }
+            } else {
+                self.solve_double(rhs);
+            }
+            return;
+        }
+        SupernodalLltRef::new(symbolic, &self.values).l_transpose_solve_with_conj(
             Conj::No,
             MatMut::from_column_major_slice_mut(&mut self.rhs_double, n, 1),
             Par::Seq,
@@ -494,6 +612,16 @@ impl ShiftedCholesky {
     /// Whether DOF `p` is fixed.
     pub fn is_fixed(&self, p: usize) -> bool {
         self.fixed[p]
+    }
+
+    /// Whether faer chose a supernodal factor (whose solves split into
+    /// halves, see [`Self::solve_forward_in_place`]).
+    #[cfg(test)]
+    pub(crate) fn is_supernodal(&self) -> bool {
+        matches!(
+            self.analysis.symbolic.raw(),
+            SymbolicCholeskyRaw::Supernodal(_)
+        )
     }
 }
 

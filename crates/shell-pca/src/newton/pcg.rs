@@ -17,7 +17,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use super::linear::{
     FactorizationError, ShiftedCholesky, SolvePrecision, diagonal_floor, diagonal_positions,
 };
-use crate::parallel::try_map;
+use crate::parallel::{join, threads, try_map};
 
 /// What one [`BlockJacobiCg::solve_in_place`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,6 +56,8 @@ pub struct BlockJacobiCg {
     blocks: Vec<Block>,
     /// `τ` and `ε` of the last factorisation (`D = diag(|H_cc| + ε)`).
     shift: Shift,
+    /// How the block solves of the preconditioner share the threads.
+    schedule: Schedule,
     factored: bool,
     /// CG vectors: residual, preconditioned residual (and the previous
     /// one), search direction and its product with the matrix.
@@ -127,7 +129,8 @@ impl BlockJacobiCg {
         })?;
         let mut blocks: Vec<(usize, Block)> = firsts.into_iter().chain(others).collect();
         blocks.sort_by_key(|&(b, _)| b);
-        let blocks = blocks.into_iter().map(|(_, block)| block).collect();
+        let blocks: Vec<Block> = blocks.into_iter().map(|(_, block)| block).collect();
+        let schedule = Schedule::for_blocks(blocks.len(), threads());
         Ok(Self {
             len: pattern.row_idx().len(),
             block_rows: BlockRows::of(pattern, m),
@@ -139,6 +142,7 @@ impl BlockJacobiCg {
                 floor: 0.0,
             },
             factored: false,
+            schedule,
             r: vec![0.0; n],
             z: vec![0.0; n],
             z_previous: vec![0.0; n],
@@ -282,13 +286,18 @@ impl BlockJacobiCg {
     fn precondition(&mut self) {
         self.z.copy_from_slice(&self.r);
         let m = self.z.len() / self.blocks.len();
-        let parts: Vec<(&mut Block, &mut [f64])> =
+        let mut parts: Vec<(&mut Block, &mut [f64])> =
             self.blocks.iter_mut().zip(self.z.chunks_mut(m)).collect();
-        // The block solves cannot fail: the error type has no values.
-        let Ok(_) = try_map(parts, |(block, z)| {
-            block.cholesky.solve_in_place(z);
-            Ok::<_, Infallible>(())
-        });
+        match self.schedule {
+            Schedule::Whole => {
+                // The block solves cannot fail: the error type has no values.
+                let Ok(_) = try_map(parts, |(block, z)| {
+                    block.cholesky.solve_in_place(z);
+                    Ok::<_, Infallible>(())
+                });
+            }
+            Schedule::TwoThreadsOdd => two_thread_solves(&mut parts),
+        }
     }
 
     /// Whether DOF `p` is fixed.
@@ -307,6 +316,63 @@ impl BlockJacobiCg {
             })
             .count()
     }
+}
+
+/// How the block solves of one preconditioner application share the
+/// threads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Schedule {
+    /// Each block's solve is one task.
+    Whole,
+    /// An odd number `n ≥ 3` of blocks on two threads, the last two
+    /// blocks' solves split into their halves ([`two_thread_solves`]).
+    TwoThreadsOdd,
+}
+
+impl Schedule {
+    fn for_blocks(blocks: usize, threads: usize) -> Self {
+        if threads == 2 && blocks >= 3 && blocks % 2 == 1 {
+            Self::TwoThreadsOdd
+        } else {
+            Self::Whole
+        }
+    }
+}
+
+/// The solves of `n = 2h + 1` blocks of equal size on two threads in the
+/// time of `n` block solves instead of `n + 1` (a block's solve with `L`
+/// and its solve with `Lᵀ` each take half of it): one thread solves blocks
+/// `0 … h−1` while the other solves blocks `h … 2h−2` and the forward
+/// halves of the last two, then each thread finishes one of the last two.
+/// The results are those of the blocks' whole solves, bit for bit.
+/// (A path of `K = 8` segments has seven interior shapes, `K = 4` three:
+/// whole solves left one thread idle for an eighth and a quarter of every
+/// application.)
+fn two_thread_solves(parts: &mut [(&mut Block, &mut [f64])]) {
+    let h = parts.len() / 2;
+    let (first, rest) = parts.split_at_mut(h);
+    let split = rest.len() - 2;
+    let (middle, last) = rest.split_at_mut(split);
+    join(
+        || {
+            for (block, z) in first.iter_mut() {
+                block.cholesky.solve_in_place(z);
+            }
+        },
+        || {
+            for (block, z) in middle.iter_mut() {
+                block.cholesky.solve_in_place(z);
+            }
+            for (block, z) in last.iter_mut() {
+                block.cholesky.solve_forward_in_place(z);
+            }
+        },
+    );
+    let (a, b) = last.split_at_mut(1);
+    join(
+        || a[0].0.cholesky.solve_backward_in_place(a[0].1),
+        || b[0].0.cholesky.solve_backward_in_place(b[0].1),
+    );
 }
 
 /// The pattern of the diagonal block of a matrix on DOFs
@@ -601,6 +667,73 @@ mod tests {
             values[k] += 10.0;
         }
         SparseColMat::new(symbolic, values)
+    }
+
+    #[test]
+    fn two_threads_split_the_solves_of_an_odd_number_of_blocks_only() {
+        assert_eq!(Schedule::for_blocks(7, 2), Schedule::TwoThreadsOdd);
+        assert_eq!(Schedule::for_blocks(3, 2), Schedule::TwoThreadsOdd);
+        assert_eq!(Schedule::for_blocks(8, 2), Schedule::Whole);
+        assert_eq!(Schedule::for_blocks(1, 2), Schedule::Whole);
+        assert_eq!(Schedule::for_blocks(7, 4), Schedule::Whole);
+        assert_eq!(Schedule::for_blocks(7, 1), Schedule::Whole);
+    }
+
+    #[test]
+    fn issue_4_the_two_thread_schedule_solves_the_blocks_as_the_whole_solves_do() {
+        // A dense base block, large enough for a supernodal factor (the
+        // one whose solves split into halves).
+        let m = 130;
+        let (mut col_ptr, mut rows) = (vec![0], Vec::new());
+        for _ in 0..m {
+            rows.extend(0..m);
+            col_ptr.push(rows.len());
+        }
+        let base = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, rows);
+        for blocks in [3, 7] {
+            let symbolic = BlockTridiagonal::new(&base, blocks).symbolic().clone();
+            let (cp, ri) = (symbolic.col_ptr(), symbolic.row_idx());
+            // Symmetric values, diagonally dominant.
+            let values: Vec<f64> = (0..symbolic.ncols())
+                .flat_map(|c| {
+                    ri[cp[c]..cp[c + 1]].iter().map(move |&r| {
+                        if r == c {
+                            3.0 * m as f64
+                        } else {
+                            ((0.37 * (r + c) as f64).sin() + (0.11 * (r * c) as f64).cos()) * 0.5
+                        }
+                    })
+                })
+                .collect();
+            let h = SparseColMat::new(symbolic, values);
+            let n = m * blocks;
+            let fixed = [4, m + 9];
+            for precision in [SolvePrecision::Double, SolvePrecision::Single] {
+                let pattern = h.symbolic().to_owned().unwrap();
+                let mut cg = BlockJacobiCg::new(&pattern, &fixed, blocks, precision).unwrap();
+                cg.factorize(&h, 0.0).unwrap();
+                assert!(cg.blocks.iter().all(|b| b.cholesky.is_supernodal()));
+                for (i, r) in cg.r.iter_mut().enumerate() {
+                    *r = if fixed.contains(&i) {
+                        0.0
+                    } else {
+                        (1.3 * i as f64).sin() + 0.1
+                    };
+                }
+                let mut by_schedule = Vec::new();
+                for schedule in [Schedule::Whole, Schedule::TwoThreadsOdd] {
+                    cg.schedule = schedule;
+                    cg.precondition();
+                    by_schedule.push(cg.z.clone());
+                }
+                assert_eq!(by_schedule[0].len(), n);
+                assert!(by_schedule[0].iter().any(|&v| v != 0.0));
+                assert_eq!(
+                    by_schedule[0], by_schedule[1],
+                    "{blocks} blocks, {precision:?}"
+                );
+            }
+        }
     }
 
     #[test]
