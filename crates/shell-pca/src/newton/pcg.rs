@@ -433,11 +433,15 @@ fn diagonal_block(
         row_idx,
         source,
     } = pattern;
-    let symbolic = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
     let local_fixed: Vec<usize> = (0..m).filter(|&i| fixed[offset + i]).collect();
+    // Only a block of a pattern not analysed yet needs the pattern itself
+    // (a block sharing an analysis reads its values through `source`).
     let mut cholesky = match analysed {
         Some(c) => c.with_same_pattern(&local_fixed)?,
-        None => ShiftedCholesky::new(&symbolic, &local_fixed)?,
+        None => ShiftedCholesky::new(
+            &SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx),
+            &local_fixed,
+        )?,
     };
     cholesky.set_solve_precision(precision);
     cholesky.gather_from(&source);
