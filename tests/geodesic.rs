@@ -507,17 +507,30 @@ fn issue8_multiresolution_geodesic_reaches_the_single_level_path() {
         ..shell_pca::multires::MultiresOptions::with_levels(2)
     };
     let (_, multi) = compare_multires_geodesic(&energy, &a, &b, 4, multires, 1e-9);
-    // The prolongated start is no worse than the fine level's midpoints:
-    // no more fine iterations than the single level started that cheap way
-    // (4 each since the joint stand-in; the default elastic averages are a
-    // better start still, 3 iterations, at a mean solve per new shape).
+    // The prolongated start is no worse than the fine level's midpoints
+    // (the single level started that cheap way): no higher in path energy
+    // or gradient norm (0.3112 / 0.630 against 0.3398 / 0.776). Until the
+    // odd–even reduced CG this compared fine Newton iterations (4 each
+    // since the joint stand-in); with it the prolongated start takes 6 to
+    // the midpoints' 4, its exact steps' systems met at the forcing
+    // tolerance by one CG iteration each and converging linearly, a
+    // property of the solve, not of the start.
     let midpoints = GeodesicOptions {
         init: shell_pca::geodesic::GeodesicInit::LinearMidpoints,
         ..options(4)
     };
     let single = discrete_geodesic(&energy, &a, &b, &midpoints, |_, _| {}).unwrap();
     assert!(
-        multi.report.iterations <= single.report.iterations,
+        multi.report.initial_value <= single.report.initial_value
+            && multi.report.initial_gradient_norm <= single.report.initial_gradient_norm,
+        "fine starts: E {} / |grad E| {} vs {} / {}",
+        multi.report.initial_value,
+        multi.report.initial_gradient_norm,
+        single.report.initial_value,
+        single.report.initial_gradient_norm
+    );
+    assert!(
+        multi.report.iterations <= single.report.iterations + 2,
         "fine iterations {} vs {}",
         multi.report.iterations,
         single.report.iterations

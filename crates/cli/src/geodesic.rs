@@ -13,7 +13,7 @@ use shell_pca::geodesic::{
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
 use shell_pca::newton::{
-    AfterDampedStep, LinearSolver, LocalRelaxation, NewtonOptions, SolvePrecision,
+    AfterDampedStep, BlockElimination, LinearSolver, LocalRelaxation, NewtonOptions, SolvePrecision,
 };
 
 use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
@@ -51,12 +51,18 @@ impl From<InitArg> for GeodesicInit {
 pub enum LinearSolverArg {
     /// Sparse Cholesky of the whole block-tridiagonal path Hessian.
     Cholesky,
-    /// Conjugate gradients preconditioned by each interior shape's own
-    /// Cholesky factor (inexact Newton), its solves in single precision.
+    /// Conjugate gradients on the odd interior shapes, the even ones
+    /// eliminated exactly by their own Cholesky factors, preconditioned by
+    /// the odd shapes' factors (inexact Newton), the preconditioner's solves
+    /// in single precision.
     BlockCg,
     /// `block-cg` with the preconditioner's solves in double precision
     /// (slower, the same minimiser; for comparison).
     BlockCgDouble,
+    /// `block-cg` without the elimination: CG on the whole path system,
+    /// preconditioned by every shape's own factor (block Jacobi; more CG
+    /// iterations, for comparison).
+    BlockCgJacobi,
 }
 
 impl From<LinearSolverArg> for LinearSolver {
@@ -66,6 +72,9 @@ impl From<LinearSolverArg> for LinearSolver {
             LinearSolverArg::BlockCg => Self::BLOCK_JACOBI_CG,
             LinearSolverArg::BlockCgDouble => {
                 Self::BLOCK_JACOBI_CG.with_preconditioner(SolvePrecision::Double)
+            }
+            LinearSolverArg::BlockCgJacobi => {
+                Self::BLOCK_JACOBI_CG.with_elimination(BlockElimination::Nothing)
             }
         }
     }

@@ -81,7 +81,9 @@ fn faust_path_system(
 ) {
     use shell_pca::geodesic::GeodesicObjective;
     use shell_pca::mean::frame::PinnedFrame;
-    use shell_pca::newton::{BlockJacobiCg, Objective, ShiftedCholesky, SolvePrecision};
+    use shell_pca::newton::{
+        BlockElimination, BlockJacobiCg, Objective, ShiftedCholesky, SolvePrecision,
+    };
 
     let faust = dir.join("faust-registrations-subset");
     let set = load_mesh_set(
@@ -125,12 +127,23 @@ fn faust_path_system(
             })
         },
     );
-    for precision in [SolvePrecision::Double, SolvePrecision::Single] {
-        let mut cg = BlockJacobiCg::new(pattern, &fixed, k - 1, precision).expect("analysis");
+    for (precision, elimination) in [
+        (SolvePrecision::Double, BlockElimination::Nothing),
+        (SolvePrecision::Single, BlockElimination::Nothing),
+        (SolvePrecision::Single, BlockElimination::AlternateBlocks),
+    ] {
+        let mut cg =
+            BlockJacobiCg::new(pattern, &fixed, k - 1, precision, elimination).expect("analysis");
         cg.factorize(&h, 0.0).expect("positive definite blocks");
+        // `Nothing`: block Jacobi (the names the benchmarks had before the
+        // even blocks' elimination).
+        let name = match elimination {
+            BlockElimination::Nothing => "block-Jacobi CG",
+            BlockElimination::AlternateBlocks => "odd-even reduced CG",
+        };
         group.bench_function(
             format!(
-                "FAUST K = 8 path system (145k DOFs): block-Jacobi CG ({precision:?} preconditioner) to 1e-3, solve only"
+                "FAUST K = 8 path system (145k DOFs): {name} ({precision:?} preconditioner) to 1e-3, solve only"
             ),
             |bch| {
                 bch.iter(|| {
@@ -144,7 +157,7 @@ fn faust_path_system(
         for tolerance in [1e-1, 1e-3] {
             group.bench_function(
                 format!(
-                    "FAUST K = 8 path system (145k DOFs): block-Jacobi CG ({precision:?} preconditioner) to {tolerance:e}, factorise + solve"
+                    "FAUST K = 8 path system (145k DOFs): {name} ({precision:?} preconditioner) to {tolerance:e}, factorise + solve"
                 ),
                 |bch| {
                     bch.iter(|| {

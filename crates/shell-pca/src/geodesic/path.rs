@@ -142,8 +142,10 @@ pub struct GeodesicOptions {
     /// Number of segments `K ≥ 1` (the path has `K + 1` shapes).
     pub segments: usize,
     /// Newton tolerances and constants (stop on the full gradient of `E`).
-    /// The default solves each Newton system by block-Jacobi CG
-    /// ([`LinearSolver::BLOCK_JACOBI_CG`], one block per interior shape):
+    /// The default solves each Newton system by block CG
+    /// ([`LinearSolver::BLOCK_JACOBI_CG`], one block per interior shape,
+    /// the even shapes `y_1, y_3, …` eliminated exactly and CG on the odd
+    /// ones, [`crate::newton::BlockElimination::AlternateBlocks`]):
     /// the Cholesky factorisation of the whole block-tridiagonal Hessian
     /// fills in across the shapes (FAUST `K = 8`, 145 k DOFs: 5.7 s per
     /// factorisation against 0.3 s for the seven shapes' own factors and

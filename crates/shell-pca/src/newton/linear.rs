@@ -453,6 +453,20 @@ impl ShiftedCholesky {
         self.solve_double(rhs);
     }
 
+    /// [`Self::solve_in_place`] with the `f64` factor whatever the solve
+    /// precision (for a solve that is part of an operator, not of a
+    /// preconditioner).
+    ///
+    /// # Panics
+    /// If no factorisation succeeded yet.
+    pub(crate) fn solve_in_place_double(&mut self, rhs: &mut [f64]) {
+        assert!(
+            self.factored,
+            "solve_in_place_double needs a successful factorize first"
+        );
+        self.solve_double(rhs);
+    }
+
     /// The solve with the `f64` factor.
     fn solve_double(&mut self, rhs: &mut [f64]) {
         let n = rhs.len();

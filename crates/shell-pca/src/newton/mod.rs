@@ -16,7 +16,9 @@
 //!   by [`BlockJacobiCg`] — conjugate gradients preconditioned by the
 //!   Cholesky factors of the objective's diagonal blocks
 //!   ([`Objective::diagonal_blocks`]; one per interior shape of a path),
-//!   stopped at a relative residual that tightens with the gradient
+//!   by default on the odd blocks with the even ones eliminated exactly
+//!   ([`BlockElimination`]), stopped at a relative residual that tightens
+//!   with the gradient
 //!   (inexact Newton); non-positive curvature counts as an indefinite
 //!   Hessian.
 //! - Linear algebra shared with the shooting solver: [`ShiftedCholesky`]
@@ -49,7 +51,7 @@ pub use objective::Objective;
 pub use options::{
     AfterDampedStep, FirstStep, HessianReuse, LinearSolver, LocalRelaxation, NewtonOptions,
 };
-pub use pcg::{BlockJacobiCg, CgReport};
+pub use pcg::{BlockElimination, BlockJacobiCg, CgReport};
 pub use relax::{relax_dofs, stiff_vertices};
 pub use report::{HessianUsed, Iteration, NewtonReport, Termination};
 pub use solve::{NewtonError, minimize};

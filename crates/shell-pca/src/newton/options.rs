@@ -1,6 +1,7 @@
 //! Settings of a Newton solve.
 
 use super::linear::SolvePrecision;
+use super::pcg::BlockElimination;
 
 /// Tolerances and constants of [`super::minimize`].
 ///
@@ -209,7 +210,9 @@ pub enum LinearSolver {
     /// Inexact Newton: conjugate gradients preconditioned by the Cholesky
     /// factors of the objective's diagonal blocks
     /// ([`super::Objective::diagonal_blocks`]; [`super::BlockJacobiCg`]),
-    /// stopped at the relative residual
+    /// on the whole system or, by default, on the odd blocks with the even
+    /// ones eliminated ([`BlockElimination`]), stopped at the relative
+    /// residual
     /// `η = min(max_forcing, max(√(|∇f| / |∇f(x₀)|), tolerance / (2 |∇f|)))`
     /// (superlinear convergence as `|∇f| → 0`, but no system solved far
     /// beyond what the stopping test needs) or after `max_iterations`
@@ -222,17 +225,21 @@ pub enum LinearSolver {
         max_iterations: usize,
         /// The precision of the preconditioner's triangular solves.
         preconditioner: SolvePrecision,
+        /// Whether every other block is eliminated exactly before CG.
+        elimination: BlockElimination,
     },
 }
 
 impl LinearSolver {
     /// [`LinearSolver::BlockJacobiCg`] with `max_forcing = 0.1`, at most
-    /// 500 CG iterations per step and the preconditioner solved in `f32`
-    /// ([`SolvePrecision::Single`]).
+    /// 500 CG iterations per step, the preconditioner solved in `f32`
+    /// ([`SolvePrecision::Single`]) and the even blocks eliminated
+    /// ([`BlockElimination::AlternateBlocks`]).
     pub const BLOCK_JACOBI_CG: Self = Self::BlockJacobiCg {
         max_forcing: 0.1,
         max_iterations: 500,
         preconditioner: SolvePrecision::Single,
+        elimination: BlockElimination::AlternateBlocks,
     };
 
     /// This solver with its preconditioner applied in `precision`, its
@@ -243,11 +250,35 @@ impl LinearSolver {
             Self::BlockJacobiCg {
                 max_forcing,
                 max_iterations,
+                elimination,
                 ..
             } => Self::BlockJacobiCg {
                 max_forcing,
                 max_iterations,
                 preconditioner: precision,
+                elimination,
+            },
+            Self::Cholesky => Self::Cholesky,
+        }
+    }
+}
+
+impl LinearSolver {
+    /// This solver with its blocks eliminated as `elimination` says, its
+    /// other settings kept ([`LinearSolver::Cholesky`] is returned as it
+    /// is).
+    pub const fn with_elimination(self, elimination: BlockElimination) -> Self {
+        match self {
+            Self::BlockJacobiCg {
+                max_forcing,
+                max_iterations,
+                preconditioner,
+                ..
+            } => Self::BlockJacobiCg {
+                max_forcing,
+                max_iterations,
+                preconditioner,
+                elimination,
             },
             Self::Cholesky => Self::Cholesky,
         }

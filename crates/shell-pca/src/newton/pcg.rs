@@ -9,6 +9,14 @@
 //! ≈ 7 s against ≈ 50 ms per shape). The coupled system is then solved by
 //! preconditioned CG to a relative residual chosen by the caller (inexact
 //! Newton).
+//!
+//! Block Jacobi alone sees a path's coupling in time as a discrete
+//! Laplacian, whose condition number grows with the square of the path's
+//! length; by default ([`BlockElimination::AlternateBlocks`]) the even
+//! blocks, coupled only to odd ones, are eliminated exactly by their own
+//! factors and CG runs on the odd blocks' Schur complement (odd–even
+//! reduction): FAUST `K = 8`, the geodesic's CG iterations at `K = 8` 128 →
+//! 33 on `tr_reg_000 → tr_reg_003`.
 
 use std::convert::Infallible;
 
@@ -26,6 +34,31 @@ pub struct CgReport {
     pub iterations: usize,
     /// `|r| / |b|` of the returned solution.
     pub relative_residual: f64,
+}
+
+/// How [`BlockJacobiCg`] treats the diagonal blocks of a matrix whose
+/// blocks of even index are coupled only to blocks of odd index (a path
+/// Hessian: block `b` is interior shape `y_{b+1}`, coupled to its two
+/// neighbours only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BlockElimination {
+    /// CG on the whole matrix, every diagonal block in the preconditioner
+    /// (block Jacobi).
+    Nothing,
+    /// The blocks of even index `0, 2, 4, …` eliminated exactly by their
+    /// own Cholesky factors, CG on the Schur complement
+    /// `S = H_oo − H_oe H_ee⁻¹ H_eo` of the odd ones, preconditioned by
+    /// the odd diagonal blocks (odd–even reduction, one step of cyclic
+    /// reduction): for a path of `K − 1` interior shapes, block Jacobi sees
+    /// the path's coupling in time as the discrete Laplacian on `K − 1`
+    /// nodes (condition number `≈ (2K/π)²`), the reduced system as that on
+    /// `K/2 − 1` nodes, a quarter of it, at the same cost per iteration:
+    /// the even blocks' solves inside each product by `S` take the place
+    /// of their preconditioner solves. Where the even blocks are coupled
+    /// among themselves, [`BlockJacobiCg`] falls back to
+    /// [`BlockElimination::Nothing`].
+    #[default]
+    AlternateBlocks,
 }
 
 /// One diagonal block: where it starts, and its factorisation (which reads
@@ -58,6 +91,9 @@ pub struct BlockJacobiCg {
     shift: Shift,
     /// How the block solves of the preconditioner share the threads.
     schedule: Schedule,
+    /// Whether the even blocks are eliminated ([`BlockElimination`]; only
+    /// where they are coupled to odd blocks alone).
+    elimination: BlockElimination,
     factored: bool,
     /// CG vectors: residual, preconditioned residual (and the previous
     /// one), search direction and its product with the matrix.
@@ -86,6 +122,7 @@ impl BlockJacobiCg {
         fixed: &[usize],
         blocks: usize,
         precision: SolvePrecision,
+        elimination: BlockElimination,
     ) -> Result<Self, FactorizationError> {
         let n = pattern.ncols();
         if blocks == 0 || !n.is_multiple_of(blocks) {
@@ -131,6 +168,14 @@ impl BlockJacobiCg {
         blocks.sort_by_key(|&(b, _)| b);
         let blocks: Vec<Block> = blocks.into_iter().map(|(_, block)| block).collect();
         let schedule = Schedule::for_blocks(blocks.len(), threads());
+        let elimination = match elimination {
+            BlockElimination::AlternateBlocks
+                if blocks.len() >= 2 && even_blocks_decouple(pattern, m) =>
+            {
+                BlockElimination::AlternateBlocks
+            }
+            _ => BlockElimination::Nothing,
+        };
         Ok(Self {
             len: pattern.row_idx().len(),
             block_rows: BlockRows::of(pattern, m),
@@ -143,6 +188,7 @@ impl BlockJacobiCg {
             },
             factored: false,
             schedule,
+            elimination,
             r: vec![0.0; n],
             z: vec![0.0; n],
             z_previous: vec![0.0; n],
@@ -236,6 +282,9 @@ impl BlockJacobiCg {
             });
         }
         let x = rhs;
+        if self.elimination == BlockElimination::AlternateBlocks {
+            return self.solve_reduced(h, x, b_norm, tolerance, max_iterations);
+        }
         self.precondition();
         self.p.copy_from_slice(&self.z);
         let mut rz = dot(&self.r, &self.z);
@@ -251,6 +300,7 @@ impl BlockJacobiCg {
                 self.shift,
                 &self.p,
                 &mut self.q,
+                Product::Whole,
             );
             let curvature = dot(&self.p, &self.q);
             if curvature.is_nan() || curvature <= 0.0 {
@@ -276,6 +326,166 @@ impl BlockJacobiCg {
                 *p = z + beta * *p;
             }
         }
+        Ok(CgReport {
+            iterations,
+            relative_residual: residual / b_norm,
+        })
+    }
+
+    /// [`Self::solve_in_place`] by [`BlockElimination::AlternateBlocks`],
+    /// `self.r` holding the right-hand side `b` (zero at the fixed DOFs)
+    /// of norm `b_norm > 0` and `x` zero. Subscripts `e`, `o`: the even
+    /// and the odd blocks; `A = H + τD` pinned.
+    ///
+    /// CG solves `S x_o = b_o − A_oe A_ee⁻¹ b_e` with `S = A_oo −
+    /// A_oe A_ee⁻¹ A_eo`, preconditioned by the odd diagonal blocks; each
+    /// product `S p_o` is `(A [−A_ee⁻¹ A_eo p_o; p_o])_o`. The residual of
+    /// the whole system at `x = [A_ee⁻¹ (b_e − A_eo x_o); x_o]` is zero on
+    /// the even blocks and the reduced residual on the odd ones, so CG
+    /// stops on the same `|r| ≤ tolerance · |b|` as block Jacobi does.
+    fn solve_reduced(
+        &mut self,
+        h: &SparseColMat<usize, f64>,
+        x: &mut [f64],
+        b_norm: f64,
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<CgReport, FactorizationError> {
+        const EVEN: usize = 0;
+        const ODD: usize = 1;
+        let m = self.r.len() / self.blocks.len();
+        let whole = Product::Blocks { m, parity: ODD };
+        let coupling = Product::OffDiagonal { m, parity: EVEN };
+        let rows = self.block_rows.as_ref();
+        // r_o = b_o − A_oe A_ee⁻¹ b_e (r_e keeps b_e for the end).
+        self.p.copy_from_slice(&self.r);
+        solve_blocks(&mut self.blocks, &mut self.p, EVEN, BlockSolve::Elimination);
+        for (b, chunk) in self.p.chunks_mut(m).enumerate() {
+            if b % 2 == EVEN {
+                chunk.iter_mut().for_each(|v| *v = -*v);
+            } else {
+                chunk.fill(0.0);
+            }
+        }
+        pinned_mul_into(
+            h,
+            rows,
+            &self.fixed,
+            &self.diagonal,
+            self.shift,
+            &self.p,
+            &mut self.q,
+            whole,
+        );
+        for (r, q) in odd_blocks_mut(&mut self.r, m).zip(odd_blocks(&self.q, m)) {
+            for (ri, qi) in r.iter_mut().zip(q) {
+                *ri += qi;
+            }
+        }
+        self.z.copy_from_slice(&self.r);
+        solve_blocks(
+            &mut self.blocks,
+            &mut self.z,
+            ODD,
+            BlockSolve::Preconditioner,
+        );
+        self.p.copy_from_slice(&self.z);
+        let mut rz = dot_odd(&self.r, &self.z, m);
+        let mut residual = dot_odd(&self.r, &self.r, m).sqrt();
+        let mut iterations = 0;
+        // At least one iteration, as block Jacobi takes: a zero `x_o` would
+        // move the even blocks alone.
+        while iterations < max_iterations && residual > 0.0 {
+            iterations += 1;
+            // q_o = S p_o: p_e = −A_ee⁻¹ A_eo p_o, then (A p)_o.
+            pinned_mul_into(
+                h,
+                rows,
+                &self.fixed,
+                &self.diagonal,
+                self.shift,
+                &self.p,
+                &mut self.q,
+                coupling,
+            );
+            solve_blocks(&mut self.blocks, &mut self.q, EVEN, BlockSolve::Elimination);
+            for (b, (p, q)) in self.p.chunks_mut(m).zip(self.q.chunks(m)).enumerate() {
+                if b % 2 == EVEN {
+                    for (pi, qi) in p.iter_mut().zip(q) {
+                        *pi = -qi;
+                    }
+                }
+            }
+            pinned_mul_into(
+                h,
+                rows,
+                &self.fixed,
+                &self.diagonal,
+                self.shift,
+                &self.p,
+                &mut self.q,
+                whole,
+            );
+            let curvature = dot_odd(&self.p, &self.q, m);
+            if curvature.is_nan() || curvature <= 0.0 {
+                return Err(FactorizationError::NegativeCurvature {
+                    iteration: iterations,
+                });
+            }
+            let alpha = rz / curvature;
+            for ((x, r), (p, q)) in odd_blocks_mut(x, m)
+                .zip(odd_blocks_mut(&mut self.r, m))
+                .zip(odd_blocks(&self.p, m).zip(odd_blocks(&self.q, m)))
+            {
+                for i in 0..x.len() {
+                    x[i] += alpha * p[i];
+                    r[i] -= alpha * q[i];
+                }
+            }
+            residual = dot_odd(&self.r, &self.r, m).sqrt();
+            if residual <= tolerance * b_norm {
+                break;
+            }
+            std::mem::swap(&mut self.z, &mut self.z_previous);
+            self.z.copy_from_slice(&self.r);
+            solve_blocks(
+                &mut self.blocks,
+                &mut self.z,
+                ODD,
+                BlockSolve::Preconditioner,
+            );
+            let rz_next = dot_odd(&self.r, &self.z, m);
+            let beta = (rz_next - dot_odd(&self.r, &self.z_previous, m)) / rz;
+            rz = rz_next;
+            for (p, z) in odd_blocks_mut(&mut self.p, m).zip(odd_blocks(&self.z, m)) {
+                for (pi, zi) in p.iter_mut().zip(z) {
+                    *pi = zi + beta * *pi;
+                }
+            }
+        }
+        // x_e = A_ee⁻¹ (b_e − A_eo x_o).
+        pinned_mul_into(
+            h,
+            rows,
+            &self.fixed,
+            &self.diagonal,
+            self.shift,
+            x,
+            &mut self.q,
+            coupling,
+        );
+        for (b, (x, (r, q))) in x
+            .chunks_mut(m)
+            .zip(self.r.chunks(m).zip(self.q.chunks(m)))
+            .enumerate()
+        {
+            if b % 2 == EVEN {
+                for i in 0..x.len() {
+                    x[i] = r[i] - q[i];
+                }
+            }
+        }
+        solve_blocks(&mut self.blocks, x, EVEN, BlockSolve::Elimination);
         Ok(CgReport {
             iterations,
             relative_residual: residual / b_norm,
@@ -315,6 +525,79 @@ impl BlockJacobiCg {
                     .any(|b| b.cholesky.shares_analysis_with(&self.blocks[i].cholesky))
             })
             .count()
+    }
+}
+
+/// Whether no column of an even block (size `m`) has a row in another even
+/// block ([`BlockElimination::AlternateBlocks`] needs the even diagonal
+/// blocks to be all of the even–even part).
+fn even_blocks_decouple(pattern: &SymbolicSparseColMat<usize>, m: usize) -> bool {
+    let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
+    (0..pattern.ncols())
+        .filter(|c| (c / m).is_multiple_of(2))
+        .all(|c| {
+            ri[cp[c]..cp[c + 1]]
+                .iter()
+                .all(|&r| r / m % 2 == 1 || r / m == c / m)
+        })
+}
+
+/// The blocks of size `m` of `v` with odd index.
+fn odd_blocks(v: &[f64], m: usize) -> impl Iterator<Item = &[f64]> {
+    v.chunks(m).skip(1).step_by(2)
+}
+
+/// [`odd_blocks`], mutably.
+fn odd_blocks_mut(v: &mut [f64], m: usize) -> impl Iterator<Item = &mut [f64]> {
+    v.chunks_mut(m).skip(1).step_by(2)
+}
+
+/// `aᵀb` over the odd blocks of size `m`.
+fn dot_odd(a: &[f64], b: &[f64], m: usize) -> f64 {
+    odd_blocks(a, m)
+        .zip(odd_blocks(b, m))
+        .map(|(a, b)| dot(a, b))
+        .sum()
+}
+
+/// What a block solve of [`solve_blocks`] is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BlockSolve {
+    /// A preconditioner's: in the blocks' solve precision, balanced over
+    /// the threads as [`Schedule`] says.
+    Preconditioner,
+    /// An elimination's, part of the operator CG works on and of the
+    /// solution: in `f64` (an `f32` solve of a stiff block is off by far
+    /// more than CG's tolerance).
+    Elimination,
+}
+
+/// Solves the blocks of index parity `parity` (`b mod 2`) in place in `v`
+/// with their factors, as `kind` says.
+fn solve_blocks(blocks: &mut [Block], v: &mut [f64], parity: usize, kind: BlockSolve) {
+    let m = v.len() / blocks.len();
+    let mut parts: Vec<(&mut Block, &mut [f64])> = blocks
+        .iter_mut()
+        .zip(v.chunks_mut(m))
+        .skip(parity)
+        .step_by(2)
+        .collect();
+    if kind == BlockSolve::Elimination {
+        let Ok(_) = try_map(parts, |(block, z)| {
+            block.cholesky.solve_in_place_double(z);
+            Ok::<_, Infallible>(())
+        });
+        return;
+    }
+    match Schedule::for_blocks(parts.len(), threads()) {
+        Schedule::Whole => {
+            // The block solves cannot fail: the error type has no values.
+            let Ok(_) = try_map(parts, |(block, z)| {
+                block.cholesky.solve_in_place(z);
+                Ok::<_, Infallible>(())
+            });
+        }
+        Schedule::TwoThreadsOdd => two_thread_solves(&mut parts),
     }
 }
 
@@ -527,10 +810,39 @@ impl BlockRows {
     }
 }
 
+/// Which entries of `q = (H + τD) p` a [`pinned_mul_into`] writes (the
+/// others are left as they are), for blocks of size `m`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Product {
+    /// All of them.
+    Whole,
+    /// The entries of the blocks of index parity `parity` (`b mod 2`),
+    /// each the whole sum over its column.
+    Blocks { m: usize, parity: usize },
+    /// The entries of the blocks of index parity `parity`, each summed over
+    /// the rows outside its own block only (the off-diagonal blocks of
+    /// `H`: no shift, and zero at a fixed DOF, whose row is the identity's).
+    OffDiagonal { m: usize, parity: usize },
+}
+
+impl Product {
+    /// Whether entry `c` is written, and whether its own block's rows are
+    /// left out of its sum.
+    fn of(self, c: usize) -> Option<bool> {
+        match self {
+            Self::Whole => Some(false),
+            Self::Blocks { m, parity } => (c / m % 2 == parity).then_some(false),
+            Self::OffDiagonal { m, parity } => (c / m % 2 == parity).then_some(true),
+        }
+    }
+}
+
 /// `q = (H + τD) p` with the DOFs flagged in `fixed` pinned (identity rows
 /// and columns), for `p` zero at the fixed DOFs (as every CG search
 /// direction is: the residual is zero there and the pinned blocks' factors
-/// map it to zero); `diagonal` the positions of `H`'s diagonal entries.
+/// map it to zero); `diagonal` the positions of `H`'s diagonal entries;
+/// only the entries `part` names written, `part` also saying which rows
+/// their sums run over.
 /// Column by column, `q_c = Σ_k H_{r_k c} p_{r_k}` (`H` symmetric, both
 /// triangles stored) plus the shift, or `p_c` at a fixed DOF, so every
 /// entry of `q` is written by one task (in parallel on native targets; the
@@ -539,6 +851,7 @@ impl BlockRows {
 /// its base pattern (FAUST `K = 8`, the whole geodesic's products
 /// 1.5–1.7 → 1.2–1.4 s against the global rows with the same partial
 /// sums).
+#[allow(clippy::too_many_arguments)]
 fn pinned_mul_into(
     h: &SparseColMat<usize, f64>,
     block_rows: Option<&BlockRows>,
@@ -547,44 +860,68 @@ fn pinned_mul_into(
     shift: Shift,
     p: &[f64],
     q: &mut [f64],
+    part: Product,
 ) {
     let (sym, val) = h.parts();
     let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-    let sum = |c: usize| -> f64 {
+    // The sum of column `c` over all its rows, or (`off_diagonal`) over
+    // those outside the block of size `m` that holds `c`.
+    let sum = |c: usize, off_diagonal: Option<usize>| -> f64 {
+        let mut acc = [0.0; LANES];
         match block_rows {
             Some(b) => {
                 let base = &b.base_rows[b.base_ptr[c % b.m]..b.base_ptr[c % b.m + 1]];
-                let mut acc = [0.0; LANES];
+                let own = c / b.m;
                 for (run, &block) in b.blocks[b.blocks_ptr[c]..b.blocks_ptr[c + 1]]
                     .iter()
                     .enumerate()
                 {
+                    if off_diagonal.is_some() && block as usize == own {
+                        continue;
+                    }
                     let start = cp[c] + run * base.len();
                     let pb = &p[block as usize * b.m..];
                     gather_into(&mut acc, &val[start..start + base.len()], base, |r| {
                         pb[r as usize]
                     });
                 }
-                lanes_sum(acc)
             }
             None => {
-                let mut acc = [0.0; LANES];
                 let rows = &ri[cp[c]..cp[c + 1]];
-                gather_into(&mut acc, &val[cp[c]..cp[c + 1]], rows, |r| p[r]);
-                lanes_sum(acc)
+                let vals = &val[cp[c]..cp[c + 1]];
+                match off_diagonal {
+                    None => gather_into(&mut acc, vals, rows, |r| p[r]),
+                    Some(m) => {
+                        // Rows are sorted: the own block's rows are one run.
+                        let first = c / m * m;
+                        let lo = rows.partition_point(|&r| r < first);
+                        let hi = rows.partition_point(|&r| r < first + m);
+                        gather_into(&mut acc, &vals[..lo], &rows[..lo], |r| p[r]);
+                        gather_into(&mut acc, &vals[hi..], &rows[hi..], |r| p[r]);
+                    }
+                }
             }
         }
+        lanes_sum(acc)
     };
-    let column = |c: usize| -> f64 {
+    let off_block = match part {
+        Product::OffDiagonal { m, .. } => Some(m),
+        _ => None,
+    };
+    let column = |c: usize, qc: &mut f64| {
+        let Some(off_diagonal) = part.of(c) else {
+            return;
+        };
         if fixed[c] {
-            return p[c];
+            *qc = if off_diagonal { 0.0 } else { p[c] };
+            return;
         }
-        let sum = sum(c);
-        if shift.tau == 0.0 {
+        let sum = sum(c, off_block);
+        *qc = if shift.tau == 0.0 || off_diagonal {
             sum
         } else {
             sum + shift.tau * (val[diagonal[c]].abs() + shift.floor) * p[c]
-        }
+        };
     };
     #[cfg(not(target_arch = "wasm32"))]
     {
@@ -592,11 +929,11 @@ fn pinned_mul_into(
         q.par_iter_mut()
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(c, qc)| *qc = column(c));
+            .for_each(|(c, qc)| column(c, qc));
     }
     #[cfg(target_arch = "wasm32")]
     for (c, qc) in q.iter_mut().enumerate() {
-        *qc = column(c);
+        column(c, qc);
     }
 }
 
@@ -673,6 +1010,195 @@ mod tests {
         SparseColMat::new(symbolic, values)
     }
 
+    /// `T ⊗ M` on the path pattern of `blocks` blocks of the `m × m` band:
+    /// `M` the band with diagonal `3 + 0.1 i` and off-diagonal entries in
+    /// `[−0.5, −0.4]` (diagonally dominant), `T` tridiagonal with diagonal
+    /// `2 + growth · b` and off-diagonal `−1` (for `growth = 0` the
+    /// discrete Laplacian of a path of `blocks` interior nodes).
+    fn path_kronecker(m: usize, blocks: usize, growth: f64) -> SparseColMat<usize, f64> {
+        let (mut col_ptr, mut rows) = (vec![0], Vec::new());
+        for c in 0..m {
+            rows.extend(band_rows(m, c));
+            col_ptr.push(rows.len());
+        }
+        let base = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, rows);
+        let symbolic = BlockTridiagonal::new(&base, blocks).symbolic().clone();
+        let (cp, ri) = (symbolic.col_ptr(), symbolic.row_idx());
+        let values: Vec<f64> = (0..symbolic.ncols())
+            .flat_map(|c| {
+                ri[cp[c]..cp[c + 1]].iter().map(move |&r| {
+                    let (i, j) = (r % m, c % m);
+                    let band = if i == j {
+                        3.0 + 0.1 * i as f64
+                    } else {
+                        -0.4 - 0.05 * ((i + j) % 3) as f64
+                    };
+                    let (br, bc) = (r / m, c / m);
+                    let t = if br == bc {
+                        2.0 + growth * br as f64
+                    } else {
+                        -1.0
+                    };
+                    t * band
+                })
+            })
+            .collect();
+        SparseColMat::new(symbolic, values)
+    }
+
+    /// `max |x − y| / max |y|`.
+    fn relative_difference(x: &[f64], y: &[f64]) -> f64 {
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        x.iter()
+            .zip(y)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            / scale
+    }
+
+    #[test]
+    fn issue_4_odd_even_reduced_cg_agrees_with_cholesky_on_a_pinned_shifted_path_system() {
+        let m = 9;
+        for blocks in [2, 3, 4, 7] {
+            let h = path_kronecker(m, blocks, 0.1);
+            let pattern = h.symbolic().to_owned().unwrap();
+            let n = m * blocks;
+            // Fixed DOFs in the first (even) and last blocks and, with
+            // three or more blocks, in block 1 (odd).
+            let mut fixed = vec![2, n - 4];
+            if blocks >= 3 {
+                fixed.push(m + 5);
+            }
+            let rhs: Vec<f64> = (0..n).map(|i| (1.3 * i as f64).sin() + 0.2).collect();
+            for precision in [SolvePrecision::Double, SolvePrecision::Single] {
+                for shift in [0.0, 0.3] {
+                    let mut cg = BlockJacobiCg::new(
+                        &pattern,
+                        &fixed,
+                        blocks,
+                        precision,
+                        BlockElimination::AlternateBlocks,
+                    )
+                    .unwrap();
+                    assert_eq!(cg.elimination, BlockElimination::AlternateBlocks);
+                    assert!(cg.block_rows.is_some());
+                    cg.factorize(&h, shift).unwrap();
+                    let mut x = rhs.clone();
+                    let report = cg.solve_in_place(&h, &mut x, 1e-12, 200).unwrap();
+                    assert!(report.relative_residual <= 1e-12, "{report:?}");
+                    let mut chol = ShiftedCholesky::new(&pattern, &fixed).unwrap();
+                    chol.factorize(&h, shift).unwrap();
+                    let mut y = rhs.clone();
+                    for &p in &fixed {
+                        y[p] = 0.0;
+                    }
+                    chol.solve_in_place(&mut y);
+                    let error = relative_difference(&x, &y);
+                    assert!(
+                        error <= 1e-10,
+                        "{blocks} blocks, {precision:?}, shift {shift}: {error:e}"
+                    );
+                    for &p in &fixed {
+                        assert_eq!(x[p], 0.0, "fixed DOF {p}");
+                    }
+                    // The residual CG reports is that of the whole system.
+                    let mut residual = vec![0.0; n];
+                    pinned_mul_into(
+                        &h,
+                        None,
+                        &cg.fixed,
+                        &cg.diagonal,
+                        cg.shift,
+                        &x,
+                        &mut residual,
+                        Product::Whole,
+                    );
+                    let mut r2 = 0.0;
+                    let mut b2 = 0.0;
+                    for i in (0..n).filter(|i| !fixed.contains(i)) {
+                        r2 += (rhs[i] - residual[i]).powi(2);
+                        b2 += rhs[i] * rhs[i];
+                    }
+                    assert!((r2 / b2).sqrt() <= 1e-11, "{}", (r2 / b2).sqrt());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn issue_4_odd_even_reduction_needs_fewer_cg_iterations_than_block_jacobi_on_a_path() {
+        // `T ⊗ M` with `T` the Laplacian of a path of seven interior nodes
+        // (`K = 8`): block Jacobi preconditions it to `T/2 ⊗ I`, seven
+        // distinct eigenvalues, so CG takes seven iterations; the reduced
+        // system is the Laplacian of three nodes, three eigenvalues.
+        let (m, blocks) = (12, 7);
+        let h = path_kronecker(m, blocks, 0.0);
+        let pattern = h.symbolic().to_owned().unwrap();
+        let rhs: Vec<f64> = (0..m * blocks)
+            .map(|i| (0.37 * i as f64).sin() + 0.1)
+            .collect();
+        let mut iterations = Vec::new();
+        for elimination in [BlockElimination::Nothing, BlockElimination::AlternateBlocks] {
+            let mut cg =
+                BlockJacobiCg::new(&pattern, &[], blocks, SolvePrecision::Double, elimination)
+                    .unwrap();
+            cg.factorize(&h, 0.0).unwrap();
+            let mut x = rhs.clone();
+            let report = cg.solve_in_place(&h, &mut x, 1e-10, 100).unwrap();
+            assert!(report.relative_residual <= 1e-10, "{report:?}");
+            iterations.push(report.iterations);
+        }
+        assert_eq!(iterations[0], 7, "block Jacobi: {iterations:?}");
+        assert!(iterations[1] <= 3, "reduced: {iterations:?}");
+    }
+
+    #[test]
+    fn coupled_even_blocks_fall_back_to_block_jacobi() {
+        // A dense 3-block pattern: blocks 0 and 2 are coupled.
+        let (m, blocks) = (4, 3);
+        let n = m * blocks;
+        let (mut col_ptr, mut rows) = (vec![0], Vec::new());
+        for _ in 0..n {
+            rows.extend(0..n);
+            col_ptr.push(rows.len());
+        }
+        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows);
+        let values: Vec<f64> = (0..n * n)
+            .map(|k| if k / n == k % n { 2.0 * n as f64 } else { -1.0 })
+            .collect();
+        let h = SparseColMat::new(pattern.clone(), values);
+        let mut cg = BlockJacobiCg::new(
+            &pattern,
+            &[1],
+            blocks,
+            SolvePrecision::Double,
+            BlockElimination::AlternateBlocks,
+        )
+        .unwrap();
+        assert_eq!(cg.elimination, BlockElimination::Nothing);
+        cg.factorize(&h, 0.0).unwrap();
+        let rhs: Vec<f64> = (0..n)
+            .map(|i| if i == 1 { 0.0 } else { 1.0 + i as f64 })
+            .collect();
+        let mut x = rhs.clone();
+        cg.solve_in_place(&h, &mut x, 1e-12, 100).unwrap();
+        let mut chol = ShiftedCholesky::new(&pattern, &[1]).unwrap();
+        chol.factorize(&h, 0.0).unwrap();
+        let mut y = rhs;
+        chol.solve_in_place(&mut y);
+        assert!(relative_difference(&x, &y) <= 1e-10);
+        // A path pattern of the same size is reduced.
+        let path = path_kronecker(m, blocks, 0.0);
+        let cg = BlockJacobiCg::new(
+            &path.symbolic().to_owned().unwrap(),
+            &[1],
+            blocks,
+            SolvePrecision::Double,
+            BlockElimination::AlternateBlocks,
+        )
+        .unwrap();
+        assert_eq!(cg.elimination, BlockElimination::AlternateBlocks);
+    }
+
     #[test]
     fn two_threads_split_the_solves_of_an_odd_number_of_blocks_only() {
         assert_eq!(Schedule::for_blocks(7, 2), Schedule::TwoThreadsOdd);
@@ -714,7 +1240,14 @@ mod tests {
             let fixed = [4, m + 9];
             for precision in [SolvePrecision::Double, SolvePrecision::Single] {
                 let pattern = h.symbolic().to_owned().unwrap();
-                let mut cg = BlockJacobiCg::new(&pattern, &fixed, blocks, precision).unwrap();
+                let mut cg = BlockJacobiCg::new(
+                    &pattern,
+                    &fixed,
+                    blocks,
+                    precision,
+                    BlockElimination::Nothing,
+                )
+                .unwrap();
                 cg.factorize(&h, 0.0).unwrap();
                 assert!(cg.blocks.iter().all(|b| b.cholesky.is_supernodal()));
                 for (i, r) in cg.r.iter_mut().enumerate() {
@@ -777,8 +1310,18 @@ mod tests {
                 shift,
                 &p,
                 &mut by_blocks,
+                Product::Whole,
             );
-            pinned_mul_into(&h, None, &fixed, &diagonal, shift, &p, &mut whole);
+            pinned_mul_into(
+                &h,
+                None,
+                &fixed,
+                &diagonal,
+                shift,
+                &p,
+                &mut whole,
+                Product::Whole,
+            );
             // The plain product, entry by entry, in one sum.
             let (cp, ri, val) = (pattern.col_ptr(), pattern.row_idx(), h.val());
             for c in 0..n {

@@ -52,8 +52,15 @@ impl System {
                 max_forcing,
                 max_iterations,
                 preconditioner,
+                elimination,
             } if blocks > 1 => Self::Cg {
-                solver: Box::new(BlockJacobiCg::new(pattern, fixed, blocks, preconditioner)?),
+                solver: Box::new(BlockJacobiCg::new(
+                    pattern,
+                    fixed,
+                    blocks,
+                    preconditioner,
+                    elimination,
+                )?),
                 max_forcing,
                 max_iterations,
             },

@@ -531,7 +531,8 @@ fn shifted_cholesky_reuses_its_storage_across_factorizations() {
 }
 
 /// Solves `a x = rhs` on the free DOFs by block-Jacobi CG (preconditioner
-/// solved in `precision`) and by Cholesky.
+/// solved in `precision`, the blocks eliminated as `elimination` says) and
+/// by Cholesky.
 fn cg_and_cholesky(
     a: &SparseColMat<usize, f64>,
     fixed: &[usize],
@@ -539,6 +540,7 @@ fn cg_and_cholesky(
     shift: f64,
     tolerance: f64,
     precision: SolvePrecision,
+    elimination: BlockElimination,
 ) -> (Vec<f64>, Vec<f64>, CgReport) {
     let n = a.ncols();
     let rhs: Vec<f64> = (0..n)
@@ -551,7 +553,7 @@ fn cg_and_cholesky(
         })
         .collect();
     let pattern = a.symbolic().to_owned().unwrap();
-    let mut cg = BlockJacobiCg::new(&pattern, fixed, blocks, precision).unwrap();
+    let mut cg = BlockJacobiCg::new(&pattern, fixed, blocks, precision, elimination).unwrap();
     cg.factorize(a, shift).unwrap();
     let mut x = rhs.clone();
     let report = cg.solve_in_place(a, &mut x, tolerance, 1000).unwrap();
@@ -574,9 +576,15 @@ fn cg_and_cholesky(
 fn block_jacobi_cg_agrees_with_cholesky_on_the_shifted_pinned_system() {
     let a = tridiagonal_matrix(40, 2.2, -1.0);
     let fixed = [3, 25];
-    for precision in [SolvePrecision::Double, SolvePrecision::Single] {
+    for (precision, elimination) in [
+        (SolvePrecision::Double, BlockElimination::Nothing),
+        (SolvePrecision::Single, BlockElimination::Nothing),
+        (SolvePrecision::Double, BlockElimination::AlternateBlocks),
+        (SolvePrecision::Single, BlockElimination::AlternateBlocks),
+    ] {
         for shift in [0.0, 0.5] {
-            let (x, y, report) = cg_and_cholesky(&a, &fixed, 4, shift, 1e-12, precision);
+            let (x, y, report) =
+                cg_and_cholesky(&a, &fixed, 4, shift, 1e-12, precision, elimination);
             assert!(report.relative_residual <= 1e-12, "{report:?}");
             assert!(
                 report.iterations > 1 && report.iterations <= 40,
@@ -586,7 +594,7 @@ fn block_jacobi_cg_agrees_with_cholesky_on_the_shifted_pinned_system() {
             for i in 0..40 {
                 assert!(
                     (x[i] - y[i]).abs() <= 1e-9 * scale,
-                    "{precision:?}, shift {shift}, DOF {i}: {} vs {}",
+                    "{precision:?}, {elimination:?}, shift {shift}, DOF {i}: {} vs {}",
                     x[i],
                     y[i]
                 );
@@ -594,19 +602,34 @@ fn block_jacobi_cg_agrees_with_cholesky_on_the_shifted_pinned_system() {
             assert_eq!((x[3], x[25]), (0.0, 0.0));
         }
         // A loose tolerance stops early, at the residual asked for.
-        let (_, _, loose) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-2, precision);
-        let (_, _, tight) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-12, precision);
+        let (_, _, loose) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-2, precision, elimination);
+        let (_, _, tight) = cg_and_cholesky(&a, &fixed, 4, 0.0, 1e-12, precision, elimination);
         assert!(loose.relative_residual <= 1e-2 && loose.iterations < tight.iterations);
     }
     // One exact block is the inverse: one iteration.
-    let (_, _, one) = cg_and_cholesky(&a, &fixed, 1, 0.0, 1e-12, SolvePrecision::Double);
+    let (_, _, one) = cg_and_cholesky(
+        &a,
+        &fixed,
+        1,
+        0.0,
+        1e-12,
+        SolvePrecision::Double,
+        BlockElimination::AlternateBlocks,
+    );
     assert_eq!(one.iterations, 1, "{one:?}");
 }
 
 #[test]
 fn diagonal_blocks_of_one_pattern_share_one_symbolic_analysis() {
     // tridiag(40) in 4 blocks: every 10 × 10 block is tridiagonal.
-    let cg = BlockJacobiCg::new(&tridiagonal(40), &[3], 4, SolvePrecision::Double).unwrap();
+    let cg = BlockJacobiCg::new(
+        &tridiagonal(40),
+        &[3],
+        4,
+        SolvePrecision::Double,
+        BlockElimination::AlternateBlocks,
+    )
+    .unwrap();
     assert_eq!(cg.distinct_analyses(), 1);
     // The same pattern with the couplings inside DOFs 10..20 removed: that
     // block is diagonal, the other three tridiagonal, so two analyses.
@@ -619,7 +642,14 @@ fn diagonal_blocks_of_one_pattern_share_one_symbolic_analysis() {
         col_ptr.push(rows.len());
     }
     let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows);
-    let cg = BlockJacobiCg::new(&pattern, &[3], 4, SolvePrecision::Double).unwrap();
+    let cg = BlockJacobiCg::new(
+        &pattern,
+        &[3],
+        4,
+        SolvePrecision::Double,
+        BlockElimination::AlternateBlocks,
+    )
+    .unwrap();
     assert_eq!(cg.distinct_analyses(), 2);
     // Each block is still factorised from its own values: CG agrees with
     // the Cholesky solve of the whole matrix.
@@ -632,7 +662,15 @@ fn diagonal_blocks_of_one_pattern_share_one_symbolic_analysis() {
         }
     }
     for blocks in [4, 2] {
-        let (x, y, report) = cg_and_cholesky(&a, &[3], blocks, 0.0, 1e-12, SolvePrecision::Double);
+        let (x, y, report) = cg_and_cholesky(
+            &a,
+            &[3],
+            blocks,
+            0.0,
+            1e-12,
+            SolvePrecision::Double,
+            BlockElimination::AlternateBlocks,
+        );
         assert!(report.relative_residual <= 1e-12, "{report:?}");
         let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for (i, (xi, yi)) in x.iter().zip(&y).enumerate() {
@@ -708,22 +746,26 @@ fn graded_tridiagonal_matrix(n: usize) -> SparseColMat<usize, f64> {
 #[test]
 fn block_jacobi_cg_with_a_single_precision_preconditioner_converges_on_an_ill_conditioned_matrix() {
     let a = graded_tridiagonal_matrix(60);
-    let (x_double, y, double) = cg_and_cholesky(&a, &[7], 6, 0.0, 1e-12, SolvePrecision::Double);
-    let (x_single, _, single) = cg_and_cholesky(&a, &[7], 6, 0.0, 1e-12, SolvePrecision::Single);
-    assert!(double.relative_residual <= 1e-12, "{double:?}");
-    assert!(single.relative_residual <= 1e-12, "{single:?}");
-    // Rounding the preconditioner costs at most a few iterations.
-    assert!(
-        single.iterations <= double.iterations + 3,
-        "{single:?} vs {double:?}"
-    );
-    let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    for (i, ((xd, xs), yc)) in x_double.iter().zip(&x_single).zip(&y).enumerate() {
-        // cond ≈ 1e9: a residual of 1e-12 bounds the error by ≈ 1e-3.
+    for elimination in [BlockElimination::Nothing, BlockElimination::AlternateBlocks] {
+        let (x_double, y, double) =
+            cg_and_cholesky(&a, &[7], 6, 0.0, 1e-12, SolvePrecision::Double, elimination);
+        let (x_single, _, single) =
+            cg_and_cholesky(&a, &[7], 6, 0.0, 1e-12, SolvePrecision::Single, elimination);
+        assert!(double.relative_residual <= 1e-12, "{double:?}");
+        assert!(single.relative_residual <= 1e-12, "{single:?}");
+        // Rounding the preconditioner costs at most a few iterations.
         assert!(
-            (xd - yc).abs() <= 1e-3 * scale && (xs - yc).abs() <= 1e-3 * scale,
-            "DOF {i}: {xd} / {xs} vs {yc}"
+            single.iterations <= double.iterations + 3,
+            "{single:?} vs {double:?}"
         );
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, ((xd, xs), yc)) in x_double.iter().zip(&x_single).zip(&y).enumerate() {
+            // cond ≈ 1e9: a residual of 1e-12 bounds the error by ≈ 1e-3.
+            assert!(
+                (xd - yc).abs() <= 1e-3 * scale && (xs - yc).abs() <= 1e-3 * scale,
+                "{elimination:?}, DOF {i}: {xd} / {xs} vs {yc}"
+            );
+        }
     }
 }
 
@@ -778,6 +820,7 @@ fn with_preconditioner_sets_only_the_preconditioner_precision() {
             max_forcing: 0.1,
             max_iterations: 500,
             preconditioner: SolvePrecision::Double,
+            elimination: BlockElimination::AlternateBlocks,
         }
     );
     assert_eq!(
@@ -801,7 +844,14 @@ fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
             set(&mut a, c, c + 1, 0.9);
         }
     }
-    let mut cg = BlockJacobiCg::new(&p, &[], 20, SolvePrecision::Double).unwrap();
+    let mut cg = BlockJacobiCg::new(
+        &p,
+        &[],
+        20,
+        SolvePrecision::Double,
+        BlockElimination::Nothing,
+    )
+    .unwrap();
     cg.factorize(&a, 0.0).unwrap();
     let mut x: Vec<f64> = (0..n)
         .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
@@ -810,15 +860,48 @@ fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
         cg.solve_in_place(&a, &mut x, 1e-10, 100),
         Err(FactorizationError::NegativeCurvature { iteration: 1 })
     ));
+    // The reduced system of an indefinite matrix with definite even blocks
+    // is indefinite too (inertia of the Schur complement).
+    let mut reduced = BlockJacobiCg::new(
+        &p,
+        &[],
+        20,
+        SolvePrecision::Double,
+        BlockElimination::AlternateBlocks,
+    )
+    .unwrap();
+    reduced.factorize(&a, 0.0).unwrap();
+    let mut x: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
+    let outcome = reduced.solve_in_place(&a, &mut x, 1e-10, 100);
+    assert!(
+        matches!(outcome, Err(FactorizationError::NegativeCurvature { .. })),
+        "{outcome:?}"
+    );
     // 4 × 4 blocks of tridiag(3, 1, 3) are indefinite themselves.
     let b = tridiagonal_matrix(n, 1.0, 3.0);
-    let mut cg = BlockJacobiCg::new(&p, &[], 10, SolvePrecision::Single).unwrap();
+    let mut cg = BlockJacobiCg::new(
+        &p,
+        &[],
+        10,
+        SolvePrecision::Single,
+        BlockElimination::AlternateBlocks,
+    )
+    .unwrap();
     assert!(matches!(
         cg.factorize(&b, 0.0),
         Err(FactorizationError::NotPositiveDefinite { .. })
     ));
     assert!(
-        BlockJacobiCg::new(&p, &[], 3, SolvePrecision::Double).is_err(),
+        BlockJacobiCg::new(
+            &p,
+            &[],
+            3,
+            SolvePrecision::Double,
+            BlockElimination::AlternateBlocks
+        )
+        .is_err(),
         "3 does not divide 40"
     );
 }
