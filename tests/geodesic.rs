@@ -663,6 +663,69 @@ fn issue_4_loosely_solved_averages_start_the_same_geodesic() {
     }
 }
 
+/// Issue 4 (speed): the coarser levels in `K` (here `K = 2` and `4`) are
+/// starts of the next level, so solving them to `coarse_level_tolerance`
+/// = 1e-3 instead of the geodesic's own tolerance saves their last Newton
+/// iterations and leaves the geodesic the same (finger0 → finger1,
+/// `K = 8`: 5 + 4 → 3 + 3 coarse iterations when measured, the same path
+/// energy to 11 digits).
+#[test]
+fn issue_4_loosely_solved_coarse_levels_start_the_same_geodesic() {
+    let Some(set) = finger_pair("issue_4_loosely_solved_coarse_levels_start_the_same_geodesic")
+    else {
+        return;
+    };
+    let (a, b) = (&set.shapes[0], &set.shapes[1]);
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
+    let base = options(8);
+    let solve = |coarse_level_tolerance: f64| {
+        let opts = GeodesicOptions {
+            coarse_level_tolerance,
+            ..base.clone()
+        };
+        discrete_geodesic(&energy, a, b, &opts, |_, _| {}).unwrap()
+    };
+    let tight_tolerance = base.newton.relative_tolerance;
+    let (loose, tight) = (solve(1e-3), solve(tight_tolerance));
+    assert_eq!(GeodesicOptions::default().coarse_level_tolerance, 1e-3);
+    let iterations = |g: &shell_pca::geodesic::Geodesic| {
+        g.levels
+            .iter()
+            .map(|(_, r)| r.iterations)
+            .collect::<Vec<_>>()
+    };
+    eprintln!(
+        "finger K = 8: coarse levels {:?} / {:?} iterations, K = 8 {} / {}, E = {:.12e} / {:.12e}",
+        iterations(&loose),
+        iterations(&tight),
+        loose.report.iterations,
+        tight.report.iterations,
+        loose.energy,
+        tight.energy
+    );
+    assert_eq!(loose.levels.len(), 2);
+    for ((k, r), (_, t)) in loose.levels.iter().zip(&tight.levels) {
+        assert!(r.converged(), "K = {k}: {:?}", r.termination);
+        assert!(
+            r.tolerance >= 0.9999e-3 * r.initial_gradient_norm,
+            "K = {k}"
+        );
+        assert!(t.tolerance < 1e-4 * t.initial_gradient_norm, "K = {k}");
+    }
+    let sum = |g: &shell_pca::geodesic::Geodesic| iterations(g).iter().sum::<usize>();
+    assert!(sum(&loose) < sum(&tight));
+    // The last level is solved to the geodesic's own tolerance either way.
+    assert!(loose.report.converged());
+    let own =
+        (tight_tolerance * loose.report.initial_gradient_norm).max(base.newton.absolute_tolerance);
+    assert!(loose.report.tolerance <= 1.0001 * own);
+    assert!((loose.energy - tight.energy).abs() <= 1e-9 * tight.energy);
+    let d = diag(a);
+    for (p, q) in loose.path.iter().zip(&tight.path) {
+        assert!(aligned_rms_distance(p, q) < 1e-6 * d);
+    }
+}
+
 /// Issue 4 (speed): the Newton systems of a path solved by block-Jacobi
 /// CG (inexact Newton, each interior shape's own Cholesky factor as the
 /// preconditioner) give the path of the exact Cholesky solves.

@@ -170,6 +170,11 @@ pub struct GeodesicArgs {
     /// interior shapes (only starts: the path's own solve refines them).
     #[arg(long, default_value_t = GeodesicOptions::default().average_tolerance)]
     average_tolerance: f64,
+    /// Relative gradient tolerance of the coarser levels in K (K/2, K/4,
+    /// …: starts of the next level, which moves every shape), never
+    /// tighter than --tolerance, which level K is solved to.
+    #[arg(long, default_value_t = GeodesicOptions::default().coarse_level_tolerance)]
+    coarse_level_tolerance: f64,
     /// How each Newton system of the path is solved.
     #[arg(long, value_enum, default_value_t = LinearSolverArg::BlockCg)]
     linear_solver: LinearSolverArg,
@@ -269,6 +274,11 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         "--average-tolerance must be in (0, 1), got {}",
         args.average_tolerance
     );
+    anyhow::ensure!(
+        args.coarse_level_tolerance > 0.0 && args.coarse_level_tolerance < 1.0,
+        "--coarse-level-tolerance must be in (0, 1), got {}",
+        args.coarse_level_tolerance
+    );
     let (set, a, b) = load_pair(&args.start, &args.end, &args.defects)?;
     let params = args.material.params(&a);
     eprintln!(
@@ -294,6 +304,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         init: args.init.into(),
         multires: args.levels.options(),
         average_tolerance: args.average_tolerance,
+        coarse_level_tolerance: args.coarse_level_tolerance,
         finer_level_start: args.finer_level_start.into(),
     };
     let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {

@@ -60,12 +60,15 @@ fn geodesic_writes_k_plus_one_frames_and_beats_the_linear_blend() {
 }
 
 #[test]
-fn an_average_tolerance_outside_zero_to_one_is_an_error_before_any_work() {
+fn a_start_tolerance_outside_zero_to_one_is_an_error_before_any_work() {
     let d = tempfile::tempdir().unwrap();
     write_tubes(d.path());
     let out_dir = d.path().join("geo");
-    for bad in ["0", "1", "-1e-3", "NaN"] {
-        let flag = format!("--average-tolerance={bad}");
+    let cases = ["--average-tolerance", "--coarse-level-tolerance"]
+        .into_iter()
+        .flat_map(|name| ["0", "1", "-1e-3", "NaN"].map(|bad| (name, bad)));
+    for (name, bad) in cases {
+        let flag = format!("{name}={bad}");
         let (out, stderr) = run(&[
             "geodesic",
             d.path().join("t0.ply").to_str().unwrap(),
@@ -74,12 +77,12 @@ fn an_average_tolerance_outside_zero_to_one_is_an_error_before_any_work() {
             "-o",
             out_dir.to_str().unwrap(),
         ]);
-        assert!(!out.status.success(), "{bad}: {stderr}");
+        assert!(!out.status.success(), "{flag}: {stderr}");
         assert!(
-            stderr.contains("--average-tolerance must be in (0, 1)"),
-            "{bad}: {stderr}"
+            stderr.contains(&format!("{name} must be in (0, 1)")),
+            "{flag}: {stderr}"
         );
-        assert!(!out_dir.exists(), "{bad}: nothing is written");
+        assert!(!out_dir.exists(), "{flag}: nothing is written");
     }
 }
 

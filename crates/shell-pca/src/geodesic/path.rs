@@ -182,6 +182,22 @@ pub struct GeodesicOptions {
     /// iterations, 53.6 → 52.8 s; finger0 → finger1 67 → 51 iterations,
     /// 2.9 → 2.5 s; cactus0 → cactus1 / cactus10 33 → 17 / 70 → 54.
     pub average_tolerance: f64,
+    /// Relative gradient tolerance of the coarser levels in `K`
+    /// ([`GeodesicInit::ElasticAverages`] and the other coarse-to-fine
+    /// starts solve `K/2, K/4, …` segments first; never tighter than
+    /// `newton.relative_tolerance`, which the last level, `K`, is solved
+    /// to). Those levels are starts as the averages are: the next level
+    /// inserts a shape between every two and moves them all, so the
+    /// default `1e-3` drops their last, quadratically converging
+    /// iterations. Measured against the full tolerance (`K = 8`, the
+    /// unrepaired ends): FAUST `tr_reg_000 → tr_reg_003` the `K = 2` and
+    /// `K = 4` levels 15 + 9 → 11 + 7 iterations, 6.9 → 6.5 s, the same
+    /// path energy; `→ tr_reg_012` 9.6 → 8.9 s, `000 → 095` 9.5 → 8.9 s,
+    /// the same energies; `tr_reg_003 → tr_reg_025` another, lower
+    /// minimum (0.41365 against 0.42067) in 13.2 s against 11.9 s;
+    /// finger0 → finger1 and cactus0 → cactus1 the same energies, 0.84 →
+    /// 0.81 s and 2.3 → 2.0 s.
+    pub coarse_level_tolerance: f64,
     /// What the first iteration of each finer level in `K` tries first.
     pub finer_level_start: FinerLevelStart,
 }
@@ -200,6 +216,7 @@ impl Default for GeodesicOptions {
             init: GeodesicInit::default(),
             multires: None,
             average_tolerance: 1e-3,
+            coarse_level_tolerance: 1e-3,
             finer_level_start: FinerLevelStart::default(),
         }
     }
@@ -638,9 +655,13 @@ fn geodesic_with(
                 None => refine(&path),
             };
         }
-        report = solve_level(energy, &mut path, &level_newton, |it| {
-            progress(segments, it)
-        })?;
+        let mut newton = level_newton;
+        if level + 1 < counts.len() {
+            newton.relative_tolerance = newton
+                .relative_tolerance
+                .max(options.coarse_level_tolerance);
+        }
+        report = solve_level(energy, &mut path, &newton, |it| progress(segments, it))?;
         if level == 0
             && options.finer_level_start == FinerLevelStart::LikeCoarsestLevel
             && first_iteration_projected(&report)

@@ -14,7 +14,7 @@
 //! | `tangents` | `()` | `<U` | `"displacements"` (`U_i = X_i − X̂`) or `"logarithms"` (`U_i = LOG^K_X̂(X_i)`); absent in older files: displacements |
 //! | `log_segments` | `()` | `<i8` | `K` of the logarithms (with `"logarithms"` only) |
 //! | `log_init` | `()` | `<U` | how their geodesics start (`GeodesicInit::name`) |
-//! | `log_average_tolerance`, `log_relative_tolerance`, `log_absolute_tolerance` | `()` | `<f8` | where their solves stop |
+//! | `log_average_tolerance`, `log_coarse_level_tolerance`, `log_relative_tolerance`, `log_absolute_tolerance` | `()` | `<f8` | where their solves stop (`log_coarse_level_tolerance` absent in older files, whose coarse levels were solved to `log_relative_tolerance`) |
 //! | `log_levels`, `log_coarsest_fraction` | `()` | `<i8`, `<f8` | their multiresolution levels (1: none) |
 //! | `training_count` | `()` | `<i8` | `m` |
 //! | `dropped` | `()` | `<i8` | numerically zero eigenvalues dropped |
@@ -288,6 +288,10 @@ pub fn save_model(model: &ShapeModel, path: &Path) -> Result<(), ModelFileError>
                 f64_array(vec![], [log.average_tolerance]),
             ),
             (
+                "log_coarse_level_tolerance",
+                f64_array(vec![], [log.coarse_level_tolerance]),
+            ),
+            (
                 "log_relative_tolerance",
                 f64_array(vec![], [log.relative_tolerance]),
             ),
@@ -466,7 +470,9 @@ impl Arrays {
 
 /// The [`LogarithmSettings`] of a `"logarithms"` file: `log_segments`,
 /// and each later `log_*` array where present (the defaults where not:
-/// files written before they were recorded).
+/// files written before they were recorded; but without
+/// `log_coarse_level_tolerance`, recorded since session 28, the coarse
+/// levels in `K` were solved to the geodesic's own relative tolerance).
 fn logarithm_settings(a: &Arrays) -> Result<LogarithmSettings, ModelFileError> {
     let k = a.scalar_i64("log_segments")?;
     let segments = usize::try_from(k)
@@ -482,6 +488,10 @@ fn logarithm_settings(a: &Arrays) -> Result<LogarithmSettings, ModelFileError> {
     }
     for (name, value) in [
         ("log_average_tolerance", &mut log.average_tolerance),
+        (
+            "log_coarse_level_tolerance",
+            &mut log.coarse_level_tolerance,
+        ),
         ("log_relative_tolerance", &mut log.relative_tolerance),
         ("log_absolute_tolerance", &mut log.absolute_tolerance),
     ] {
@@ -492,6 +502,9 @@ fn logarithm_settings(a: &Arrays) -> Result<LogarithmSettings, ModelFileError> {
             }
             *value = v;
         }
+    }
+    if !present("log_coarse_level_tolerance") {
+        log.coarse_level_tolerance = log.relative_tolerance;
     }
     if present("log_levels") {
         let l = a.scalar_i64("log_levels")?;
@@ -692,9 +705,16 @@ mod tests {
     #[test]
     fn logarithms_of_files_without_their_settings_were_solved_with_the_defaults() {
         let a = arrays(vec![("log_segments", i64_array(vec![], [6]))]);
+        let defaults = LogarithmSettings::with_segments(6);
+        // Before `log_coarse_level_tolerance` was recorded, the coarse
+        // levels were solved to the geodesic's own tolerance.
+        assert!(defaults.coarse_level_tolerance > defaults.relative_tolerance);
         assert_eq!(
             logarithm_settings(&a).unwrap(),
-            LogarithmSettings::with_segments(6)
+            LogarithmSettings {
+                coarse_level_tolerance: defaults.relative_tolerance,
+                ..defaults
+            }
         );
     }
 
@@ -704,6 +724,7 @@ mod tests {
             ("log_segments", i64_array(vec![], [0])),
             ("log_init", text("geodesic-please")),
             ("log_average_tolerance", f64_array(vec![], [f64::NAN])),
+            ("log_coarse_level_tolerance", f64_array(vec![], [-1e-3])),
             ("log_relative_tolerance", f64_array(vec![], [-1e-8])),
             ("log_absolute_tolerance", f64_array(vec![], [f64::INFINITY])),
             ("log_levels", i64_array(vec![], [0])),

@@ -115,6 +115,8 @@ pub struct LogarithmSettings {
     pub init: GeodesicInit,
     /// [`GeodesicOptions::average_tolerance`].
     pub average_tolerance: f64,
+    /// [`GeodesicOptions::coarse_level_tolerance`].
+    pub coarse_level_tolerance: f64,
     /// The geodesic's relative gradient tolerance
     /// ([`crate::newton::NewtonOptions::relative_tolerance`]).
     pub relative_tolerance: f64,
@@ -135,6 +137,7 @@ impl LogarithmSettings {
             segments: options.segments,
             init: options.init,
             average_tolerance: options.average_tolerance,
+            coarse_level_tolerance: options.coarse_level_tolerance,
             relative_tolerance: options.newton.relative_tolerance,
             absolute_tolerance: options.newton.absolute_tolerance,
             levels: multires.map_or(1, |m| m.levels),
@@ -170,6 +173,7 @@ impl LogarithmSettings {
                 ..MultiresOptions::with_levels(self.levels)
             }),
             average_tolerance: self.average_tolerance,
+            coarse_level_tolerance: self.coarse_level_tolerance,
             finer_level_start: defaults.finer_level_start,
         }
     }
