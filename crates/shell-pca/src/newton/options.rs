@@ -24,8 +24,11 @@ pub struct NewtonOptions {
     /// Relative resolution of the objective's value (dimensionless): where
     /// a step's predicted decrease `−∇fᵀd` is at most
     /// `value_resolution · |f|`, the value's round-off can no longer tell a
-    /// good step from a bad one, and a full step that fails the Armijo test
-    /// is taken if it lowers `|∇f|`. An energy summed over 10⁵ elements,
+    /// good step from a bad one, and the first step sizes `1, ρ, ρ², ρ³`
+    /// are judged by whether they lower `|∇f|` instead of by the Armijo
+    /// test (which round-off may pass or fail either way); a local
+    /// relaxation that lowers `f` by no more than that is kept only if it
+    /// does not raise `|∇f|`. An energy summed over 10⁵ elements,
     /// each a small difference of `O(1)` terms (a near-isometric membrane
     /// term), is resolved only to about `1e-13 · |f|`, well above
     /// `f64::EPSILON · |f|`. Measured on FAUST `tr_reg_003 → tr_reg_025`

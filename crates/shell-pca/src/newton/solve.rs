@@ -26,6 +26,13 @@ pub enum NewtonError<E: std::error::Error + 'static> {
     Factorization(#[source] FactorizationError),
 }
 
+/// Step sizes `1, ρ, ρ², …` judged by the gradient norm alone where a
+/// step's predicted decrease is below the value's round-off
+/// ([`NewtonOptions::value_resolution`]); after them Armijo judges again,
+/// or, at the gradient's round-off floor (`|∇f| ≤ 1000 · tolerance`), the
+/// line search gives up (`Termination::Stagnated`).
+const UNRESOLVED_TRIALS: usize = 4;
+
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -180,8 +187,9 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// [`NewtonOptions::after_damped_step`] say so. Then Armijo backtracking
 /// from `α = 1`, where a trial point with a NaN or `+∞` value counts as no
 /// decrease, and where a step's predicted decrease is below the value's
-/// round-off ([`NewtonOptions::value_resolution`]) a full step that lowers
-/// the gradient norm is taken even if Armijo rejects it. Convergence is
+/// round-off ([`NewtonOptions::value_resolution`]) the first step sizes
+/// are judged by the gradient norm instead (taken if they lower it,
+/// rejected if not, whatever Armijo says). Convergence is
 /// tested on the *full* gradient norm (fixed DOFs included), so an
 /// objective invariant under motions that the fixed DOFs gauge away
 /// converges to a true critical point.
@@ -195,7 +203,8 @@ fn indefinite(e: &FactorizationError) -> bool {
 ///
 /// With [`NewtonOptions::local_relaxation`] on, every accepted step is
 /// followed by the objective's [`Objective::relax`] (kept only if it did
-/// not raise `f`), before the convergence test.
+/// not raise `f` and, where it lowered `f` by no more than the value's
+/// round-off, did not raise `|∇f|`), before the convergence test.
 ///
 /// `progress` is called after every accepted step.
 pub fn minimize<O: Objective>(
@@ -389,9 +398,10 @@ pub fn minimize<O: Objective>(
         // Armijo backtracking; NaN/+∞ never accepted. Near the minimum the
         // predicted decrease `−slope` drops to the round-off of the value
         // (`value_resolution · |f|`) and Armijo can no longer tell a good
-        // step from a bad one: the full step is then taken if it lowers the
-        // gradient norm.
+        // step from a bad one: the first step sizes are then judged by the
+        // gradient norm ([`UNRESOLVED_TRIALS`]).
         let unresolved = -slope <= options.value_resolution * value.abs();
+        let at_floor = gnorm <= 1e3 * tolerance;
         let mut alpha = 1.0;
         let mut steps = 0;
         let mut trial_grad_ready = false;
@@ -400,10 +410,11 @@ pub fn minimize<O: Objective>(
                 trial[p] = x[p] + alpha * dir[p];
             }
             let v = objective.value(&trial).map_err(NewtonError::Objective)?;
-            if v.is_finite() && v <= value + options.armijo * alpha * slope {
-                break Some(v);
-            }
-            if steps == 0 && unresolved && v.is_finite() {
+            if unresolved && steps < UNRESOLVED_TRIALS && v.is_finite() {
+                // Armijo's verdict is round-off here: the gradient norm
+                // alone judges the first few step sizes (issue 4: FAUST
+                // `000 → 095` took an Armijo-passing step at |∇E| 1.0e-6
+                // that raised it to 8.8e-6 and spent five more iterations).
                 objective
                     .gradient(&trial, &mut trial_grad)
                     .map_err(NewtonError::Objective)?;
@@ -411,6 +422,13 @@ pub fn minimize<O: Objective>(
                     trial_grad_ready = true;
                     break Some(v);
                 }
+                if at_floor && steps + 1 == UNRESOLVED_TRIALS {
+                    // At the gradient's round-off floor nothing smaller
+                    // will be judged better.
+                    break None;
+                }
+            } else if v.is_finite() && v <= value + options.armijo * alpha * slope {
+                break Some(v);
             }
             alpha *= options.backtracking;
             steps += 1;
@@ -455,11 +473,18 @@ pub fn minimize<O: Objective>(
                 .map_err(NewtonError::Objective)?
             {
                 let v = objective.value(x).map_err(NewtonError::Objective)?;
-                if v.is_finite() && v <= value {
-                    value = v;
+                let keep = v.is_finite() && v <= value && {
                     objective
-                        .gradient(x, &mut grad)
+                        .gradient(x, &mut trial_grad)
                         .map_err(NewtonError::Objective)?;
+                    // A lower value within round-off proves nothing: then
+                    // the relaxation must not raise the gradient norm.
+                    value - v > options.value_resolution * value.abs()
+                        || norm(&trial_grad) <= norm(&grad)
+                };
+                if keep {
+                    value = v;
+                    std::mem::swap(&mut grad, &mut trial_grad);
                     relaxed = true;
                     report.relaxations += 1;
                 } else {

@@ -443,6 +443,138 @@ fn issue_4_steps_below_the_value_resolution_are_judged_by_the_gradient() {
     assert_eq!(x, start);
 }
 
+/// `1 + ½ |x|²` whose value comes out `1e-13` low (round-off) wherever
+/// `x₀ > 0`, exact elsewhere; its Hessian is reported as
+/// `hessian_scale · I` (below 1: too soft, the Newton step overshoots),
+/// and its relaxation, if any, moves `x₀` by `relax_by`.
+struct RoundOffQuadratic {
+    pattern: SymbolicSparseColMat<usize>,
+    start: Vec<f64>,
+    hessian_scale: f64,
+    relax_by: Option<f64>,
+}
+
+impl RoundOffQuadratic {
+    fn new(start: Vec<f64>, hessian_scale: f64, relax_by: Option<f64>) -> Self {
+        Self {
+            pattern: tridiagonal(start.len()),
+            start,
+            hessian_scale,
+            relax_by,
+        }
+    }
+
+    fn options(&self) -> NewtonOptions {
+        NewtonOptions {
+            absolute_tolerance: 1e-9,
+            local_relaxation: if self.relax_by.is_some() {
+                LocalRelaxation::STIFF_VERTICES
+            } else {
+                LocalRelaxation::NEVER
+            },
+            ..Default::default()
+        }
+    }
+}
+
+impl Objective for RoundOffQuadratic {
+    type Error = NoError;
+    fn dim(&self) -> usize {
+        self.start.len()
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.pattern
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
+        let exact = 1.0 + 0.5 * x.iter().map(|v| v * v).sum::<f64>();
+        Ok(if x[0] > 0.0 { exact - 1e-13 } else { exact })
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
+        g.copy_from_slice(x);
+        Ok(())
+    }
+    fn hessian(&self, _: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
+        h.val_mut().fill(0.0);
+        for i in 0..self.start.len() {
+            set(h, i, i, self.hessian_scale);
+        }
+        Ok(())
+    }
+    fn relax(
+        &self,
+        x: &mut [f64],
+        _gradient: &[f64],
+        _fixed: &[usize],
+        _options: &LocalRelaxation,
+    ) -> Result<bool, NoError> {
+        match self.relax_by {
+            Some(d) => {
+                x[0] += d;
+                Ok(true)
+            }
+            None => Ok(false),
+        }
+    }
+}
+
+/// Issue 4 (FAUST `tr_reg_000 → tr_reg_095`, `K = 8`): at `|∇E| = 1e-6`,
+/// within 1000× the tolerance, a full step passed Armijo on the value's
+/// round-off and raised `|∇E|` to `8.8e-6`, and five more iterations
+/// crawled back. Below the value's resolution the gradient norm alone must
+/// judge the step sizes.
+#[test]
+fn issue_4_a_step_that_passes_armijo_on_round_off_but_raises_the_gradient_is_rejected() {
+    // The Hessian a quarter of the true one: the full step goes from x to
+    // −3x (|∇f| tripled), half of it to −x (the same), a quarter to 0.
+    let start = vec![-1e-7, 0.0, 0.0];
+    let f = RoundOffQuadratic::new(start.clone(), 0.25, None);
+    let opts = f.options();
+    // The full step passes Armijo: its predicted decrease 4e-14 is below
+    // the resolution, and its value came out lower by round-off.
+    let full = [3e-7, 0.0, 0.0];
+    let (f0, f1) = (f.value(&start).unwrap(), f.value(&full).unwrap());
+    let slope = -4.0 * 1e-14;
+    assert!(-slope <= opts.value_resolution * f0);
+    assert!(f1 <= f0 + opts.armijo * slope, "{f1} vs {f0}");
+    let mut x = start.clone();
+    let r = minimize(&f, &mut x, &[], &opts, |_| {}).unwrap();
+    assert_eq!(r.termination, Termination::Converged, "{r:?}");
+    assert_eq!(r.iterations, 1);
+    assert_eq!(r.history[0].step_size, 0.25);
+    assert_eq!(x, vec![0.0; 3]);
+}
+
+/// Issue 4 (the same run): the local relaxation after a step lowered `E`
+/// by round-off only and raised `|∇E|` up to 17-fold. A relaxation whose
+/// decrease is within the value's resolution is kept only if it does not
+/// raise the gradient norm.
+#[test]
+fn issue_4_a_relaxation_that_lowers_f_by_round_off_but_raises_the_gradient_is_undone() {
+    // The exact Newton step lands on 0; relaxing x₀ by 1e-7 then lowers
+    // the value by round-off (1e-13 against ½·1e-14) and raises |∇f| from
+    // 0 to 1e-7, above the tolerance 1e-9.
+    let start = vec![-1e-7, 0.0, 0.0];
+    let f = RoundOffQuadratic::new(start.clone(), 1.0, Some(1e-7));
+    let (at_zero, relaxed) = (
+        f.value(&[0.0; 3]).unwrap(),
+        f.value(&[1e-7, 0.0, 0.0]).unwrap(),
+    );
+    assert!(relaxed < at_zero);
+    let mut x = start.clone();
+    let r = minimize(&f, &mut x, &[], &f.options(), |_| {}).unwrap();
+    assert_eq!(r.termination, Termination::Converged, "{r:?}");
+    assert_eq!((r.iterations, r.relaxations), (1, 0), "{r:?}");
+    assert_eq!(x, vec![0.0; 3]);
+    // A relaxation that lowers f by more than the round-off is still kept
+    // (a Hessian twice the true one: each step halves x₀, and relaxing it
+    // by +1e-3 helps while x₀ < −1e-3).
+    let f = RoundOffQuadratic::new(vec![-1e-2, 0.0, 0.0], 2.0, Some(1e-3));
+    let mut x = f.start.clone();
+    let r = minimize(&f, &mut x, &[], &f.options(), |_| {}).unwrap();
+    assert!(r.converged_to_round_off(), "{r:?}");
+    assert!(r.history[0].relaxed && r.history[1].relaxed, "{r:?}");
+}
+
 #[test]
 fn fixed_dofs_stay_put() {
     let f = Barrier(tridiagonal(4));
