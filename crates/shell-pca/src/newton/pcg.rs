@@ -356,7 +356,16 @@ impl BlockJacobiCg {
         let m = self.r.len() / self.blocks.len();
         let whole = Product::Blocks { m, parity: ODD };
         let coupling = Product::OffDiagonal { m, parity: EVEN };
-        let rows = self.block_rows.as_ref();
+        // `q ← (A p)` restricted as `part` says.
+        let (rows, fixed, diagonal, shift) = (
+            self.block_rows.as_ref(),
+            &self.fixed,
+            &self.diagonal,
+            self.shift,
+        );
+        let mul = |p: &[f64], q: &mut [f64], part: Product| {
+            pinned_mul_into(h, rows, fixed, diagonal, shift, p, q, part);
+        };
         // r_o = b_o − A_oe A_ee⁻¹ b_e (r_e keeps b_e for the end).
         self.p.copy_from_slice(&self.r);
         solve_blocks(&mut self.blocks, &mut self.p, EVEN, BlockSolve::Elimination);
@@ -367,16 +376,7 @@ impl BlockJacobiCg {
                 chunk.fill(0.0);
             }
         }
-        pinned_mul_into(
-            h,
-            rows,
-            &self.fixed,
-            &self.diagonal,
-            self.shift,
-            &self.p,
-            &mut self.q,
-            whole,
-        );
+        mul(&self.p, &mut self.q, whole);
         for (r, q) in odd_blocks_mut(&mut self.r, m).zip(odd_blocks(&self.q, m)) {
             for (ri, qi) in r.iter_mut().zip(q) {
                 *ri += qi;
@@ -398,16 +398,7 @@ impl BlockJacobiCg {
         while iterations < max_iterations && residual > 0.0 {
             iterations += 1;
             // q_o = S p_o: p_e = −A_ee⁻¹ A_eo p_o, then (A p)_o.
-            pinned_mul_into(
-                h,
-                rows,
-                &self.fixed,
-                &self.diagonal,
-                self.shift,
-                &self.p,
-                &mut self.q,
-                coupling,
-            );
+            mul(&self.p, &mut self.q, coupling);
             solve_blocks(&mut self.blocks, &mut self.q, EVEN, BlockSolve::Elimination);
             for (b, (p, q)) in self.p.chunks_mut(m).zip(self.q.chunks(m)).enumerate() {
                 if b % 2 == EVEN {
@@ -416,16 +407,7 @@ impl BlockJacobiCg {
                     }
                 }
             }
-            pinned_mul_into(
-                h,
-                rows,
-                &self.fixed,
-                &self.diagonal,
-                self.shift,
-                &self.p,
-                &mut self.q,
-                whole,
-            );
+            mul(&self.p, &mut self.q, whole);
             let curvature = dot_odd(&self.p, &self.q, m);
             if curvature.is_nan() || curvature <= 0.0 {
                 return Err(FactorizationError::NegativeCurvature {
@@ -464,16 +446,7 @@ impl BlockJacobiCg {
             }
         }
         // x_e = A_ee⁻¹ (b_e − A_eo x_o).
-        pinned_mul_into(
-            h,
-            rows,
-            &self.fixed,
-            &self.diagonal,
-            self.shift,
-            x,
-            &mut self.q,
-            coupling,
-        );
+        mul(x, &mut self.q, coupling);
         for (b, (x, (r, q))) in x
             .chunks_mut(m)
             .zip(self.r.chunks(m).zip(self.q.chunks(m)))
