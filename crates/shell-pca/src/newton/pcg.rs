@@ -351,8 +351,6 @@ impl BlockJacobiCg {
         tolerance: f64,
         max_iterations: usize,
     ) -> Result<CgReport, FactorizationError> {
-        const EVEN: usize = 0;
-        const ODD: usize = 1;
         let m = self.r.len() / self.blocks.len();
         let whole = Product::Blocks { m, parity: ODD };
         let coupling = Product::OffDiagonal { m, parity: EVEN };
@@ -382,13 +380,7 @@ impl BlockJacobiCg {
                 *ri += qi;
             }
         }
-        self.z.copy_from_slice(&self.r);
-        solve_blocks(
-            &mut self.blocks,
-            &mut self.z,
-            ODD,
-            BlockSolve::Preconditioner,
-        );
+        precondition_odd(&mut self.blocks, &self.r, &mut self.z);
         self.p.copy_from_slice(&self.z);
         let mut rz = dot_odd(&self.r, &self.z, m);
         let mut residual = dot_odd(&self.r, &self.r, m).sqrt();
@@ -429,13 +421,7 @@ impl BlockJacobiCg {
                 break;
             }
             std::mem::swap(&mut self.z, &mut self.z_previous);
-            self.z.copy_from_slice(&self.r);
-            solve_blocks(
-                &mut self.blocks,
-                &mut self.z,
-                ODD,
-                BlockSolve::Preconditioner,
-            );
+            precondition_odd(&mut self.blocks, &self.r, &mut self.z);
             let rz_next = dot_odd(&self.r, &self.z, m);
             let beta = (rz_next - dot_odd(&self.r, &self.z_previous, m)) / rz;
             rz = rz_next;
@@ -543,6 +529,19 @@ enum BlockSolve {
     /// solution: in `f64` (an `f32` solve of a stiff block is off by far
     /// more than CG's tolerance).
     Elimination,
+}
+
+/// The parity of the blocks `0, 2, 4, …` ([`BlockElimination::AlternateBlocks`]
+/// eliminates them) …
+const EVEN: usize = 0;
+/// … and of the blocks `1, 3, 5, …` (CG's unknowns).
+const ODD: usize = 1;
+
+/// `z_o = A_oo⁻¹ r_o` by the odd blocks' factors (applied as the
+/// preconditioner, in its precision; `z_e` is a copy of `r_e`, unused).
+fn precondition_odd(blocks: &mut [Block], r: &[f64], z: &mut [f64]) {
+    z.copy_from_slice(r);
+    solve_blocks(blocks, z, ODD, BlockSolve::Preconditioner);
 }
 
 /// Solves the blocks of index parity `parity` (`b mod 2`) in place in `v`
@@ -958,16 +957,22 @@ mod tests {
     }
 
     /// The path Hessian pattern ([`BlockTridiagonal`]) of `blocks` blocks
-    /// of the `m × m` band, with values from a seeded sequence, made
-    /// diagonally dominant.
-    fn block_tridiagonal(m: usize, blocks: usize) -> SparseColMat<usize, f64> {
+    /// of the `m × m` band.
+    fn band_path_pattern(m: usize, blocks: usize) -> SymbolicSparseColMat<usize> {
         let (mut col_ptr, mut rows) = (vec![0], Vec::new());
         for c in 0..m {
             rows.extend(band_rows(m, c));
             col_ptr.push(rows.len());
         }
         let base = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, rows);
-        let symbolic = BlockTridiagonal::new(&base, blocks).symbolic().clone();
+        BlockTridiagonal::new(&base, blocks).symbolic().clone()
+    }
+
+    /// The path Hessian pattern ([`band_path_pattern`]) of `blocks` blocks
+    /// of the `m × m` band, with values from a seeded sequence, made
+    /// diagonally dominant.
+    fn block_tridiagonal(m: usize, blocks: usize) -> SparseColMat<usize, f64> {
+        let symbolic = band_path_pattern(m, blocks);
         let mut seed = 7u64;
         let mut values: Vec<f64> = (0..symbolic.row_idx().len())
             .map(|_| {
@@ -989,13 +994,7 @@ mod tests {
     /// `2 + growth · b` and off-diagonal `−1` (for `growth = 0` the
     /// discrete Laplacian of a path of `blocks` interior nodes).
     fn path_kronecker(m: usize, blocks: usize, growth: f64) -> SparseColMat<usize, f64> {
-        let (mut col_ptr, mut rows) = (vec![0], Vec::new());
-        for c in 0..m {
-            rows.extend(band_rows(m, c));
-            col_ptr.push(rows.len());
-        }
-        let base = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, rows);
-        let symbolic = BlockTridiagonal::new(&base, blocks).symbolic().clone();
+        let symbolic = band_path_pattern(m, blocks);
         let (cp, ri) = (symbolic.col_ptr(), symbolic.row_idx());
         let values: Vec<f64> = (0..symbolic.ncols())
             .flat_map(|c| {
