@@ -51,10 +51,10 @@ impl From<InitArg> for GeodesicInit {
 pub enum LinearSolverArg {
     /// Sparse Cholesky of the whole block-tridiagonal path Hessian.
     Cholesky,
-    /// Conjugate gradients on the odd interior shapes, the even ones
-    /// eliminated exactly by their own Cholesky factors, preconditioned by
-    /// the odd shapes' factors (inexact Newton), the preconditioner's solves
-    /// in single precision.
+    /// Conjugate gradients on the interior shapes y_2, y_4, …, with
+    /// y_1, y_3, … eliminated exactly by their own Cholesky factors,
+    /// preconditioned by the factors of y_2, y_4, … (inexact Newton), the
+    /// preconditioner's solves in single precision.
     BlockCg,
     /// `block-cg` with the preconditioner's solves in double precision
     /// (slower, the same minimiser; for comparison).

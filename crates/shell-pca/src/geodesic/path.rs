@@ -144,8 +144,9 @@ pub struct GeodesicOptions {
     /// Newton tolerances and constants (stop on the full gradient of `E`).
     /// The default solves each Newton system by block CG
     /// ([`LinearSolver::BLOCK_JACOBI_CG`], one block per interior shape,
-    /// the even shapes `y_1, y_3, …` eliminated exactly and CG on the odd
-    /// ones, [`crate::newton::BlockElimination::AlternateBlocks`]):
+    /// the shapes `y_1, y_3, …` of the even blocks `0, 2, …` eliminated
+    /// exactly and CG on `y_2, y_4, …`,
+    /// [`crate::newton::BlockElimination::AlternateBlocks`]):
     /// the Cholesky factorisation of the whole block-tridiagonal Hessian
     /// fills in across the shapes (FAUST `K = 8`, 145 k DOFs: 5.7 s per
     /// factorisation against 0.3 s for the seven shapes' own factors and

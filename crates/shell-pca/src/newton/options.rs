@@ -264,9 +264,7 @@ impl LinearSolver {
             Self::Cholesky => Self::Cholesky,
         }
     }
-}
 
-impl LinearSolver {
     /// This solver with its blocks eliminated as `elimination` says, its
     /// other settings kept ([`LinearSolver::Cholesky`] is returned as it
     /// is).

@@ -455,18 +455,8 @@ impl BlockJacobiCg {
     fn precondition(&mut self) {
         self.z.copy_from_slice(&self.r);
         let m = self.z.len() / self.blocks.len();
-        let mut parts: Vec<(&mut Block, &mut [f64])> =
-            self.blocks.iter_mut().zip(self.z.chunks_mut(m)).collect();
-        match self.schedule {
-            Schedule::Whole => {
-                // The block solves cannot fail: the error type has no values.
-                let Ok(_) = try_map(parts, |(block, z)| {
-                    block.cholesky.solve_in_place(z);
-                    Ok::<_, Infallible>(())
-                });
-            }
-            Schedule::TwoThreadsOdd => two_thread_solves(&mut parts),
-        }
+        let parts = self.blocks.iter_mut().zip(self.z.chunks_mut(m)).collect();
+        preconditioner_solves(parts, self.schedule);
     }
 
     /// Whether DOF `p` is fixed.
@@ -548,20 +538,31 @@ fn precondition_odd(blocks: &mut [Block], r: &[f64], z: &mut [f64]) {
 /// with their factors, as `kind` says.
 fn solve_blocks(blocks: &mut [Block], v: &mut [f64], parity: usize, kind: BlockSolve) {
     let m = v.len() / blocks.len();
-    let mut parts: Vec<(&mut Block, &mut [f64])> = blocks
+    let parts: Vec<(&mut Block, &mut [f64])> = blocks
         .iter_mut()
         .zip(v.chunks_mut(m))
         .skip(parity)
         .step_by(2)
         .collect();
-    if kind == BlockSolve::Elimination {
-        let Ok(_) = try_map(parts, |(block, z)| {
-            block.cholesky.solve_in_place_double(z);
-            Ok::<_, Infallible>(())
-        });
-        return;
+    match kind {
+        BlockSolve::Elimination => {
+            let Ok(_) = try_map(parts, |(block, z)| {
+                block.cholesky.solve_in_place_double(z);
+                Ok::<_, Infallible>(())
+            });
+        }
+        BlockSolve::Preconditioner => {
+            let schedule = Schedule::for_blocks(parts.len(), threads());
+            preconditioner_solves(parts, schedule);
+        }
     }
-    match Schedule::for_blocks(parts.len(), threads()) {
+}
+
+/// The preconditioner's solves of `parts` (each block's factor on its
+/// slice, in the blocks' solve precision), shared over the threads as
+/// `schedule` says.
+fn preconditioner_solves(mut parts: Vec<(&mut Block, &mut [f64])>, schedule: Schedule) {
+    match schedule {
         Schedule::Whole => {
             // The block solves cannot fail: the error type has no values.
             let Ok(_) = try_map(parts, |(block, z)| {
