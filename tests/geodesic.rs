@@ -1136,11 +1136,17 @@ fn issue_4_finer_levels_start_on_the_stand_in_like_the_coarsest_level() {
         let (a, faces) = tube(a_angle, 0.0);
         let (b, _) = tube(b_angle, b_azimuth);
         let energy = energy_for(&a, &faces);
+        // Non-positive curvature ends an exact attempt here, as a failed
+        // block factorisation does: with the trust region (the default) an
+        // exact attempt fails only where even shifted blocks are not
+        // positive definite, and the solves with and without the attempt
+        // part after their first iteration.
         let solve = |finer_level_start| {
-            let o = GeodesicOptions {
+            let mut o = GeodesicOptions {
                 finer_level_start,
                 ..options(8)
             };
+            o.newton.negative_curvature = shell_pca::newton::NegativeCurvature::ConvexStandIn;
             discrete_geodesic(&energy, &a, &b, &o, |_, _| {}).unwrap()
         };
         (
@@ -1182,4 +1188,69 @@ fn issue_4_finer_levels_start_on_the_stand_in_like_the_coarsest_level() {
     assert_eq!(first(&plain.levels[0].1), HessianUsed::Exact);
     assert_eq!(like.report.history, plain.report.history);
     assert_eq!(like.path, plain.path);
+}
+
+/// Issue 4 (speed): FAUST `tr_reg_024 → tr_reg_063` at `K = 8` (unrepaired
+/// ends, as the CLI's default) is the pair whose path Hessian stays
+/// indefinite with positive definite blocks for dozens of iterations. CG
+/// truncated to a trust region follows its negative curvature where the
+/// convex stand-in crept down the energy: measured, `K = 8` 34 against 52
+/// iterations (17.2 against 34.8 s for the whole CLI run), the same path
+/// energy 0.60121018433.
+#[test]
+fn issue_4_trust_region_reaches_the_faust_geodesic_in_fewer_iterations_than_the_stand_in() {
+    use shell_pca::newton::NegativeCurvature;
+    let Some(root) = common::data_dir(
+        "issue_4_trust_region_reaches_the_faust_geodesic_in_fewer_iterations_than_the_stand_in",
+    ) else {
+        return;
+    };
+    let dir = root.join("faust-registrations-subset");
+    let files = [dir.join("tr_reg_024.off"), dir.join("tr_reg_063.off")];
+    let set = shell_pca::io::load_mesh_set(&files, &Default::default()).unwrap();
+    let (a, b) = (&set.shapes[0], &set.shapes[1]);
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
+    let solve = |negative_curvature| {
+        let mut o = options(8);
+        o.newton.negative_curvature = negative_curvature;
+        let t = std::time::Instant::now();
+        let g = discrete_geodesic(&energy, a, b, &o, |_, _| {}).unwrap();
+        (g, t.elapsed().as_secs_f64())
+    };
+    assert_eq!(
+        GeodesicOptions::default().newton.negative_curvature,
+        NegativeCurvature::TrustRegion
+    );
+    let (trust, t_trust) = solve(NegativeCurvature::TrustRegion);
+    let (stand_in, t_stand_in) = solve(NegativeCurvature::ConvexStandIn);
+    eprintln!(
+        "faust 024 -> 063, K = 8: trust region {} iterations ({} truncated, {} projected), E = {:.11}, {t_trust:.1} s; stand-in {} iterations ({} projected), E = {:.11}, {t_stand_in:.1} s",
+        trust.report.iterations,
+        trust.report.truncated_steps,
+        trust.report.projected_iterations,
+        trust.energy,
+        stand_in.report.iterations,
+        stand_in.report.projected_iterations,
+        stand_in.energy
+    );
+    assert!(trust.report.converged() && stand_in.report.converged());
+    assert!(trust.report.truncated_steps > 0);
+    assert_eq!(stand_in.report.truncated_steps, 0);
+    assert!(
+        trust.report.iterations < stand_in.report.iterations,
+        "{} vs {}",
+        trust.report.iterations,
+        stand_in.report.iterations
+    );
+    assert!(
+        (trust.energy - stand_in.energy).abs() <= 1e-9 * stand_in.energy,
+        "{} vs {}",
+        trust.energy,
+        stand_in.energy
+    );
+    let d = diag(a);
+    for (k, (x, y)) in trust.path.iter().zip(&stand_in.path).enumerate() {
+        let apart = aligned_rms_distance(x, y) / d;
+        assert!(apart < 1e-6, "shape {k}: {apart:e} of the diagonal apart");
+    }
 }

@@ -13,7 +13,8 @@ use shell_pca::geodesic::{
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
 use shell_pca::newton::{
-    AfterDampedStep, BlockElimination, LinearSolver, LocalRelaxation, NewtonOptions, SolvePrecision,
+    AfterDampedStep, BlockElimination, LinearSolver, LocalRelaxation, NegativeCurvature,
+    NewtonOptions, SolvePrecision,
 };
 
 use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
@@ -95,6 +96,26 @@ impl From<AfterDampedStepArg> for AfterDampedStep {
         match a {
             AfterDampedStepArg::TryExact => Self::TryExact,
             AfterDampedStepArg::StandIn => Self::ConvexStandIn,
+        }
+    }
+}
+
+/// What CG does where the path's exact Hessian is indefinite
+/// (`--negative-curvature`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum NegativeCurvatureArg {
+    /// Truncated CG in a trust region that adapts to how well each step
+    /// was predicted: negative curvature is followed to its boundary.
+    TrustRegion,
+    /// The convex stand-in takes the iteration over.
+    StandIn,
+}
+
+impl From<NegativeCurvatureArg> for NegativeCurvature {
+    fn from(a: NegativeCurvatureArg) -> Self {
+        match a {
+            NegativeCurvatureArg::TrustRegion => Self::TrustRegion,
+            NegativeCurvatureArg::StandIn => Self::ConvexStandIn,
         }
     }
 }
@@ -182,6 +203,10 @@ pub struct GeodesicArgs {
     /// tries first (the path's solves and the averages).
     #[arg(long, value_enum, default_value_t = AfterDampedStepArg::StandIn)]
     after_damped_step: AfterDampedStepArg,
+    /// What CG does where the path's exact Hessian turns out indefinite
+    /// (block-cg solvers; Cholesky always takes the stand-in).
+    #[arg(long, value_enum, default_value_t = NegativeCurvatureArg::TrustRegion)]
+    negative_curvature: NegativeCurvatureArg,
     /// What the first Newton iteration of each level in K after the
     /// coarsest tries first.
     #[arg(long, value_enum, default_value_t = FinerLevelStartArg::LikeCoarsest)]
@@ -298,6 +323,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             max_iterations: args.max_iterations,
             linear_solver: args.linear_solver.into(),
             after_damped_step: args.after_damped_step.into(),
+            negative_curvature: args.negative_curvature.into(),
             local_relaxation: crate::relaxation(args.relax_vertices),
             ..GeodesicOptions::default().newton
         },
@@ -350,6 +376,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             "relaxations": g.report.relaxations,
             "projected_iterations": g.report.projected_iterations,
             "skipped_exact": g.report.skipped_exact,
+            "truncated_steps": g.report.truncated_steps,
             "start_averages": g.averages.iter().map(|r| r.iterations).collect::<Vec<_>>(),
             "levels": g.levels.iter().map(|(k, r)| serde_json::json!({"segments": k, "iterations": r.iterations})).collect::<Vec<_>>(),
             "mesh_levels": g.mesh_levels.iter().map(|l| serde_json::json!({

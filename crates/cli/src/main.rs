@@ -171,11 +171,23 @@ fn rule_note(material: &MaterialArgs) -> String {
 
 /// The suffix of a progress line for the matrix of a Newton step.
 fn hessian_note(it: &shell_pca::newton::Iteration) -> &'static str {
-    // Only exact Hessians are reused (`HessianReuse`).
-    match it.hessian {
-        shell_pca::newton::HessianUsed::Projected => "  (projected Hessian)",
-        shell_pca::newton::HessianUsed::Exact if it.reused => "  (Hessian reused)",
-        shell_pca::newton::HessianUsed::Exact => "",
+    use shell_pca::newton::{HessianUsed, Truncation};
+    // Only exact Hessians are reused (`HessianReuse`) or truncated to a
+    // trust region.
+    match (it.hessian, it.reused, it.truncated) {
+        (HessianUsed::Projected, ..) => "  (projected Hessian)",
+        (HessianUsed::Exact, true, None) => "  (Hessian reused)",
+        (HessianUsed::Exact, true, Some(Truncation::Boundary)) => {
+            "  (Hessian reused, trust region)"
+        }
+        (HessianUsed::Exact, true, Some(Truncation::NegativeCurvature)) => {
+            "  (Hessian reused, negative curvature)"
+        }
+        (HessianUsed::Exact, false, None) => "",
+        (HessianUsed::Exact, false, Some(Truncation::Boundary)) => "  (trust region)",
+        (HessianUsed::Exact, false, Some(Truncation::NegativeCurvature)) => {
+            "  (negative curvature)"
+        }
     }
 }
 

@@ -276,6 +276,29 @@ fn issue_4_geodesic_after_damped_step_choices_reach_the_same_path() {
 }
 
 #[test]
+fn issue_4_geodesic_negative_curvature_choices_reach_the_same_path() {
+    let d = tempfile::tempdir().unwrap();
+    write_tubes(d.path());
+    let solve = |choice: &str| {
+        tube_geodesic_json(
+            d.path(),
+            &format!("geo-{choice}"),
+            &["--negative-curvature", choice],
+        )
+        .0
+    };
+    let (trust, stand_in) = (solve("trust-region"), solve("stand-in"));
+    let truncated = |v: &serde_json::Value| v["truncated_steps"].as_u64().unwrap();
+    assert_eq!(truncated(&stand_in), 0, "{stand_in}");
+    let (e1, e2) = (
+        trust["path_energy"].as_f64().unwrap(),
+        stand_in["path_energy"].as_f64().unwrap(),
+    );
+    assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
+    assert_bad_value_refused(d.path(), "--negative-curvature");
+}
+
+#[test]
 fn issue_4_geodesic_finer_level_start_choices_reach_the_same_path() {
     let d = tempfile::tempdir().unwrap();
     write_tubes(d.path());

@@ -19,8 +19,9 @@
 //!   by default on the odd blocks with the even ones eliminated exactly
 //!   ([`BlockElimination`]), stopped at a relative residual that tightens
 //!   with the gradient
-//!   (inexact Newton); non-positive curvature counts as an indefinite
-//!   Hessian.
+//!   (inexact Newton); where the exact Hessian is indefinite, truncated
+//!   CG in a trust region ([`NegativeCurvature::TrustRegion`], the
+//!   default) or the convex stand-in.
 //! - Linear algebra shared with the shooting solver: [`ShiftedCholesky`]
 //!   (fixed DOFs as identity rows, Jacobi-scaled shift), [`PinnedLu`]
 //!   (non-symmetric, pinned rows and columns), [`gmres`] (restarted,
@@ -41,6 +42,7 @@ mod pcg;
 mod relax;
 mod report;
 mod solve;
+mod trust;
 
 pub use anderson::Anderson;
 pub use gmres::{GmresReport, gmres};
@@ -49,11 +51,12 @@ pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
 pub use objective::Objective;
 pub use options::{
-    AfterDampedStep, FirstStep, HessianReuse, LinearSolver, LocalRelaxation, NewtonOptions,
+    AfterDampedStep, FirstStep, HessianReuse, LinearSolver, LocalRelaxation, NegativeCurvature,
+    NewtonOptions,
 };
-pub use pcg::{BlockElimination, BlockJacobiCg, CgReport};
+pub use pcg::{BlockElimination, BlockJacobiCg, CgEnd, CgReport};
 pub use relax::{relax_dofs, stiff_vertices};
-pub use report::{HessianUsed, Iteration, NewtonReport, Termination};
+pub use report::{HessianUsed, Iteration, NewtonReport, Termination, Truncation};
 pub use solve::{NewtonError, minimize};
 
 #[cfg(test)]

@@ -60,6 +60,9 @@ pub struct NewtonOptions {
     pub after_damped_step: AfterDampedStep,
     /// How each Newton system is solved.
     pub linear_solver: LinearSolver,
+    /// What CG on an indefinite exact Hessian does (CG solvers only:
+    /// Cholesky reports any indefinite matrix).
+    pub negative_curvature: NegativeCurvature,
     /// When a step may reuse the last factorised matrix instead of
     /// assembling and factorising a new one.
     pub hessian_reuse: HessianReuse,
@@ -67,6 +70,26 @@ pub struct NewtonOptions {
     /// vertices that carry most of the gradient
     /// ([`super::Objective::relax`]).
     pub local_relaxation: LocalRelaxation,
+}
+
+/// What an exact Hessian's CG solve ([`LinearSolver::BlockJacobiCg`])
+/// does where the Hessian is indefinite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NegativeCurvature {
+    /// Non-positive curvature ends the attempt: the iteration takes the
+    /// objective's [`super::Objective::convex_hessian`] (or a shift),
+    /// as a failed factorisation does.
+    ConvexStandIn,
+    /// Truncated CG (Steihaug–Toint) in a trust region `|d| ≤ Δ`: a
+    /// direction of non-positive curvature is followed to the boundary,
+    /// an iterate that would leave the region stops on it, and `Δ` (at
+    /// first unbounded) follows how well the quadratic model predicted
+    /// each step's decrease (see `newton::trust`). The stand-in is left
+    /// for diagonal blocks that are not positive definite. Measured on the
+    /// FAUST `K = 8` geodesic `tr_reg_024 → tr_reg_063`, whose path
+    /// Hessian stays indefinite for dozens of iterations with positive
+    /// definite blocks: see the README's Performance notes.
+    TrustRegion,
 }
 
 /// The Hessian the first iteration tries first.
@@ -177,7 +200,14 @@ pub struct HessianReuse {
     pub max_consecutive: usize,
     /// A step earns the next one a reuse when it was a full step (`α = 1`)
     /// with the exact Hessian and cut the gradient norm by this factor at
-    /// least (`0 < c < 1`).
+    /// least (`0 < c < 1`), or (in a trust region,
+    /// [`NegativeCurvature::TrustRegion`]) ended on the region's boundary
+    /// with the quadratic model predicting its decrease well (`ρ > 3/4`):
+    /// such steps seldom cut the gradient, and the matrix that predicted
+    /// them is good for the next. (FAUST `K = 8`, `tr_reg_003 →
+    /// tr_reg_025`: 12.0 s to the lower minimum 0.41253 with the reuse,
+    /// 10.6 s to 0.42067 without; `tr_reg_024 → tr_reg_063` 17.5 against
+    /// 18.4 s.)
     pub contraction: f64,
 }
 
@@ -302,6 +332,7 @@ impl Default for NewtonOptions {
             first_step: FirstStep::TryExact,
             after_damped_step: AfterDampedStep::TryExact,
             linear_solver: LinearSolver::Cholesky,
+            negative_curvature: NegativeCurvature::TrustRegion,
             hessian_reuse: HessianReuse::NEVER,
             local_relaxation: LocalRelaxation::NEVER,
         }

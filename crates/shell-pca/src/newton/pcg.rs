@@ -32,8 +32,32 @@ use crate::parallel::{join, threads, try_map};
 pub struct CgReport {
     /// CG iterations (matrix products).
     pub iterations: usize,
-    /// `|r| / |b|` of the returned solution.
+    /// `|r| / |b|` of the returned solution (of the last CG iterate
+    /// before a step to the trust region's boundary).
     pub relative_residual: f64,
+    /// Why CG stopped.
+    pub end: CgEnd,
+    /// The decrease `bᵀd − ½ dᵀAd` of the quadratic model
+    /// `m(d) = ½ dᵀAd − bᵀd` from `d = 0` to the returned `d` (`A = H + τD`
+    /// pinned, `b` the right-hand side; for `b = −∇f` it is the decrease of
+    /// `f` that a Newton step predicts, units of `f`).
+    pub model_decrease: f64,
+}
+
+/// Why a [`BlockJacobiCg`] solve stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CgEnd {
+    /// `|r| ≤ tolerance · |b|`.
+    Converged,
+    /// After `max_iterations` products.
+    IterationLimit,
+    /// The next iterate would have left the trust region: the step ends
+    /// on its boundary ([`BlockJacobiCg::solve_in_trust_region`]).
+    Boundary,
+    /// A search direction of non-positive curvature, followed to the trust
+    /// region's boundary (or, in an unbounded region, not followed: the
+    /// last iterate is returned).
+    NegativeCurvature,
 }
 
 /// How [`BlockJacobiCg`] treats the diagonal blocks of a matrix whose
@@ -87,8 +111,12 @@ pub struct BlockJacobiCg {
     diagonal: Vec<usize>,
     fixed: Vec<bool>,
     blocks: Vec<Block>,
-    /// `τ` and `ε` of the last factorisation (`D = diag(|H_cc| + ε)`).
+    /// `τ` and `ε` of the last factorisation's matrix (`D = diag(|H_cc| +
+    /// ε)`), which CG multiplies by …
     shift: Shift,
+    /// … and the `τ` of its diagonal blocks' factors, when larger than the
+    /// matrix's ([`Self::factorize_shifted_blocks`]; 0 otherwise).
+    block_shift: f64,
     /// How the block solves of the preconditioner share the threads.
     schedule: Schedule,
     /// Whether the even blocks are eliminated ([`BlockElimination`]; only
@@ -186,6 +214,7 @@ impl BlockJacobiCg {
                 tau: 0.0,
                 floor: 0.0,
             },
+            block_shift: 0.0,
             factored: false,
             schedule,
             elimination,
@@ -212,6 +241,41 @@ impl BlockJacobiCg {
         h: &SparseColMat<usize, f64>,
         shift: f64,
     ) -> Result<(), FactorizationError> {
+        self.factorize_blocks(h, shift, shift)
+    }
+
+    /// Prepares CG on `H` itself (no shift) preconditioned by the
+    /// factors of the diagonal blocks of `H + τD` (`τ = block_shift > 0`),
+    /// for an `H` whose blocks are not all positive definite: CG on an
+    /// indefinite matrix is useful only truncated to a trust region
+    /// ([`Self::solve_in_trust_region`], which meets its negative
+    /// curvature), and needs a positive definite preconditioner. The
+    /// solves run block Jacobi ([`BlockElimination::Nothing`]): eliminating
+    /// indefinite blocks would not keep the whole system's model.
+    ///
+    /// Errors: as [`Self::factorize`], when a block of `H + τD` is not
+    /// positive definite.
+    ///
+    /// # Panics
+    /// If `h` does not have the pattern given to [`Self::new`], or
+    /// `block_shift` is not positive.
+    pub fn factorize_shifted_blocks(
+        &mut self,
+        h: &SparseColMat<usize, f64>,
+        block_shift: f64,
+    ) -> Result<(), FactorizationError> {
+        assert!(block_shift > 0.0, "the blocks' shift must be positive");
+        self.factorize_blocks(h, 0.0, block_shift)
+    }
+
+    /// The factorisation for products by `H + shift·D` and block factors
+    /// of `H + block_shift·D`.
+    fn factorize_blocks(
+        &mut self,
+        h: &SparseColMat<usize, f64>,
+        shift: f64,
+        block_shift: f64,
+    ) -> Result<(), FactorizationError> {
         assert_eq!(h.val().len(), self.len, "h has another pattern");
         self.factored = false;
         let floor = diagonal_floor(h, &self.fixed, &self.diagonal);
@@ -219,7 +283,7 @@ impl BlockJacobiCg {
         try_map(self.blocks.iter_mut().collect(), |block| {
             block
                 .cholesky
-                .factorize_values(full, shift, floor)
+                .factorize_values(full, block_shift, floor)
                 .map_err(|e| match e {
                     FactorizationError::NotPositiveDefinite { index } => {
                         FactorizationError::NotPositiveDefinite {
@@ -230,6 +294,11 @@ impl BlockJacobiCg {
                 })
         })?;
         self.shift = Shift { tau: shift, floor };
+        self.block_shift = if block_shift > shift {
+            block_shift
+        } else {
+            0.0
+        };
         self.factored = true;
         Ok(())
     }
@@ -261,6 +330,51 @@ impl BlockJacobiCg {
         tolerance: f64,
         max_iterations: usize,
     ) -> Result<CgReport, FactorizationError> {
+        self.solve_truncated(h, rhs, tolerance, max_iterations, None)
+    }
+
+    /// [`Self::solve_in_place`] truncated to the trust region `|d| ≤ radius`
+    /// (Euclidean norm over all DOFs; `radius` may be infinite) as
+    /// Steihaug and Toint truncate CG: where the next iterate would leave
+    /// the region, the step stops on its boundary ([`CgEnd::Boundary`]),
+    /// and a search direction `p` of non-positive curvature is followed
+    /// from the current iterate to the boundary
+    /// ([`CgEnd::NegativeCurvature`]; in an unbounded region the current
+    /// iterate is returned). Every iterate and boundary step lowers the
+    /// quadratic model, so the step is a descent direction of it wherever
+    /// the matrix is indefinite ([`CgReport::model_decrease`] says by how
+    /// much). With [`BlockElimination::AlternateBlocks`] the iterates are
+    /// those of the whole system (the even blocks' parts included), so the
+    /// region bounds the whole step.
+    ///
+    /// Errors: [`FactorizationError::NegativeCurvature`] only where
+    /// negative curvature comes before any decrease of the model (the first
+    /// search direction of an unbounded region's block-Jacobi CG).
+    ///
+    /// # Panics
+    /// As [`Self::solve_in_place`], and if `radius` is not positive.
+    pub fn solve_in_trust_region(
+        &mut self,
+        h: &SparseColMat<usize, f64>,
+        rhs: &mut [f64],
+        tolerance: f64,
+        max_iterations: usize,
+        radius: f64,
+    ) -> Result<CgReport, FactorizationError> {
+        assert!(radius > 0.0, "the trust region's radius must be positive");
+        self.solve_truncated(h, rhs, tolerance, max_iterations, Some(radius))
+    }
+
+    /// [`Self::solve_in_place`] (`radius` none) or
+    /// [`Self::solve_in_trust_region`].
+    fn solve_truncated(
+        &mut self,
+        h: &SparseColMat<usize, f64>,
+        rhs: &mut [f64],
+        tolerance: f64,
+        max_iterations: usize,
+        radius: Option<f64>,
+    ) -> Result<CgReport, FactorizationError> {
         assert!(
             self.factored,
             "solve_in_place needs a successful factorize first"
@@ -279,17 +393,25 @@ impl BlockJacobiCg {
             return Ok(CgReport {
                 iterations: 0,
                 relative_residual: 0.0,
+                end: CgEnd::Converged,
+                model_decrease: 0.0,
             });
         }
         let x = rhs;
-        if self.elimination == BlockElimination::AlternateBlocks {
-            return self.solve_reduced(h, x, b_norm, tolerance, max_iterations);
+        if self.elimination == BlockElimination::AlternateBlocks
+            && self.block_shift == 0.0
+            && let Some(report) =
+                self.solve_reduced(h, x, b_norm, tolerance, max_iterations, radius)?
+        {
+            return Ok(report);
         }
         self.precondition();
         self.p.copy_from_slice(&self.z);
         let mut rz = dot(&self.r, &self.z);
         let mut residual = b_norm;
         let mut iterations = 0;
+        let mut model = Model::default();
+        let mut end = CgEnd::IterationLimit;
         while iterations < max_iterations {
             iterations += 1;
             pinned_mul_into(
@@ -303,18 +425,23 @@ impl BlockJacobiCg {
                 Product::Whole,
             );
             let curvature = dot(&self.p, &self.q);
-            if curvature.is_nan() || curvature <= 0.0 {
-                return Err(FactorizationError::NegativeCurvature {
-                    iteration: iterations,
-                });
-            }
+            let slope = dot(&self.r, &self.p);
+            let sphere = || Sphere::of(x, &self.p);
             let alpha = rz / curvature;
+            if let Some((tau, stop)) = truncation(radius, curvature, alpha, sphere, iterations)? {
+                model.advance(tau, slope, curvature);
+                axpy(x, tau, &self.p);
+                end = stop;
+                break;
+            }
+            model.advance(alpha, slope, curvature);
             for i in 0..x.len() {
                 x[i] += alpha * self.p[i];
                 self.r[i] -= alpha * self.q[i];
             }
             residual = dot(&self.r, &self.r).sqrt();
             if residual <= tolerance * b_norm {
+                end = CgEnd::Converged;
                 break;
             }
             std::mem::swap(&mut self.z, &mut self.z_previous);
@@ -329,10 +456,12 @@ impl BlockJacobiCg {
         Ok(CgReport {
             iterations,
             relative_residual: residual / b_norm,
+            end,
+            model_decrease: -model.value,
         })
     }
 
-    /// [`Self::solve_in_place`] by [`BlockElimination::AlternateBlocks`],
+    /// [`Self::solve_truncated`] by [`BlockElimination::AlternateBlocks`],
     /// `self.r` holding the right-hand side `b` (zero at the fixed DOFs)
     /// of norm `b_norm > 0` and `x` zero. Subscripts `e`, `o`: the even
     /// and the odd blocks; `A = H + τD` pinned.
@@ -343,6 +472,15 @@ impl BlockJacobiCg {
     /// the whole system at `x = [A_ee⁻¹ (b_e − A_eo x_o); x_o]` is zero on
     /// the even blocks and the reduced residual on the odd ones, so CG
     /// stops on the same `|r| ≤ tolerance · |b|` as block Jacobi does.
+    ///
+    /// The whole iterate is kept (its even part `x_e = A_ee⁻¹ (b_e −
+    /// A_eo x_o)` moves by `α p_e`, `p_e = −A_ee⁻¹ A_eo p_o`, with each
+    /// step `α p_o`) for the trust region, which bounds the whole step; the
+    /// model is that of the whole system, `m(x) = −½ b_eᵀA_ee⁻¹b_e +
+    /// m_S(x_o)` with `m_S` the reduced system's, whose curvature along
+    /// `p_o` is the whole system's along `[p_e; p_o]`. Where the start
+    /// `[A_ee⁻¹ b_e; 0]` lies outside the trust region, nothing is solved
+    /// (`None`, `x` zero, `self.r` still `b`).
     fn solve_reduced(
         &mut self,
         h: &SparseColMat<usize, f64>,
@@ -350,7 +488,8 @@ impl BlockJacobiCg {
         b_norm: f64,
         tolerance: f64,
         max_iterations: usize,
-    ) -> Result<CgReport, FactorizationError> {
+        radius: Option<f64>,
+    ) -> Result<Option<CgReport>, FactorizationError> {
         let m = self.r.len() / self.blocks.len();
         let whole = Product::Blocks { m, parity: ODD };
         let coupling = Product::OffDiagonal { m, parity: EVEN };
@@ -367,12 +506,24 @@ impl BlockJacobiCg {
         // r_o = b_o − A_oe A_ee⁻¹ b_e (r_e keeps b_e for the end).
         self.p.copy_from_slice(&self.r);
         solve_blocks(&mut self.blocks, &mut self.p, EVEN, BlockSolve::Elimination);
-        for (b, chunk) in self.p.chunks_mut(m).enumerate() {
+        // The start x = [A_ee⁻¹ b_e; 0], the minimum of the model over the
+        // even blocks, and its model value −½ b_eᵀ A_ee⁻¹ b_e.
+        let mut model = Model::default();
+        for (b, (chunk, x)) in self.p.chunks_mut(m).zip(x.chunks_mut(m)).enumerate() {
             if b % 2 == EVEN {
+                x.copy_from_slice(chunk);
                 chunk.iter_mut().for_each(|v| *v = -*v);
             } else {
                 chunk.fill(0.0);
             }
+        }
+        model.value = -0.5 * dot(x, &self.r);
+        if radius.is_some_and(|r| dot(x, x) >= r * r) {
+            // The start already leaves the region, and its point on the
+            // boundary would move the even blocks alone: the caller runs
+            // block Jacobi from zero instead.
+            x.fill(0.0);
+            return Ok(None);
         }
         mul(&self.p, &mut self.q, whole);
         for (r, q) in odd_blocks_mut(&mut self.r, m).zip(odd_blocks(&self.q, m)) {
@@ -385,6 +536,11 @@ impl BlockJacobiCg {
         let mut rz = dot_odd(&self.r, &self.z, m);
         let mut residual = dot_odd(&self.r, &self.r, m).sqrt();
         let mut iterations = 0;
+        let mut end = if residual > 0.0 {
+            CgEnd::IterationLimit
+        } else {
+            CgEnd::Converged
+        };
         // At least one iteration, as block Jacobi takes: a zero `x_o` would
         // move the even blocks alone.
         while iterations < max_iterations && residual > 0.0 {
@@ -401,12 +557,21 @@ impl BlockJacobiCg {
             }
             mul(&self.p, &mut self.q, whole);
             let curvature = dot_odd(&self.p, &self.q, m);
-            if curvature.is_nan() || curvature <= 0.0 {
-                return Err(FactorizationError::NegativeCurvature {
-                    iteration: iterations,
-                });
-            }
+            let slope = dot_odd(&self.r, &self.p, m);
+            let sphere = || Sphere::of(x, &self.p);
             let alpha = rz / curvature;
+            if let Some((tau, stop)) = truncation(radius, curvature, alpha, sphere, iterations)? {
+                model.advance(tau, slope, curvature);
+                axpy(x, tau, &self.p);
+                end = stop;
+                break;
+            }
+            model.advance(alpha, slope, curvature);
+            for (b, (x, p)) in x.chunks_mut(m).zip(self.p.chunks(m)).enumerate() {
+                if b % 2 == EVEN {
+                    axpy(x, alpha, p);
+                }
+            }
             for ((x, r), (p, q)) in odd_blocks_mut(x, m)
                 .zip(odd_blocks_mut(&mut self.r, m))
                 .zip(odd_blocks(&self.p, m).zip(odd_blocks(&self.q, m)))
@@ -418,6 +583,7 @@ impl BlockJacobiCg {
             }
             residual = dot_odd(&self.r, &self.r, m).sqrt();
             if residual <= tolerance * b_norm {
+                end = CgEnd::Converged;
                 break;
             }
             std::mem::swap(&mut self.z, &mut self.z_previous);
@@ -445,10 +611,12 @@ impl BlockJacobiCg {
             }
         }
         solve_blocks(&mut self.blocks, x, EVEN, BlockSolve::Elimination);
-        Ok(CgReport {
+        Ok(Some(CgReport {
             iterations,
             relative_residual: residual / b_norm,
-        })
+            end,
+            model_decrease: -model.value,
+        }))
     }
 
     /// `z = M⁻¹ r` with `M` the block diagonal of the matrix.
@@ -474,6 +642,90 @@ impl BlockJacobiCg {
                     .any(|b| b.cholesky.shares_analysis_with(&self.blocks[i].cholesky))
             })
             .count()
+    }
+}
+
+/// The quadratic model `m(x) = ½ xᵀAx − bᵀx` at CG's iterate.
+#[derive(Debug, Default, Clone, Copy)]
+struct Model {
+    value: f64,
+}
+
+impl Model {
+    /// Moves the iterate by `τ p`, where `rᵀp = slope` (`r = b − Ax`) and
+    /// `pᵀAp = curvature`: `m(x + τp) = m(x) − τ rᵀp + ½ τ² pᵀAp`.
+    fn advance(&mut self, tau: f64, slope: f64, curvature: f64) {
+        self.value += tau * (0.5 * tau * curvature - slope);
+    }
+}
+
+/// `|x|²`, `xᵀp` and `|p|²` of an iterate `x` and a search direction `p`.
+struct Sphere {
+    xx: f64,
+    xp: f64,
+    pp: f64,
+}
+
+impl Sphere {
+    fn of(x: &[f64], p: &[f64]) -> Self {
+        Self {
+            xx: dot(x, x),
+            xp: dot(x, p),
+            pp: dot(p, p),
+        }
+    }
+}
+
+/// Where truncated CG stops instead of taking its step `α p`: `Some((τ,
+/// why))` to end with the step `τ p`, `None` to go on. Without a trust
+/// region non-positive (or NaN) curvature is an error, as it is in an
+/// unbounded region before the first iterate (`iteration` 1 of CG from 0:
+/// nothing lowers the model yet).
+fn truncation(
+    radius: Option<f64>,
+    curvature: f64,
+    alpha: f64,
+    sphere: impl FnOnce() -> Sphere,
+    iteration: usize,
+) -> Result<Option<(f64, CgEnd)>, FactorizationError> {
+    let negative = FactorizationError::NegativeCurvature { iteration };
+    if curvature.is_nan() {
+        return Err(negative);
+    }
+    let Some(radius) = radius else {
+        return if curvature <= 0.0 {
+            Err(negative)
+        } else {
+            Ok(None)
+        };
+    };
+    if curvature <= 0.0 {
+        if radius.is_infinite() {
+            let s = sphere();
+            return if s.xx > 0.0 {
+                Ok(Some((0.0, CgEnd::NegativeCurvature)))
+            } else {
+                Err(negative)
+            };
+        }
+        let s = sphere();
+        let tau = super::trust::step_to_boundary(s.xx, s.xp, s.pp, radius);
+        return Ok(Some((tau, CgEnd::NegativeCurvature)));
+    }
+    if radius.is_finite() {
+        let s = sphere();
+        if s.xx + alpha * (2.0 * s.xp + alpha * s.pp) >= radius * radius {
+            let tau = super::trust::step_to_boundary(s.xx, s.xp, s.pp, radius);
+            return Ok(Some((tau, CgEnd::Boundary)));
+        }
+    }
+    Ok(None)
+}
+
+/// `y += a x`.
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += a * x;
     }
 }
 

@@ -25,6 +25,16 @@ pub enum HessianUsed {
     Projected,
 }
 
+/// Where truncated CG stopped an exact Hessian's step short of the Newton
+/// step (see `NewtonOptions::negative_curvature`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Truncation {
+    /// CG's next iterate would have left the trust region.
+    Boundary,
+    /// A direction of non-positive curvature, followed to the boundary.
+    NegativeCurvature,
+}
+
 /// One iteration, as passed to the progress callback.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Iteration {
@@ -47,6 +57,8 @@ pub struct Iteration {
     /// Whether the step reused the matrix factorised in an earlier
     /// iteration (see `NewtonOptions::hessian_reuse`).
     pub reused: bool,
+    /// Where the trust region stopped the step's CG, if it did.
+    pub truncated: Option<Truncation>,
     /// Whether a local relaxation followed the step (see
     /// `NewtonOptions::local_relaxation`; `value` and `gradient_norm` are
     /// after it).
@@ -74,6 +86,9 @@ pub struct NewtonReport {
     pub shifted_iterations: usize,
     /// Iterations that used the projected (convex) Hessian.
     pub projected_iterations: usize,
+    /// Iterations whose exact-Hessian step truncated CG stopped on the
+    /// trust region's boundary ([`Truncation`]).
+    pub truncated_steps: usize,
     /// Of those, iterations that went straight to the projected Hessian
     /// without trying the exact one (see `NewtonOptions::max_exact_skip`).
     pub skipped_exact: usize,
@@ -107,6 +122,7 @@ impl NewtonReport {
             tolerance: 0.0,
             shifted_iterations: 0,
             projected_iterations: 0,
+            truncated_steps: 0,
             skipped_exact: 0,
             max_shift: 0.0,
             factorizations: 0,

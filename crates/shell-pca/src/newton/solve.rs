@@ -4,9 +4,10 @@ use thiserror::Error;
 
 use super::linear::{FactorizationError, ShiftedCholesky};
 use super::objective::Objective;
-use super::options::{AfterDampedStep, FirstStep, LinearSolver, NewtonOptions};
-use super::pcg::BlockJacobiCg;
-use super::report::{HessianUsed, Iteration, NewtonReport, Termination};
+use super::options::{AfterDampedStep, FirstStep, LinearSolver, NegativeCurvature, NewtonOptions};
+use super::pcg::{BlockJacobiCg, CgEnd};
+use super::report::{HessianUsed, Iteration, NewtonReport, Termination, Truncation};
+use super::trust::{StepOutcome, TrustRegion};
 
 /// Why a Newton solve could not run to a [`Termination`].
 #[derive(Debug, Error)]
@@ -32,6 +33,11 @@ pub enum NewtonError<E: std::error::Error + 'static> {
 /// or, at the gradient's round-off floor (`|∇f| ≤ 1000 · tolerance`), the
 /// line search gives up (`Termination::Stagnated`).
 const UNRESOLVED_TRIALS: usize = 4;
+
+/// The largest relative shift `τ` of the diagonal blocks that precondition
+/// truncated CG on an exact Hessian with indefinite blocks; beyond it the
+/// iteration takes the convex stand-in.
+const MAX_BLOCK_SHIFT: f64 = 1e-2;
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
@@ -82,22 +88,52 @@ impl System {
         }
     }
 
+    /// Whether CG solves the systems (only CG can be truncated to a
+    /// trust region).
+    fn is_cg(&self) -> bool {
+        matches!(self, Self::Cg { .. })
+    }
+
     /// `dir = −(H + τD)⁻¹ grad` on the free DOFs (0 on the fixed ones);
-    /// CG (if used) to the relative residual [`Forcing::eta`].
-    /// Returns the number of CG iterations (0 for Cholesky).
+    /// CG (if used) to the relative residual [`Forcing::eta`], and within
+    /// the trust region `|dir| ≤ radius` if one is given.
     fn solve(
         &mut self,
         h: &faer::sparse::SparseColMat<usize, f64>,
         shift: f64,
         grad: &[f64],
         forcing: Forcing,
+        radius: Option<f64>,
         dir: &mut [f64],
-    ) -> Result<usize, FactorizationError> {
+    ) -> Result<Solved, FactorizationError> {
         match self {
             Self::Cholesky(c) => c.factorize(h, shift)?,
             Self::Cg { solver, .. } => solver.factorize(h, shift)?,
         }
-        self.resolve(h, grad, forcing, dir)
+        self.resolve(h, grad, forcing, radius, dir)
+    }
+
+    /// [`Self::solve`] with `H` itself in a trust region, CG preconditioned
+    /// by the diagonal blocks of `H + τD` (`τ = block_shift`; see
+    /// [`BlockJacobiCg::factorize_shifted_blocks`]).
+    ///
+    /// # Panics
+    /// For Cholesky, which has no trust region (the Newton loop keeps one
+    /// only for CG).
+    fn solve_with_shifted_blocks(
+        &mut self,
+        h: &faer::sparse::SparseColMat<usize, f64>,
+        block_shift: f64,
+        grad: &[f64],
+        forcing: Forcing,
+        radius: f64,
+        dir: &mut [f64],
+    ) -> Result<Solved, FactorizationError> {
+        match self {
+            Self::Cholesky(_) => unreachable!("a trust region is kept only for CG"),
+            Self::Cg { solver, .. } => solver.factorize_shifted_blocks(h, block_shift)?,
+        }
+        self.resolve(h, grad, forcing, Some(radius), dir)
     }
 
     /// [`Self::solve`] with the matrix of the last successful
@@ -108,25 +144,54 @@ impl System {
         h: &faer::sparse::SparseColMat<usize, f64>,
         grad: &[f64],
         forcing: Forcing,
+        radius: Option<f64>,
         dir: &mut [f64],
-    ) -> Result<usize, FactorizationError> {
+    ) -> Result<Solved, FactorizationError> {
         for (p, (d, g)) in dir.iter_mut().zip(grad).enumerate() {
             *d = if self.is_fixed(p) { 0.0 } else { -g };
         }
         match self {
             Self::Cholesky(c) => {
                 c.solve_in_place(dir);
-                Ok(0)
+                Ok(Solved {
+                    linear_iterations: 0,
+                    truncated: None,
+                    model_decrease: None,
+                })
             }
             Self::Cg {
                 solver,
                 max_forcing,
                 max_iterations,
-            } => Ok(solver
-                .solve_in_place(h, dir, forcing.eta(*max_forcing), *max_iterations)?
-                .iterations),
+            } => {
+                let (eta, most) = (forcing.eta(*max_forcing), *max_iterations);
+                let cg = match radius {
+                    Some(r) => solver.solve_in_trust_region(h, dir, eta, most, r)?,
+                    None => solver.solve_in_place(h, dir, eta, most)?,
+                };
+                Ok(Solved {
+                    linear_iterations: cg.iterations,
+                    truncated: match cg.end {
+                        CgEnd::Boundary => Some(Truncation::Boundary),
+                        CgEnd::NegativeCurvature => Some(Truncation::NegativeCurvature),
+                        CgEnd::Converged | CgEnd::IterationLimit => None,
+                    },
+                    model_decrease: Some(cg.model_decrease),
+                })
+            }
         }
     }
+}
+
+/// What one Newton system's solve gave besides the direction.
+#[derive(Debug, Clone, Copy)]
+struct Solved {
+    /// CG iterations (0 for Cholesky).
+    linear_iterations: usize,
+    /// Where a trust region stopped CG, if it did.
+    truncated: Option<Truncation>,
+    /// The quadratic model's predicted decrease of `f` (CG only).
+    model_decrease: Option<f64>,
 }
 
 /// Where the solve stands, for the relative residual an inexact Newton
@@ -263,6 +328,7 @@ pub fn minimize<O: Objective>(
         tolerance,
         shifted_iterations: 0,
         projected_iterations: 0,
+        truncated_steps: 0,
         skipped_exact: 0,
         max_shift: 0.0,
         factorizations: 0,
@@ -291,6 +357,10 @@ pub fn minimize<O: Objective>(
     // iteration reuses it, and how many iterations in a row have.
     let mut last_matrix = (HessianUsed::Exact, 0.0);
     let (mut reuse_next, mut reuse_run) = (false, 0usize);
+    // The trust region of the exact Hessian's truncated CG, if it has one.
+    let mut region = (options.negative_curvature == NegativeCurvature::TrustRegion
+        && system.is_cg())
+    .then(TrustRegion::unbounded);
     for it in 1..=options.max_iterations {
         // Plain Newton when H is positive definite. Otherwise the objective's
         // convex stand-in if it has one, else H itself, shifted by the
@@ -301,16 +371,31 @@ pub fn minimize<O: Objective>(
         // Whether `hess` holds a matrix still to be factorised (with shifts
         // if need be): the convex stand-in, or an indefinite exact Hessian.
         let mut unfactored = false;
-        // CG iterations of the successful solve.
-        let mut linear_iterations = 0;
+        // CG iterations of the successful solve, whether a trust region
+        // truncated it, and its predicted decrease.
+        let mut solved = Solved {
+            linear_iterations: 0,
+            truncated: None,
+            model_decrease: None,
+        };
+        let radius = region.map(TrustRegion::radius);
         let forcing = Forcing::new(gnorm, g0, tolerance);
         // The last factorised matrix again, if the last step earned it.
         let mut reused = false;
         if reuse_next {
-            match system.resolve(&hess, &grad, forcing, &mut dir) {
-                Ok(cg) => {
+            // Only an exact Hessian is reused, so the trust region applies;
+            // but negative curvature that the matrix's own step did not
+            // meet, in a region not bounded yet, leaves the step's length
+            // to a stale matrix: a fresh one is assembled (issue 8's
+            // multiresolution tubes: such a step raised |∇E| from 0.016 to
+            // 0.034).
+            match system.resolve(&hess, &grad, forcing, radius, &mut dir) {
+                Ok(s)
+                    if s.truncated == Some(Truncation::NegativeCurvature)
+                        && radius == Some(f64::INFINITY) => {}
+                Ok(s) => {
                     reused = true;
-                    linear_iterations = cg;
+                    solved = s;
                     (hessian, shift) = last_matrix;
                     report.reused_hessians += 1;
                 }
@@ -335,10 +420,33 @@ pub fn minimize<O: Objective>(
                 .hessian(x, &mut hess)
                 .map_err(NewtonError::Objective)?;
             report.factorizations += 1;
-            match system.solve(&hess, 0.0, &grad, forcing, &mut dir) {
-                Ok(cg) => {
+            let mut outcome = system.solve(&hess, 0.0, &grad, forcing, radius, &mut dir);
+            // In a trust region, diagonal blocks that are not positive
+            // definite need only a shift of the preconditioner's blocks.
+            if let (Some(radius), Err(FactorizationError::NotPositiveDefinite { .. })) =
+                (radius, &outcome)
+            {
+                let mut block_shift = options.initial_shift;
+                while block_shift <= MAX_BLOCK_SHIFT {
+                    report.factorizations += 1;
+                    outcome = system.solve_with_shifted_blocks(
+                        &hess,
+                        block_shift,
+                        &grad,
+                        forcing,
+                        radius,
+                        &mut dir,
+                    );
+                    if !matches!(outcome, Err(FactorizationError::NotPositiveDefinite { .. })) {
+                        break;
+                    }
+                    block_shift *= options.shift_factor;
+                }
+            }
+            match outcome {
+                Ok(s) => {
                     exact_failures = 0;
-                    linear_iterations = cg;
+                    solved = s;
                 }
                 Err(e) if indefinite(&e) => {
                     exact_failures += 1;
@@ -368,9 +476,9 @@ pub fn minimize<O: Objective>(
             loop {
                 report.factorizations += 1;
                 attempts += 1;
-                match system.solve(&hess, shift, &grad, forcing, &mut dir) {
-                    Ok(cg) => {
-                        linear_iterations = cg;
+                match system.solve(&hess, shift, &grad, forcing, None, &mut dir) {
+                    Ok(s) => {
+                        solved = s;
                         break;
                     }
                     Err(e) if indefinite(&e) && attempts < 80 => {
@@ -392,7 +500,7 @@ pub fn minimize<O: Objective>(
             last_matrix = (hessian, shift);
         }
 
-        report.linear_iterations += linear_iterations;
+        report.linear_iterations += solved.linear_iterations;
         let slope: f64 = grad.iter().zip(&dir).map(|(g, d)| g * d).sum();
 
         // Armijo backtracking; NaN/+∞ never accepted. Near the minimum the
@@ -450,6 +558,24 @@ pub fn minimize<O: Objective>(
             };
             break;
         };
+        // The trust region learns from the exact Hessian's steps (the
+        // stand-in's and shifted ones are not its model's); a full step to
+        // its boundary that the model predicted well earns a reuse.
+        let mut model_held = false;
+        if let (Some(region), Some(predicted)) = (region.as_mut(), solved.model_decrease)
+            && hessian == HessianUsed::Exact
+            && shift == 0.0
+        {
+            model_held = region.update(StepOutcome {
+                length: norm(&dir),
+                step_size: alpha,
+                on_boundary: solved.truncated.is_some(),
+                ratio: (value - new_value) / predicted,
+            });
+        }
+        if solved.truncated.is_some() {
+            report.truncated_steps += 1;
+        }
         x.copy_from_slice(&trial);
         // Decreases at round-off level while the gradient is within 1000×
         // the tolerance: the gradient has hit its round-off floor.
@@ -507,7 +633,7 @@ pub fn minimize<O: Objective>(
         reuse_next = reuse_run < options.hessian_reuse.max_consecutive
             && last_matrix.0 == HessianUsed::Exact
             && alpha == 1.0
-            && gnorm <= options.hessian_reuse.contraction * previous_gnorm;
+            && (gnorm <= options.hessian_reuse.contraction * previous_gnorm || model_held);
         let info = Iteration {
             iteration: it,
             value,
@@ -516,8 +642,9 @@ pub fn minimize<O: Objective>(
             shift,
             hessian,
             line_search_steps: steps,
-            linear_iterations,
+            linear_iterations: solved.linear_iterations,
             reused,
+            truncated: solved.truncated,
             relaxed,
         };
         report.history.push(info);

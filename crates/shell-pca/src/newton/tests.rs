@@ -1248,3 +1248,309 @@ fn a_relaxation_that_raises_f_is_undone_and_one_that_lowers_it_is_kept() {
     }
     assert!(r0.converged());
 }
+
+/// `bᵀd − ½ dᵀAd` on the free DOFs of `a` (`b` and `d` zero at the fixed
+/// ones), computed directly.
+fn model_decrease(a: &SparseColMat<usize, f64>, b: &[f64], d: &[f64]) -> f64 {
+    let mut ad = vec![0.0; d.len()];
+    sparse_mul_into(a, d, &mut ad);
+    let dot = |u: &[f64], v: &[f64]| u.iter().zip(v).map(|(x, y)| x * y).sum::<f64>();
+    dot(b, d) - 0.5 * dot(d, &ad)
+}
+
+fn euclidean(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// The right-hand side `sin(1.3 i)`, zero at `fixed`.
+fn sine_rhs(n: usize, fixed: &[usize]) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            if fixed.contains(&i) {
+                0.0
+            } else {
+                (1.3 * i as f64).sin()
+            }
+        })
+        .collect()
+}
+
+const BOTH_ELIMINATIONS: [BlockElimination; 2] =
+    [BlockElimination::Nothing, BlockElimination::AlternateBlocks];
+
+#[test]
+fn issue_4_truncated_cg_is_plain_cg_inside_the_region_and_stops_on_its_boundary() {
+    let a = tridiagonal_matrix(40, 2.2, -1.0);
+    let p = a.symbolic().to_owned().unwrap();
+    let fixed = [3, 25];
+    let b = sine_rhs(40, &fixed);
+    for elimination in BOTH_ELIMINATIONS {
+        for precision in [SolvePrecision::Double, SolvePrecision::Single] {
+            let mut cg = BlockJacobiCg::new(&p, &fixed, 4, precision, elimination).unwrap();
+            cg.factorize(&a, 0.0).unwrap();
+            let mut plain = b.clone();
+            let report = cg.solve_in_place(&a, &mut plain, 1e-12, 1000).unwrap();
+            assert_eq!(report.end, CgEnd::Converged);
+            let full = model_decrease(&a, &b, &plain);
+            assert!(
+                (report.model_decrease - full).abs() <= 1e-10 * full,
+                "{elimination:?}: {} vs {full}",
+                report.model_decrease
+            );
+            // An unbounded region, or one larger than the solution, is not
+            // felt: the same iterates bit for bit.
+            for radius in [f64::INFINITY, 2.0 * euclidean(&plain)] {
+                let mut x = b.clone();
+                let r = cg
+                    .solve_in_trust_region(&a, &mut x, 1e-12, 1000, radius)
+                    .unwrap();
+                assert_eq!(x, plain, "{elimination:?}, radius {radius}");
+                assert_eq!(r, report);
+            }
+            // A region of half the solution's length stops CG on its
+            // boundary, with a smaller but positive decrease of the model.
+            let radius = 0.5 * euclidean(&plain);
+            let mut x = b.clone();
+            let r = cg
+                .solve_in_trust_region(&a, &mut x, 1e-12, 1000, radius)
+                .unwrap();
+            assert_eq!(r.end, CgEnd::Boundary, "{elimination:?}");
+            assert!((euclidean(&x) - radius).abs() <= 1e-12 * radius);
+            assert_eq!((x[3], x[25]), (0.0, 0.0));
+            let decrease = model_decrease(&a, &b, &x);
+            assert!((r.model_decrease - decrease).abs() <= 1e-10 * full);
+            assert!(0.0 < decrease && decrease < full, "{decrease} vs {full}");
+        }
+    }
+}
+
+#[test]
+fn issue_4_truncated_cg_follows_negative_curvature_to_the_boundary() {
+    // tridiag(0.9, 1, 0.9): definite 2 × 2 (and 1 × 1) blocks, an
+    // indefinite matrix, whose negative curvature the alternating
+    // right-hand side meets at once (see
+    // `block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks`).
+    let n = 40;
+    let p = tridiagonal(n);
+    let mut a = SparseColMat::new(p.clone(), vec![0.0; p.row_idx().len()]);
+    for c in 0..n {
+        set(&mut a, c, c, 1.0);
+        if c + 1 < n {
+            set(&mut a, c + 1, c, 0.9);
+            set(&mut a, c, c + 1, 0.9);
+        }
+    }
+    let b: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
+    for elimination in BOTH_ELIMINATIONS {
+        let mut cg = BlockJacobiCg::new(&p, &[], 20, SolvePrecision::Double, elimination).unwrap();
+        cg.factorize(&a, 0.0).unwrap();
+        for radius in [0.5, 3.0, 30.0] {
+            let mut x = b.clone();
+            let r = cg
+                .solve_in_trust_region(&a, &mut x, 1e-10, 100, radius)
+                .unwrap();
+            assert_eq!(r.end, CgEnd::NegativeCurvature, "{elimination:?}, {radius}");
+            assert!(
+                (euclidean(&x) - radius).abs() <= 1e-12 * radius,
+                "{elimination:?}: |d| = {} in a region of {radius}",
+                euclidean(&x)
+            );
+            let decrease = model_decrease(&a, &b, &x);
+            assert!(decrease > 0.0, "{elimination:?}: the model must fall");
+            assert!((r.model_decrease - decrease).abs() <= 1e-10 * decrease);
+        }
+        // Without a radius the negative curvature is an error, as without
+        // a region; the reduced CG's start (the even blocks' solve) is
+        // already a decrease and is returned.
+        let mut x = b.clone();
+        let unbounded = cg.solve_in_trust_region(&a, &mut x, 1e-10, 100, f64::INFINITY);
+        match elimination {
+            BlockElimination::Nothing => assert!(
+                matches!(
+                    unbounded,
+                    Err(FactorizationError::NegativeCurvature { iteration: 1 })
+                ),
+                "{unbounded:?}"
+            ),
+            BlockElimination::AlternateBlocks => {
+                let r = unbounded.unwrap();
+                assert_eq!(r.end, CgEnd::NegativeCurvature);
+                assert!(model_decrease(&a, &b, &x) > 0.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn issue_4_shifted_blocks_precondition_truncated_cg_on_indefinite_blocks() {
+    // The 4 × 4 blocks of tridiag(3, 1, 3) are indefinite (λ_min ≈ −3.8):
+    // their factors fail, those of the blocks of H + 5D do not, and CG on
+    // H itself, truncated to the region, still lowers H's model.
+    let a = tridiagonal_matrix(40, 1.0, 3.0);
+    let p = a.symbolic().to_owned().unwrap();
+    let b = sine_rhs(40, &[7]);
+    for elimination in BOTH_ELIMINATIONS {
+        let mut cg = BlockJacobiCg::new(&p, &[7], 10, SolvePrecision::Single, elimination).unwrap();
+        assert!(matches!(
+            cg.factorize(&a, 0.0),
+            Err(FactorizationError::NotPositiveDefinite { .. })
+        ));
+        assert!(cg.factorize_shifted_blocks(&a, 0.1).is_err());
+        cg.factorize_shifted_blocks(&a, 5.0).unwrap();
+        let mut x = b.clone();
+        let r = cg
+            .solve_in_trust_region(&a, &mut x, 1e-10, 100, 2.0)
+            .unwrap();
+        assert!(
+            matches!(r.end, CgEnd::NegativeCurvature | CgEnd::Boundary),
+            "{r:?}"
+        );
+        assert!((euclidean(&x) - 2.0).abs() <= 1e-12);
+        assert_eq!(x[7], 0.0);
+        let decrease = model_decrease(&a, &b, &x);
+        assert!(decrease > 0.0);
+        assert!((r.model_decrease - decrease).abs() <= 1e-10 * decrease);
+        // A later plain factorisation multiplies by the shifted blocks' own
+        // matrix again (the blocks' shift does not linger).
+        let pd = tridiagonal_matrix(40, 6.0, 1.0);
+        cg.factorize(&pd, 0.0).unwrap();
+        let mut x = b.clone();
+        cg.solve_in_place(&pd, &mut x, 1e-12, 1000).unwrap();
+        let mut residual = vec![0.0; 40];
+        sparse_mul_into(&pd, &x, &mut residual);
+        for i in (0..40).filter(|&i| i != 7) {
+            assert!((residual[i] - b[i]).abs() <= 1e-10, "row {i}");
+        }
+    }
+}
+
+/// A chain of unknowns in a double well of their differences:
+/// `f(x) = Σ k x_i² / 2 + Σ φ(x_{i+1} − x_i)`, `φ(t) = t⁴/4 − t²/2`. At
+/// `x ≈ 0` (`k = 3`) every 1 × 1 diagonal block of `∇²f` is positive
+/// (`k − 2`) and the coupled matrix `tridiag(1, 1, 1)` is not: the
+/// chain's saddle pulls the differences apart together, as a path's
+/// shapes move together. The convex stand-in clamps `φ''` at zero.
+struct WellChain {
+    pattern: SymbolicSparseColMat<usize>,
+    k: f64,
+}
+
+impl WellChain {
+    fn add_hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>, clamp: bool) {
+        h.val_mut().fill(0.0);
+        for i in 0..x.len() {
+            set(h, i, i, self.k);
+        }
+        for i in 0..x.len() - 1 {
+            let t = x[i + 1] - x[i];
+            let mut c = 3.0 * t * t - 1.0;
+            if clamp {
+                c = c.max(0.0);
+            }
+            set(h, i, i, c);
+            set(h, i + 1, i + 1, c);
+            set(h, i, i + 1, -c);
+            set(h, i + 1, i, -c);
+        }
+    }
+}
+
+impl Objective for WellChain {
+    type Error = NoError;
+    fn dim(&self) -> usize {
+        self.pattern.ncols()
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.pattern
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
+        let wells: f64 = x
+            .windows(2)
+            .map(|w| {
+                let t = w[1] - w[0];
+                0.25 * t.powi(4) - 0.5 * t * t
+            })
+            .sum();
+        Ok(0.5 * self.k * x.iter().map(|v| v * v).sum::<f64>() + wells)
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
+        for (g, v) in g.iter_mut().zip(x) {
+            *g = self.k * v;
+        }
+        for i in 0..x.len() - 1 {
+            let t = x[i + 1] - x[i];
+            let d = t * t * t - t;
+            g[i + 1] += d;
+            g[i] -= d;
+        }
+        Ok(())
+    }
+    fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
+        self.add_hessian(x, h, false);
+        Ok(())
+    }
+    fn convex_hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<bool, NoError> {
+        self.add_hessian(x, h, true);
+        Ok(true)
+    }
+    fn diagonal_blocks(&self) -> usize {
+        self.dim()
+    }
+}
+
+#[test]
+fn issue_4_trust_region_leaves_a_saddle_with_definite_blocks_for_a_minimum() {
+    let n = 16;
+    let chain = WellChain {
+        pattern: tridiagonal(n),
+        k: 3.0,
+    };
+    let start: Vec<f64> = (0..n).map(|i| 1e-2 * (7.0 * i as f64).sin()).collect();
+    let mut h = SparseColMat::new(
+        chain.pattern.clone(),
+        vec![0.0; chain.pattern.row_idx().len()],
+    );
+    chain.hessian(&start, &mut h).unwrap();
+    let mut chol = ShiftedCholesky::new(&chain.pattern, &[]).unwrap();
+    assert!(
+        chol.factorize(&h, 0.0).is_err(),
+        "the start must be indefinite"
+    );
+    for elimination in BOTH_ELIMINATIONS {
+        let solve = |negative_curvature| {
+            let options = NewtonOptions {
+                linear_solver: LinearSolver::BLOCK_JACOBI_CG.with_elimination(elimination),
+                negative_curvature,
+                ..NewtonOptions::default()
+            };
+            let mut x = start.clone();
+            let report = minimize(&chain, &mut x, &[], &options, |_| {}).unwrap();
+            (x, report)
+        };
+        let (x, trust) = solve(NegativeCurvature::TrustRegion);
+        let (_, stand_in) = solve(NegativeCurvature::ConvexStandIn);
+        eprintln!(
+            "{elimination:?}: trust region {} iterations ({} truncated, {} projected), f = {:.12}; stand-in {} iterations, f = {:.12}",
+            trust.iterations,
+            trust.truncated_steps,
+            trust.projected_iterations,
+            trust.final_value,
+            stand_in.iterations,
+            stand_in.final_value
+        );
+        assert!(trust.converged(), "{:?}", trust.termination);
+        assert!(stand_in.converged(), "{:?}", stand_in.termination);
+        assert!(trust.truncated_steps > 0);
+        assert_eq!(stand_in.truncated_steps, 0);
+        // Measured: 26 and 30 iterations against 44 and 44, to the same
+        // minima.
+        assert!(trust.iterations < stand_in.iterations);
+        assert!((trust.final_value - stand_in.final_value).abs() <= 1e-12);
+        // A minimum: the exact Hessian is positive definite there.
+        chain.hessian(&x, &mut h).unwrap();
+        chol.factorize(&h, 0.0).unwrap();
+        assert!(trust.final_value < chain.value(&start).unwrap());
+    }
+}
