@@ -247,19 +247,26 @@ fn assert_bad_value_refused(dir: &Path, flag: &str) {
     assert!(!dir.join("never").exists());
 }
 
-#[test]
-fn issue_4_geodesic_after_damped_step_choices_reach_the_same_path() {
+/// The tubes' geodesic with `flag` set to each of `choices`: both must
+/// reach the same path energy, and a bad value of `flag` be refused.
+/// Returns the two JSON summaries.
+fn same_path_for_both_choices(flag: &str, choices: [&str; 2]) -> [serde_json::Value; 2] {
     let d = tempfile::tempdir().unwrap();
     write_tubes(d.path());
-    let solve = |choice: &str| {
-        tube_geodesic_json(
-            d.path(),
-            &format!("geo-{choice}"),
-            &["--after-damped-step", choice],
-        )
-        .0
-    };
-    let (exact, stand_in) = (solve("try-exact"), solve("stand-in"));
+    let summaries = choices
+        .map(|choice| tube_geodesic_json(d.path(), &format!("geo-{choice}"), &[flag, choice]).0);
+    let [e1, e2] = summaries
+        .each_ref()
+        .map(|v| v["path_energy"].as_f64().unwrap());
+    assert!((e1 - e2).abs() <= 1e-9 * e2, "{flag}: {e1} vs {e2}");
+    assert_bad_value_refused(d.path(), flag);
+    summaries
+}
+
+#[test]
+fn issue_4_geodesic_after_damped_step_choices_reach_the_same_path() {
+    let [exact, stand_in] =
+        same_path_for_both_choices("--after-damped-step", ["try-exact", "stand-in"]);
     let skipped = |v: &serde_json::Value| v["skipped_exact"].as_u64().unwrap();
     let projected = |v: &serde_json::Value| v["projected_iterations"].as_u64().unwrap();
     assert!(
@@ -267,52 +274,18 @@ fn issue_4_geodesic_after_damped_step_choices_reach_the_same_path() {
         "{exact} vs {stand_in}"
     );
     assert!(skipped(&stand_in) <= projected(&stand_in));
-    let (e1, e2) = (
-        exact["path_energy"].as_f64().unwrap(),
-        stand_in["path_energy"].as_f64().unwrap(),
-    );
-    assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
-    assert_bad_value_refused(d.path(), "--after-damped-step");
 }
 
 #[test]
 fn issue_4_geodesic_negative_curvature_choices_reach_the_same_path() {
-    let d = tempfile::tempdir().unwrap();
-    write_tubes(d.path());
-    let solve = |choice: &str| {
-        tube_geodesic_json(
-            d.path(),
-            &format!("geo-{choice}"),
-            &["--negative-curvature", choice],
-        )
-        .0
-    };
-    let (trust, stand_in) = (solve("trust-region"), solve("stand-in"));
-    let truncated = |v: &serde_json::Value| v["truncated_steps"].as_u64().unwrap();
-    assert_eq!(truncated(&stand_in), 0, "{stand_in}");
-    let (e1, e2) = (
-        trust["path_energy"].as_f64().unwrap(),
-        stand_in["path_energy"].as_f64().unwrap(),
-    );
-    assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
-    assert_bad_value_refused(d.path(), "--negative-curvature");
+    let [_, stand_in] =
+        same_path_for_both_choices("--negative-curvature", ["trust-region", "stand-in"]);
+    assert_eq!(stand_in["truncated_steps"].as_u64(), Some(0), "{stand_in}");
 }
 
 #[test]
 fn issue_4_geodesic_finer_level_start_choices_reach_the_same_path() {
-    let d = tempfile::tempdir().unwrap();
-    write_tubes(d.path());
-    let energy = |choice: &str| {
-        let (v, _) = tube_geodesic_json(
-            d.path(),
-            &format!("geo-{choice}"),
-            &["--finer-level-start", choice],
-        );
-        v["path_energy"].as_f64().unwrap()
-    };
-    let (e1, e2) = (energy("try-exact"), energy("like-coarsest"));
-    assert!((e1 - e2).abs() <= 1e-9 * e2, "{e1} vs {e2}");
-    assert_bad_value_refused(d.path(), "--finer-level-start");
+    same_path_for_both_choices("--finer-level-start", ["try-exact", "like-coarsest"]);
 }
 
 #[test]

@@ -398,11 +398,15 @@ impl BlockJacobiCg {
             });
         }
         let x = rhs;
-        if self.elimination == BlockElimination::AlternateBlocks
-            && self.block_shift == 0.0
-            && let Some(report) =
+        // The odd–even reduction, unless the blocks are shifted or its start
+        // leaves the trust region (then block Jacobi, below).
+        let reduced =
+            if self.elimination == BlockElimination::AlternateBlocks && self.block_shift == 0.0 {
                 self.solve_reduced(h, x, b_norm, tolerance, max_iterations, radius)?
-        {
+            } else {
+                None
+            };
+        if let Some(report) = reduced {
             return Ok(report);
         }
         self.precondition();
@@ -424,17 +428,16 @@ impl BlockJacobiCg {
                 &mut self.q,
                 Product::Whole,
             );
-            let curvature = dot(&self.p, &self.q);
-            let slope = dot(&self.r, &self.p);
-            let sphere = || Sphere::of(x, &self.p);
-            let alpha = rz / curvature;
-            if let Some((tau, stop)) = truncation(radius, curvature, alpha, sphere, iterations)? {
-                model.advance(tau, slope, curvature);
-                axpy(x, tau, &self.p);
+            let direction = Direction {
+                p: &self.p,
+                curvature: dot(&self.p, &self.q),
+                slope: dot(&self.r, &self.p),
+            };
+            let alpha = rz / direction.curvature;
+            if let Some(stop) = truncate(radius, direction, alpha, x, &mut model, iterations)? {
                 end = stop;
                 break;
             }
-            model.advance(alpha, slope, curvature);
             for i in 0..x.len() {
                 x[i] += alpha * self.p[i];
                 self.r[i] -= alpha * self.q[i];
@@ -556,17 +559,16 @@ impl BlockJacobiCg {
                 }
             }
             mul(&self.p, &mut self.q, whole);
-            let curvature = dot_odd(&self.p, &self.q, m);
-            let slope = dot_odd(&self.r, &self.p, m);
-            let sphere = || Sphere::of(x, &self.p);
-            let alpha = rz / curvature;
-            if let Some((tau, stop)) = truncation(radius, curvature, alpha, sphere, iterations)? {
-                model.advance(tau, slope, curvature);
-                axpy(x, tau, &self.p);
+            let direction = Direction {
+                p: &self.p,
+                curvature: dot_odd(&self.p, &self.q, m),
+                slope: dot_odd(&self.r, &self.p, m),
+            };
+            let alpha = rz / direction.curvature;
+            if let Some(stop) = truncate(radius, direction, alpha, x, &mut model, iterations)? {
                 end = stop;
                 break;
             }
-            model.advance(alpha, slope, curvature);
             for (b, (x, p)) in x.chunks_mut(m).zip(self.p.chunks(m)).enumerate() {
                 if b % 2 == EVEN {
                     axpy(x, alpha, p);
@@ -659,67 +661,75 @@ impl Model {
     }
 }
 
-/// `|x|²`, `xᵀp` and `|p|²` of an iterate `x` and a search direction `p`.
-struct Sphere {
-    xx: f64,
-    xp: f64,
-    pp: f64,
-}
-
-impl Sphere {
-    fn of(x: &[f64], p: &[f64]) -> Self {
-        Self {
-            xx: dot(x, x),
-            xp: dot(x, p),
-            pp: dot(p, p),
-        }
-    }
-}
-
-/// Where truncated CG stops instead of taking its step `α p`: `Some((τ,
-/// why))` to end with the step `τ p`, `None` to go on. Without a trust
-/// region non-positive (or NaN) curvature is an error, as it is in an
-/// unbounded region before the first iterate (`iteration` 1 of CG from 0:
-/// nothing lowers the model yet).
-fn truncation(
-    radius: Option<f64>,
+/// A CG search direction `p` (of the whole system, even blocks included)
+/// with `pᵀAp = curvature` and `rᵀp = slope` (`r = b − Ax` at the
+/// iterate; of the reduced system for the odd–even reduction, whose
+/// model and curvature along `p_o` are the whole system's).
+#[derive(Clone, Copy)]
+struct Direction<'a> {
+    p: &'a [f64],
     curvature: f64,
+    slope: f64,
+}
+
+/// One iteration of truncated CG from the iterate `x` along `direction`:
+/// `Ok(None)` when its step `α p` stays in the trust region (the model
+/// advanced to it; the caller moves `x` and the residual), `Ok(Some(why))`
+/// when `x` was moved by `τ p` to the boundary instead (or not at all, at
+/// negative curvature in an unbounded region) and CG ends. Without a trust
+/// region non-positive (or NaN) curvature is an error, as it is in an
+/// unbounded region at a zero iterate (nothing lowers the model yet).
+fn truncate(
+    radius: Option<f64>,
+    direction: Direction<'_>,
     alpha: f64,
-    sphere: impl FnOnce() -> Sphere,
+    x: &mut [f64],
+    model: &mut Model,
     iteration: usize,
-) -> Result<Option<(f64, CgEnd)>, FactorizationError> {
+) -> Result<Option<CgEnd>, FactorizationError> {
+    let Direction {
+        p,
+        curvature,
+        slope,
+    } = direction;
     let negative = FactorizationError::NegativeCurvature { iteration };
     if curvature.is_nan() {
         return Err(negative);
     }
-    let Some(radius) = radius else {
-        return if curvature <= 0.0 {
-            Err(negative)
-        } else {
-            Ok(None)
-        };
-    };
-    if curvature <= 0.0 {
-        if radius.is_infinite() {
-            let s = sphere();
-            return if s.xx > 0.0 {
-                Ok(Some((0.0, CgEnd::NegativeCurvature)))
+    let stop = match radius {
+        None if curvature <= 0.0 => return Err(negative),
+        None => None,
+        Some(radius) => {
+            let (xx, xp, pp) = (dot(x, x), dot(x, p), dot(p, p));
+            if curvature <= 0.0 {
+                if radius.is_infinite() && xx == 0.0 {
+                    return Err(negative);
+                }
+                let tau = if radius.is_infinite() {
+                    0.0
+                } else {
+                    super::trust::step_to_boundary(xx, xp, pp, radius)
+                };
+                Some((tau, CgEnd::NegativeCurvature))
+            } else if xx + alpha * (2.0 * xp + alpha * pp) >= radius * radius {
+                let tau = super::trust::step_to_boundary(xx, xp, pp, radius);
+                Some((tau, CgEnd::Boundary))
             } else {
-                Err(negative)
-            };
+                None
+            }
         }
-        let s = sphere();
-        let tau = super::trust::step_to_boundary(s.xx, s.xp, s.pp, radius);
-        return Ok(Some((tau, CgEnd::NegativeCurvature)));
-    }
-    if radius.is_finite() {
-        let s = sphere();
-        if s.xx + alpha * (2.0 * s.xp + alpha * s.pp) >= radius * radius {
-            let tau = super::trust::step_to_boundary(s.xx, s.xp, s.pp, radius);
-            return Ok(Some((tau, CgEnd::Boundary)));
+    };
+    match stop {
+        Some((tau, why)) => {
+            model.advance(tau, slope, curvature);
+            axpy(x, tau, p);
+            Ok(Some(why))
+        }
+        None => {
+            model.advance(alpha, slope, curvature);
+            Ok(None)
         }
     }
-    Ok(None)
 }
 
 /// `y += a x`.

@@ -562,9 +562,9 @@ pub fn minimize<O: Objective>(
         // stand-in's and shifted ones are not its model's); a full step to
         // its boundary that the model predicted well earns a reuse.
         let mut model_held = false;
-        if let (Some(region), Some(predicted)) = (region.as_mut(), solved.model_decrease)
-            && hessian == HessianUsed::Exact
-            && shift == 0.0
+        let exact_step = hessian == HessianUsed::Exact && shift == 0.0;
+        if let (true, Some(region), Some(predicted)) =
+            (exact_step, region.as_mut(), solved.model_decrease)
         {
             model_held = region.update(StepOutcome {
                 length: norm(&dir),

@@ -961,12 +961,9 @@ fn with_preconditioner_sets_only_the_preconditioner_precision() {
     );
 }
 
-#[test]
-fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
-    // tridiag(0.9, 1, 0.9): every 2 × 2 diagonal block is positive
-    // definite, the matrix is not (λ_min ≈ 1 − 1.8 cos(π/41) < 0), and the
-    // alternating right-hand side shows it at the first CG iteration.
-    let n = 40;
+/// `tridiag(0.9, 1, 0.9)` of size `n`: definite diagonal blocks of any
+/// size up to 2, an indefinite matrix (`λ_min ≈ 1 − 1.8 cos(π/(n+1))`).
+fn definite_blocks_indefinite_matrix(n: usize) -> SparseColMat<usize, f64> {
     let p = tridiagonal(n);
     let mut a = SparseColMat::new(p.clone(), vec![0.0; p.row_idx().len()]);
     for c in 0..n {
@@ -976,6 +973,24 @@ fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
             set(&mut a, c, c + 1, 0.9);
         }
     }
+    a
+}
+
+/// `(1, −1, 1, −1, …)`: close to the eigenvector of the smallest
+/// eigenvalue of [`definite_blocks_indefinite_matrix`].
+fn alternating(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+        .collect()
+}
+
+#[test]
+fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
+    // tridiag(0.9, 1, 0.9): every 2 × 2 diagonal block is positive
+    // definite, the matrix is not (λ_min ≈ 1 − 1.8 cos(π/41) < 0), and the
+    // alternating right-hand side shows it at the first CG iteration.
+    let n = 40;
+    let (p, a) = (tridiagonal(n), definite_blocks_indefinite_matrix(n));
     let mut cg = BlockJacobiCg::new(
         &p,
         &[],
@@ -985,9 +1000,7 @@ fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
     )
     .unwrap();
     cg.factorize(&a, 0.0).unwrap();
-    let mut x: Vec<f64> = (0..n)
-        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
-        .collect();
+    let mut x = alternating(n);
     assert!(matches!(
         cg.solve_in_place(&a, &mut x, 1e-10, 100),
         Err(FactorizationError::NegativeCurvature { iteration: 1 })
@@ -1003,9 +1016,7 @@ fn block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks() {
     )
     .unwrap();
     reduced.factorize(&a, 0.0).unwrap();
-    let mut x: Vec<f64> = (0..n)
-        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
-        .collect();
+    let mut x = alternating(n);
     let outcome = reduced.solve_in_place(&a, &mut x, 1e-10, 100);
     assert!(
         matches!(outcome, Err(FactorizationError::NegativeCurvature { .. })),
@@ -1331,18 +1342,8 @@ fn issue_4_truncated_cg_follows_negative_curvature_to_the_boundary() {
     // right-hand side meets at once (see
     // `block_jacobi_cg_reports_indefinite_matrices_with_definite_blocks`).
     let n = 40;
-    let p = tridiagonal(n);
-    let mut a = SparseColMat::new(p.clone(), vec![0.0; p.row_idx().len()]);
-    for c in 0..n {
-        set(&mut a, c, c, 1.0);
-        if c + 1 < n {
-            set(&mut a, c + 1, c, 0.9);
-            set(&mut a, c, c + 1, 0.9);
-        }
-    }
-    let b: Vec<f64> = (0..n)
-        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
-        .collect();
+    let (p, a) = (tridiagonal(n), definite_blocks_indefinite_matrix(n));
+    let b = alternating(n);
     for elimination in BOTH_ELIMINATIONS {
         let mut cg = BlockJacobiCg::new(&p, &[], 20, SolvePrecision::Double, elimination).unwrap();
         cg.factorize(&a, 0.0).unwrap();
