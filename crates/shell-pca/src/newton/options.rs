@@ -84,11 +84,16 @@ pub enum NegativeCurvature {
     /// direction of non-positive curvature is followed to the boundary,
     /// an iterate that would leave the region stops on it, and `Δ` (at
     /// first unbounded) follows how well the quadratic model predicted
-    /// each step's decrease (see `newton::trust`). The stand-in is left
-    /// for diagonal blocks that are not positive definite. Measured on the
-    /// FAUST `K = 8` geodesic `tr_reg_024 → tr_reg_063`, whose path
-    /// Hessian stays indefinite for dozens of iterations with positive
-    /// definite blocks: see the README's Performance notes.
+    /// each step's decrease (see `newton::trust`). Where a diagonal block
+    /// is not positive definite, CG on the exact Hessian is preconditioned
+    /// by the blocks of `H + τD` (`τ` from [`NewtonOptions::initial_shift`],
+    /// growing by [`NewtonOptions::shift_factor`], up to 1e-2;
+    /// [`super::BlockJacobiCg::factorize_shifted_blocks`]), and only
+    /// beyond that the stand-in takes the iteration. Measured on the FAUST
+    /// `K = 8` geodesic `tr_reg_024 → tr_reg_063`, whose path Hessian
+    /// stays indefinite for dozens of iterations with positive definite
+    /// blocks: 52 → 34 iterations, 36 → 18 s (see the README's
+    /// Performance notes).
     TrustRegion,
 }
 
