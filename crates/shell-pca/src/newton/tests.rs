@@ -1413,17 +1413,18 @@ fn issue_4_shifted_blocks_precondition_truncated_cg_on_indefinite_blocks() {
         let decrease = model_decrease(&a, &b, &x);
         assert!(decrease > 0.0);
         assert!((r.model_decrease - decrease).abs() <= 1e-10 * decrease);
-        // A later plain factorisation multiplies by the shifted blocks' own
-        // matrix again (the blocks' shift does not linger).
+        // A later plain factorisation leaves no trace of the shift: the
+        // solve is a fresh solver's, bit for bit (a lingering block shift
+        // would keep block Jacobi where the reduction was asked for).
         let pd = tridiagonal_matrix(40, 6.0, 1.0);
-        cg.factorize(&pd, 0.0).unwrap();
-        let mut x = b.clone();
-        cg.solve_in_place(&pd, &mut x, 1e-12, 1000).unwrap();
-        let mut residual = vec![0.0; 40];
-        sparse_mul_into(&pd, &x, &mut residual);
-        for i in (0..40).filter(|&i| i != 7) {
-            assert!((residual[i] - b[i]).abs() <= 1e-10, "row {i}");
+        let mut fresh =
+            BlockJacobiCg::new(&p, &[7], 10, SolvePrecision::Single, elimination).unwrap();
+        let (mut x, mut y) = (b.clone(), b.clone());
+        for (solver, v) in [(&mut cg, &mut x), (&mut fresh, &mut y)] {
+            solver.factorize(&pd, 0.0).unwrap();
+            solver.solve_in_place(&pd, v, 1e-12, 1000).unwrap();
         }
+        assert_eq!(x, y, "{elimination:?}");
     }
 }
 
