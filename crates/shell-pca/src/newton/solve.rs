@@ -153,11 +153,7 @@ impl System {
         match self {
             Self::Cholesky(c) => {
                 c.solve_in_place(dir);
-                Ok(Solved {
-                    linear_iterations: 0,
-                    truncated: None,
-                    model_decrease: None,
-                })
+                Ok(Solved::default())
             }
             Self::Cg {
                 solver,
@@ -183,8 +179,9 @@ impl System {
     }
 }
 
-/// What one Newton system's solve gave besides the direction.
-#[derive(Debug, Clone, Copy)]
+/// What one Newton system's solve gave besides the direction (the
+/// default: a direct solve's, or none yet).
+#[derive(Debug, Clone, Copy, Default)]
 struct Solved {
     /// CG iterations (0 for Cholesky).
     linear_iterations: usize,
@@ -373,11 +370,7 @@ pub fn minimize<O: Objective>(
         let mut unfactored = false;
         // CG iterations of the successful solve, whether a trust region
         // truncated it, and its predicted decrease.
-        let mut solved = Solved {
-            linear_iterations: 0,
-            truncated: None,
-            model_decrease: None,
-        };
+        let mut solved = Solved::default();
         let radius = region.map(TrustRegion::radius);
         let forcing = Forcing::new(gnorm, g0, tolerance);
         // The last factorised matrix again, if the last step earned it.
