@@ -10,11 +10,14 @@
 //! patch too. Every other element of the patch involves no vertex of `S`.
 //! So, as a function of the positions of `S` alone, any energy on the patch
 //! differs from the same energy on the whole mesh by a constant, and the
-//! two have the same derivatives in `S`.
+//! two have the same derivatives in `S`. And where only `S` moves, only
+//! elements of the patch change: the whole energy changes by what the
+//! patch energy does, and its gradient, at every vertex, by what the
+//! patch energy's gradient does ([`VertexPatch::relax`]).
 
 use shell_energy::{ShellEnergy, Topology, TopologyError};
 
-use crate::newton::{LocalRelaxation, Objective, relax_dofs, stiff_vertices};
+use crate::newton::{LocalRelaxation, Objective, Relaxed, relax_dofs, stiff_vertices};
 
 /// A few vertices of a mesh and the faces around them, with the energy of
 /// the same material on that submesh.
@@ -134,10 +137,18 @@ impl VertexPatch {
     }
 
     /// Relaxes the relaxed vertices of `local` (`blocks` patch shapes
-    /// stacked, `objective`'s unknowns on the patch) by [`relax_dofs`],
-    /// leaving out the DOFs whose mesh DOF is in `fixed`, and writes them
-    /// into `x` (the mesh shapes stacked the same way). Returns whether any
-    /// step was taken (`x` unchanged otherwise).
+    /// stacked, `objective`'s unknowns on the patch: the same sum of
+    /// element energies as the whole objective's, on the patch) by
+    /// [`relax_dofs`], leaving out the DOFs whose mesh DOF is in `fixed`,
+    /// and writes them into `x` (the mesh shapes stacked the same way).
+    ///
+    /// Where a step was taken, `gradient` (the whole objective's at `x`, the
+    /// same stacking) is brought up to date at every patch vertex by the
+    /// change in `objective`'s gradient, and the change in `objective`'s
+    /// value is returned as the whole objective's ([`Relaxed::Updated`]; see
+    /// the module docs). Otherwise `x` and `gradient` are unchanged
+    /// ([`Relaxed::Unchanged`]).
+    #[allow(clippy::too_many_arguments)]
     pub fn relax<O: Objective>(
         &self,
         objective: &O,
@@ -146,13 +157,34 @@ impl VertexPatch {
         fixed: &[usize],
         options: &LocalRelaxation,
         x: &mut [f64],
-    ) -> Result<bool, O::Error> {
+        gradient: &mut [f64],
+    ) -> Result<Relaxed, O::Error> {
         let dofs = self.relaxed_dofs(blocks, fixed);
+        let before = objective.value(local)?;
+        let mut change = vec![0.0; local.len()];
+        objective.gradient(local, &mut change)?;
         if relax_dofs(objective, local, &dofs, options)? == 0 {
-            return Ok(false);
+            return Ok(Relaxed::Unchanged);
+        }
+        let after = objective.value(local)?;
+        let mut relaxed_gradient = vec![0.0; local.len()];
+        objective.gradient(local, &mut relaxed_gradient)?;
+        for (c, g) in change.iter_mut().zip(&relaxed_gradient) {
+            *c = g - *c;
         }
         self.write_relaxed(local, blocks, x);
-        Ok(true)
+        let (patch_dofs, mesh_dofs) = (3 * self.vertices.len(), 3 * self.mesh_vertices);
+        for b in 0..blocks {
+            for (i, &v) in self.vertices.iter().enumerate() {
+                let (p, m) = (b * patch_dofs + 3 * i, b * mesh_dofs + 3 * v);
+                for j in 0..3 {
+                    gradient[m + j] += change[p + j];
+                }
+            }
+        }
+        Ok(Relaxed::Updated {
+            value_change: after - before,
+        })
     }
 
     /// Writes the relaxed vertices of `blocks` patch shapes stacked
@@ -175,6 +207,7 @@ mod tests {
     use shell_energy::{ShellEnergy, ShellParams, Topology};
 
     use super::VertexPatch;
+    use crate::newton::{LocalRelaxation, Objective, Relaxed};
     use crate::synthetic::{cylinder, grid, icosphere};
 
     fn jitter(x: &[f64], scale: f64, rng: &mut StdRng) -> Vec<f64> {
@@ -260,6 +293,127 @@ mod tests {
     }
 
     /// Fixed mesh DOFs are left out of the relaxed DOFs, block by block.
+    /// `x` with the DOFs of `vertices` in every one of the `blocks` stacked
+    /// shapes pushed by up to `scale`.
+    fn pushed(
+        x: &[f64],
+        blocks: usize,
+        vertices: &[usize],
+        scale: f64,
+        rng: &mut StdRng,
+    ) -> Vec<f64> {
+        let d = x.len() / blocks;
+        let mut y = x.to_vec();
+        for b in 0..blocks {
+            for &v in vertices {
+                for j in 0..3 {
+                    y[b * d + 3 * v + j] += scale * (rng.random::<f64>() - 0.5);
+                }
+            }
+        }
+        y
+    }
+
+    /// Relaxes `objective` at `x` (a few vertices pushed far, so that they
+    /// carry the gradient) and checks the relaxation's value change and
+    /// updated gradient against the whole objective evaluated afresh.
+    fn check_relaxation_update<O: Objective>(name: &str, objective: &O, x: &[f64]) {
+        let options = LocalRelaxation {
+            max_vertices: 8,
+            share: 0.5,
+            ..LocalRelaxation::STIFF_VERTICES
+        };
+        let mut relaxed = x.to_vec();
+        let mut gradient = vec![0.0; x.len()];
+        objective.gradient(x, &mut gradient).unwrap();
+        let before = objective.value(x).unwrap();
+        let outcome = objective
+            .relax(&mut relaxed, &mut gradient, &[], &options)
+            .unwrap();
+        let Relaxed::Updated { value_change } = outcome else {
+            panic!("{name}: {outcome:?}");
+        };
+        let after = objective.value(&relaxed).unwrap();
+        assert!(value_change < 0.0, "{name}: {value_change}");
+        // The change is far above the round-off of the whole sums.
+        assert!(
+            -value_change > 1e-6 * before,
+            "{name}: {value_change} of {before}"
+        );
+        assert!(
+            ((after - before) - value_change).abs() <= 1e-12 * before,
+            "{name}: {} vs {value_change}",
+            after - before
+        );
+        let mut fresh = vec![0.0; x.len()];
+        objective.gradient(&relaxed, &mut fresh).unwrap();
+        let scale = fresh.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+        let worst = fresh
+            .iter()
+            .zip(&gradient)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f64, f64::max);
+        assert!(worst <= 1e-10 * scale, "{name}: {worst:e} of {scale:e}");
+        // The relaxation moved the gradient beyond the relaxed vertices
+        // (their neighbours'), so the check above covers those too.
+        let mut old = vec![0.0; x.len()];
+        objective.gradient(x, &mut old).unwrap();
+        let moved_vertices = (0..x.len() / 3)
+            .filter(|&v| (0..3).any(|j| (old[3 * v + j] - fresh[3 * v + j]).abs() > 1e-6 * scale))
+            .count();
+        let relaxed_vertices = (0..x.len() / 3)
+            .filter(|&v| relaxed[3 * v..3 * v + 3] != x[3 * v..3 * v + 3])
+            .count();
+        assert!(
+            moved_vertices > relaxed_vertices,
+            "{name}: {moved_vertices} vs {relaxed_vertices}"
+        );
+    }
+
+    #[test]
+    fn issue_4_a_relaxation_updates_the_whole_value_and_gradient_from_its_patch() {
+        use crate::geodesic::path::GeodesicObjective;
+        use crate::mean::MeanObjective;
+        let mut rng = StdRng::seed_from_u64(11);
+        for (name, (x, faces), stiff) in [
+            ("sphere", icosphere(2), vec![3, 40]),
+            ("cylinder", cylinder(12, 6, 0.5, 2.0), vec![30]),
+            ("grid", grid(7, 6, 1.0, 1.0), vec![0, 20]),
+        ] {
+            let n = x.len() / 3;
+            let energy = ShellEnergy::new(
+                Topology::new(n, &faces).unwrap(),
+                ShellParams::for_shape(&x),
+            );
+            let size = shell_energy::geometry::bounding_box_diagonal(&x);
+            let end = jitter(&x, 0.05 * size, &mut rng);
+            // A path of K = 3 (two interior shapes).
+            let interior: Vec<f64> = [1.0 / 3.0, 2.0 / 3.0]
+                .iter()
+                .flat_map(|t| x.iter().zip(&end).map(move |(a, b)| a + t * (b - a)))
+                .collect();
+            let interior = pushed(&interior, 2, &stiff, 0.1 * size, &mut rng);
+            let path = GeodesicObjective::new(&energy, &x, &end, 3);
+            check_relaxation_update(&format!("{name} path"), &path, &interior);
+            // An average of three shapes.
+            let others = [
+                jitter(&x, 0.005 * size, &mut rng),
+                jitter(&x, 0.005 * size, &mut rng),
+            ];
+            let references: Vec<&[f64]> = [x.as_slice(), &others[0], &others[1]].to_vec();
+            let weights = [0.5, 0.25, 0.25];
+            let mean = MeanObjective::new(&energy, &references, Some(&weights));
+            let start = pushed(
+                &jitter(&x, 0.002 * size, &mut rng),
+                1,
+                &stiff,
+                0.1 * size,
+                &mut rng,
+            );
+            check_relaxation_update(&format!("{name} average"), &mean, &start);
+        }
+    }
+
     #[test]
     fn relaxed_dofs_skip_the_fixed_ones() {
         let (x, faces) = grid(4, 4, 1.0, 1.0);

@@ -29,7 +29,7 @@ use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
     AfterDampedStep, FirstStep, HessianReuse, HessianUsed, Iteration, LinearSolver,
-    LocalRelaxation, NewtonOptions, NewtonReport, Objective, minimize,
+    LocalRelaxation, NewtonOptions, NewtonReport, Objective, Relaxed, minimize,
 };
 use crate::parallel::try_map;
 use crate::patch::VertexPatch;
@@ -459,12 +459,12 @@ impl Objective for GeodesicObjective<'_> {
     fn relax(
         &self,
         x: &mut [f64],
-        gradient: &[f64],
+        gradient: &mut [f64],
         fixed: &[usize],
         options: &LocalRelaxation,
-    ) -> Result<bool, EnergyError> {
+    ) -> Result<Relaxed, EnergyError> {
         let Some(patch) = VertexPatch::of_stiff_vertices(self.energy, gradient, options) else {
-            return Ok(false);
+            return Ok(Relaxed::Unchanged);
         };
         let (start, end) = (patch.restrict(self.start), patch.restrict(self.end));
         let interior = self.segments - 1;
@@ -472,7 +472,9 @@ impl Objective for GeodesicObjective<'_> {
             .flat_map(|k| patch.restrict(self.shape(x, k)))
             .collect();
         let objective = GeodesicObjective::new(patch.energy(), &start, &end, self.segments);
-        patch.relax(&objective, &mut local, interior, fixed, options, x)
+        patch.relax(
+            &objective, &mut local, interior, fixed, options, x, gradient,
+        )
     }
 
     /// A positive semi-definite stand-in for the Hessian: every segment's

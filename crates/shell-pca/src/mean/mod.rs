@@ -19,7 +19,8 @@ use thiserror::Error;
 
 use crate::align::align_to;
 use crate::newton::{
-    Iteration, LocalRelaxation, NewtonError, NewtonOptions, NewtonReport, Objective, minimize,
+    Iteration, LocalRelaxation, NewtonError, NewtonOptions, NewtonReport, Objective, Relaxed,
+    minimize,
 };
 use crate::patch::VertexPatch;
 use frame::PinnedFrame;
@@ -180,18 +181,18 @@ impl Objective for MeanObjective<'_> {
     fn relax(
         &self,
         x: &mut [f64],
-        gradient: &[f64],
+        gradient: &mut [f64],
         fixed: &[usize],
         options: &LocalRelaxation,
-    ) -> Result<bool, EnergyError> {
+    ) -> Result<Relaxed, EnergyError> {
         let Some(patch) = VertexPatch::of_stiff_vertices(self.energy, gradient, options) else {
-            return Ok(false);
+            return Ok(Relaxed::Unchanged);
         };
         let references: Vec<Vec<f64>> = self.references.iter().map(|r| patch.restrict(r)).collect();
         let references: Vec<&[f64]> = references.iter().map(Vec::as_slice).collect();
         let objective = MeanObjective::new(patch.energy(), &references, Some(&self.weights));
         let mut local = patch.restrict(x);
-        patch.relax(&objective, &mut local, 1, fixed, options, x)
+        patch.relax(&objective, &mut local, 1, fixed, options, x, gradient)
     }
 
     fn convex_hessian(

@@ -49,7 +49,7 @@ pub use gmres::{GmresReport, gmres};
 pub use linear::{FactorizationError, ShiftedCholesky, SolvePrecision, sparse_mul_into};
 pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
-pub use objective::Objective;
+pub use objective::{Objective, Relaxed};
 pub use options::{
     AfterDampedStep, FirstStep, HessianReuse, LinearSolver, LocalRelaxation, NegativeCurvature,
     NewtonOptions,

@@ -49,16 +49,35 @@ pub trait Objective {
     /// Local relaxation after an accepted step at `x` with gradient
     /// `gradient` ([`LocalRelaxation`]): if a few vertices carry most of the
     /// gradient, minimise over their DOFs alone (never over those in
-    /// `fixed`) and update `x`. Returns whether `x` changed. It must never
-    /// raise `f` (the solver checks, and undoes a relaxation that did). The
-    /// default does nothing.
+    /// `fixed`) and update `x`. [`Relaxed`] says whether `x` changed and
+    /// whether `gradient` was brought up to date with it. It must never
+    /// raise `f` (the solver checks, and undoes a relaxation that did,
+    /// restoring `x` and `gradient`). The default does nothing.
     fn relax(
         &self,
         _x: &mut [f64],
-        _gradient: &[f64],
+        _gradient: &mut [f64],
         _fixed: &[usize],
         _options: &LocalRelaxation,
-    ) -> Result<bool, Self::Error> {
-        Ok(false)
+    ) -> Result<Relaxed, Self::Error> {
+        Ok(Relaxed::Unchanged)
     }
+}
+
+/// What [`Objective::relax`] did to `x` and its gradient.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Relaxed {
+    /// Nothing moved; `gradient` is untouched.
+    Unchanged,
+    /// `x` moved; `gradient` is untouched, and the solver evaluates `f` and
+    /// `∇f` at the new `x`.
+    Moved,
+    /// `x` moved, `f` changed by `value_change`, and `gradient` now holds
+    /// `∇f` at the new `x`: what a relaxation of a few vertices computes
+    /// from the few elements it moved, instead of the solver evaluating the
+    /// whole objective again (FAUST `K = 8`: ≈ 25 of a relaxation's ≈ 30 ms).
+    Updated {
+        /// `f(new x) − f(old x)`.
+        value_change: f64,
+    },
 }

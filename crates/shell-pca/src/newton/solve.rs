@@ -3,7 +3,7 @@
 use thiserror::Error;
 
 use super::linear::{FactorizationError, ShiftedCholesky};
-use super::objective::Objective;
+use super::objective::{Objective, Relaxed};
 use super::options::{AfterDampedStep, FirstStep, LinearSolver, NegativeCurvature, NewtonOptions};
 use super::pcg::{BlockJacobiCg, CgEnd};
 use super::report::{HessianUsed, Iteration, NewtonReport, Termination, Truncation};
@@ -266,7 +266,9 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// With [`NewtonOptions::local_relaxation`] on, every accepted step is
 /// followed by the objective's [`Objective::relax`] (kept only if it did
 /// not raise `f` and, where it lowered `f` by no more than the value's
-/// round-off, did not raise `|∇f|`), before the convergence test.
+/// round-off, did not raise `|∇f|`), before the convergence test. The
+/// relaxed point's `f` and `∇f` are the objective's own update where it
+/// gives one ([`Relaxed::Updated`]), evaluated afresh otherwise.
 ///
 /// `progress` is called after every accepted step.
 pub fn minimize<O: Objective>(
@@ -587,27 +589,40 @@ pub fn minimize<O: Objective>(
         let mut relaxed = false;
         if options.local_relaxation.enabled() {
             before_relaxation.copy_from_slice(x);
-            if objective
-                .relax(x, &grad, fixed, &options.local_relaxation)
-                .map_err(NewtonError::Objective)?
-            {
-                let v = objective.value(x).map_err(NewtonError::Objective)?;
+            trial_grad.copy_from_slice(&grad);
+            let outcome = objective
+                .relax(x, &mut grad, fixed, &options.local_relaxation)
+                .map_err(NewtonError::Objective)?;
+            // The relaxed value, and whether `grad` holds its gradient.
+            let relaxed_value = match outcome {
+                Relaxed::Unchanged => None,
+                Relaxed::Moved => {
+                    Some((objective.value(x).map_err(NewtonError::Objective)?, false))
+                }
+                Relaxed::Updated { value_change } => Some((value + value_change, true)),
+            };
+            if let Some((v, mut grad_ready)) = relaxed_value {
                 let keep = v.is_finite() && v <= value && {
-                    objective
-                        .gradient(x, &mut trial_grad)
-                        .map_err(NewtonError::Objective)?;
+                    if !grad_ready {
+                        objective
+                            .gradient(x, &mut grad)
+                            .map_err(NewtonError::Objective)?;
+                        grad_ready = true;
+                    }
                     // A lower value within round-off proves nothing: then
                     // the relaxation must not raise the gradient norm.
                     value - v > options.value_resolution * value.abs()
-                        || norm(&trial_grad) <= norm(&grad)
+                        || norm(&grad) <= norm(&trial_grad)
                 };
                 if keep {
                     value = v;
-                    std::mem::swap(&mut grad, &mut trial_grad);
                     relaxed = true;
                     report.relaxations += 1;
                 } else {
                     x.copy_from_slice(&before_relaxation);
+                    if grad_ready {
+                        std::mem::swap(&mut grad, &mut trial_grad);
+                    }
                 }
             }
         }

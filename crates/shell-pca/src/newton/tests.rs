@@ -503,16 +503,16 @@ impl Objective for RoundOffQuadratic {
     fn relax(
         &self,
         x: &mut [f64],
-        _gradient: &[f64],
+        _gradient: &mut [f64],
         _fixed: &[usize],
         _options: &LocalRelaxation,
-    ) -> Result<bool, NoError> {
+    ) -> Result<Relaxed, NoError> {
         match self.relax_by {
             Some(d) => {
                 x[0] += d;
-                Ok(true)
+                Ok(Relaxed::Moved)
             }
-            None => Ok(false),
+            None => Ok(Relaxed::Unchanged),
         }
     }
 }
@@ -1172,6 +1172,9 @@ struct Relaxing {
     which: usize,
     delta: Option<f64>,
     fixed_seen: std::cell::RefCell<Vec<usize>>,
+    /// Whether a move reports the value change and updates the gradient
+    /// itself ([`Relaxed::Updated`]) instead of [`Relaxed::Moved`].
+    updates: bool,
 }
 
 impl Objective for Relaxing {
@@ -1194,20 +1197,27 @@ impl Objective for Relaxing {
     fn relax(
         &self,
         x: &mut [f64],
-        _gradient: &[f64],
+        gradient: &mut [f64],
         fixed: &[usize],
         _options: &LocalRelaxation,
-    ) -> Result<bool, NoError> {
+    ) -> Result<Relaxed, NoError> {
         *self.fixed_seen.borrow_mut() = fixed.to_vec();
+        let before = self.f.value(x)?;
         match self.delta {
             Some(d) => x[self.which] += d,
             None => {
-                let moved =
-                    relax_dofs(&self.f, x, &[self.which], &LocalRelaxation::STIFF_VERTICES)?;
-                return Ok(moved > 0);
+                if relax_dofs(&self.f, x, &[self.which], &LocalRelaxation::STIFF_VERTICES)? == 0 {
+                    return Ok(Relaxed::Unchanged);
+                }
             }
         }
-        Ok(true)
+        if !self.updates {
+            return Ok(Relaxed::Moved);
+        }
+        self.f.gradient(x, gradient)?;
+        Ok(Relaxed::Updated {
+            value_change: self.f.value(x)? - before,
+        })
     }
 }
 
@@ -1231,6 +1241,7 @@ fn a_relaxation_that_raises_f_is_undone_and_one_that_lowers_it_is_kept() {
         which: 2,
         delta: Some(10.0),
         fixed_seen: Default::default(),
+        updates: false,
     };
     let mut x = start.clone();
     let r = minimize(&raising, &mut x, &[0], &on, |_| {}).unwrap();
@@ -1258,6 +1269,57 @@ fn a_relaxation_that_raises_f_is_undone_and_one_that_lowers_it_is_kept() {
         assert!((a - b).abs() < 1e-8, "{z:?} vs {plain:?}");
     }
     assert!(r0.converged());
+}
+
+/// A relaxation that reports its value change and updates the gradient
+/// itself ([`Relaxed::Updated`], what the path and the average do since
+/// issue 4's session 30) goes as one whose point the solver evaluates
+/// ([`Relaxed::Moved`]); one that raised `f` is undone with its gradient,
+/// bit for bit.
+#[test]
+fn issue_4_a_relaxation_that_updates_the_gradient_goes_as_one_the_solver_evaluates() {
+    let start = vec![-0.5, 1.0, 1.0];
+    let on = NewtonOptions {
+        relative_tolerance: 1e-12,
+        local_relaxation: LocalRelaxation::STIFF_VERTICES,
+        ..Default::default()
+    };
+    for delta in [Some(10.0), None] {
+        let run = |updates: bool| {
+            let o = Relaxing {
+                f: Rosenbrock(tridiagonal(3)),
+                which: 2,
+                delta,
+                fixed_seen: Default::default(),
+                updates,
+            };
+            // (The raising one with x₀ fixed, as in the test above.)
+            let fixed: &[usize] = if delta.is_some() { &[0] } else { &[] };
+            let mut x = start.clone();
+            let r = minimize(&o, &mut x, fixed, &on, |_| {}).unwrap();
+            (x, r)
+        };
+        let ((x, r), (y, s)) = (run(false), run(true));
+        assert_eq!(r.termination, s.termination, "{delta:?}");
+        assert_eq!(
+            (r.iterations, r.relaxations),
+            (s.iterations, s.relaxations),
+            "{delta:?}"
+        );
+        if delta.is_some() {
+            // Every relaxation raised f and was undone.
+            assert_eq!(s.relaxations, 0);
+            assert_eq!(x, y);
+            assert_eq!(r.final_gradient_norm, s.final_gradient_norm);
+        } else {
+            assert!(s.converged() && s.relaxations > 0, "{:?}", s.termination);
+            for (a, b) in x.iter().zip(&y) {
+                assert!((a - b).abs() < 1e-10, "{x:?} vs {y:?}");
+            }
+            let values = (r.final_value, s.final_value);
+            assert!((values.0 - values.1).abs() <= 1e-14, "{values:?}");
+        }
+    }
 }
 
 /// `bᵀd − ½ dᵀAd` on the free DOFs of `a` (`b` and `d` zero at the fixed
