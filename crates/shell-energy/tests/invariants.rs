@@ -502,6 +502,29 @@ fn the_middle_hessian_of_a_path_is_the_sum_of_its_two_terms() {
     }
 }
 
+#[test]
+fn the_middle_gradient_of_a_path_is_the_sum_of_its_two_terms() {
+    for case in all_cases() {
+        let x = &case.positions;
+        let previous = deform(x, &case.faces, 62);
+        let next = deform(x, &case.faces, 63);
+        let e: ShellEnergy = case.energy(params(x));
+        // Stale entries in `out` are overwritten.
+        let mut middle = vec![1.0; x.len()];
+        e.gradient_middle(&previous, x, &next, &mut middle).unwrap();
+        let (mut before, mut after) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+        e.gradient_deformed(&previous, x, &mut before).unwrap();
+        e.gradient_reference(x, &next, &mut after).unwrap();
+        let sum = axpy(&before, 1.0, &after);
+        assert!(norm(&sum) > 0.0, "{}", case.name);
+        assert!(
+            norm(&axpy(&middle, -1.0, &sum)) < 1e-12 * norm(&sum),
+            "{}",
+            case.name
+        );
+    }
+}
+
 /// The value-only entry points (`hessian_values`, `hessian_middle_values`,
 /// `hessian_joint_projected_values`) write the same bits as the matrix
 /// ones into arrays with stale values, and refuse arrays of another

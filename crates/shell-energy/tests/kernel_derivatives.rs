@@ -216,7 +216,9 @@ fn bending_derivatives_match_finite_differences() {
 
 /// The middle shape's block `∂₂²W[p, m] + ∂₁²W[m, n]` of a path, for both
 /// kernels: against finite differences of the two gradients' sum, and equal
-/// to the sum of the single-purpose Hessians.
+/// to the sum of the single-purpose Hessians; and its gradient
+/// `∂₂W[p, m] + ∂₁W[m, n]` against finite differences of the two
+/// energies' sum, and equal to the sum of the single-purpose gradients.
 macro_rules! check_middle {
     ($name:expr, $k:expr, $t:expr) => {{
         let (k, [p, m, n], name) = (&$k, $t, $name);
@@ -230,6 +232,21 @@ macro_rules! check_middle {
             },
             &dm(&analytic),
         );
+        let gradient = k.gradient_middle(&p, &m, &n);
+        check_gradient(
+            &format!("{name} ∂₂W[p, m] + ∂₁W[m, n]"),
+            &to_vec(&m),
+            |x| {
+                let y = from_vec(x);
+                k.energy(&p, &y) + k.energy(&y, &n)
+            },
+            &dv(&gradient),
+        );
+        let sum = k.gradient_deformed(&p, &m) + k.gradient_reference(&m, &n);
+        assert!(
+            (gradient - sum).norm() <= 1e-12 * sum.norm(),
+            "{name}: middle gradient differs from the sum of its two terms"
+        );
         let sum = k.hessian_deformed(&p, &m) + k.hessian_reference(&m, &n);
         assert!(
             (analytic - sum).norm() <= 1e-12 * sum.norm(),
@@ -239,7 +256,7 @@ macro_rules! check_middle {
 }
 
 #[test]
-fn middle_shape_hessians_match_finite_differences() {
+fn middle_shape_gradients_and_hessians_match_finite_differences() {
     let mut rng = StdRng::seed_from_u64(4);
     for trial in 0..20 {
         let t = random_triple(&mut rng, random_face, face_is_fat);

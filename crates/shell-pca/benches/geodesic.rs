@@ -115,6 +115,38 @@ fn faust_path_system(
         .enumerate()
         .map(|(p, v)| if fixed.contains(&p) { 0.0 } else { -v })
         .collect();
+    // The path's gradient (once per Newton iteration, and again in the
+    // line search below the value's round-off), against its two
+    // single-purpose terms per interior shape one after the other (the
+    // path gradient before session 30).
+    group.bench_function("FAUST K = 8 path gradient (7 interior shapes)", |bch| {
+        bch.iter(|| objective.gradient(&x, &mut g).expect("gradient"))
+    });
+    group.bench_function(
+        "FAUST K = 8 path gradient as two terms per shape, one after the other",
+        |bch| {
+            let mut term = vec![0.0; d];
+            bch.iter(|| {
+                g.fill(0.0);
+                for i in 1..k {
+                    let shape = |j: usize| match j {
+                        0 => a.as_slice(),
+                        j if j == k => b.as_slice(),
+                        j => &x[(j - 1) * d..j * d],
+                    };
+                    let out = &mut g[(i - 1) * d..i * d];
+                    energy
+                        .gradient_deformed(shape(i - 1), shape(i), &mut term)
+                        .expect("gradient");
+                    out.iter_mut().zip(&term).for_each(|(o, t)| *o += t);
+                    energy
+                        .gradient_reference(shape(i), shape(i + 1), &mut term)
+                        .expect("gradient");
+                    out.iter_mut().zip(&term).for_each(|(o, t)| *o += t);
+                }
+            })
+        },
+    );
     let mut cholesky = ShiftedCholesky::new(pattern, &fixed).expect("analysis");
     group.bench_function(
         "FAUST K = 8 path system (145k DOFs): whole-path Cholesky, factorise + solve",

@@ -56,6 +56,45 @@ impl ShellEnergy {
         Ok(())
     }
 
+    /// The gradient in `middle` of `W[previous, middle] + W[middle, next]`
+    /// into `out` (length `3n`, overwritten): `∂₂W[previous, middle] +
+    /// ∂₁W[middle, next]`, an interior shape's part of a discrete path's
+    /// gradient (its segment before and after). Equal to the sum of
+    /// [`Self::gradient_deformed`] and [`Self::gradient_reference`] up to
+    /// round-off, in one pass that evaluates each element's derivatives in
+    /// `middle` once (the bending angle's gradient, the face metric).
+    pub fn gradient_middle(
+        &self,
+        previous: &[f64],
+        middle: &[f64],
+        next: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EnergyError> {
+        self.check_pair(previous, middle)?;
+        self.check_pair(middle, next)?;
+        let t = &self.topology;
+        let mem = self.membrane();
+        let bend = self.bending();
+        out.fill(0.0);
+        let faces = par::map(t.faces().len(), |k| {
+            let f = &t.faces()[k];
+            let (p, m, n) = (gather(previous, f), gather(middle, f), gather(next, f));
+            mem.gradient_middle(&p, &m, &n)
+        });
+        for (f, g) in t.faces().iter().zip(&faces) {
+            scatter_gradient(out, f, g, 1.0);
+        }
+        let hinges = par::map(t.hinges().len(), |k| {
+            let h = &t.hinges()[k].vertices;
+            let (p, m, n) = (gather(previous, h), gather(middle, h), gather(next, h));
+            bend.gradient_middle(&p, &m, &n)
+        });
+        for (h, g) in t.hinges().iter().zip(&hinges) {
+            scatter_gradient(out, &h.vertices, g, self.params.bending_weight);
+        }
+        Ok(())
+    }
+
     fn gradient_into(&self, arg: Argument, reference: &[f64], deformed: &[f64], out: &mut [f64]) {
         out.fill(0.0);
         self.add_gradient(arg, reference, deformed, 1.0, out);

@@ -7,7 +7,9 @@
 //! - value and per-element densities: [`ShellEnergy::energy`],
 //!   [`ShellEnergy::face_membrane_energies`], [`ShellEnergy::edge_bending_energies`];
 //! - gradients `∂₂W`, `∂₁W`: [`ShellEnergy::gradient_deformed`],
-//!   [`ShellEnergy::gradient_reference`];
+//!   [`ShellEnergy::gradient_reference`], and the middle shape's
+//!   `∂₂W[X₋, X] + ∂₁W[X, X₊]` of a path in one pass,
+//!   [`ShellEnergy::gradient_middle`];
 //! - Hessians `∂₂²W`, `∂₁²W`, `∂₁∂₂W` into a matrix with the topology's fixed
 //!   [`HessianPattern`]: [`ShellEnergy::hessian_deformed`],
 //!   [`ShellEnergy::hessian_reference`], [`ShellEnergy::hessian_mixed`], and

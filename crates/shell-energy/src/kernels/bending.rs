@@ -428,6 +428,34 @@ impl BendingKernel {
         spread_gradient(&(g_tb * (2.0 * delta * w) + g_w * (delta * delta)))
     }
 
+    /// The gradient in `y` of `W[previous, y] + W[y, next]` (12 entries):
+    /// `∂₂W[previous, y] + ∂₁W[y, next]`, the middle shape's part of a
+    /// discrete path's gradient, with `y`'s angle gradient computed once.
+    /// With `θ` and `w̄` of `y`, `δ₋ = θ₋ − θ` (previous) and `δ₊ = θ − θ₊`
+    /// (next):
+    ///
+    /// ```text
+    /// −2 δ₋ w̄₋ ∇θ + 2 δ₊ w̄ ∇θ + δ₊² ∇w̄.
+    /// ```
+    pub fn gradient_middle(
+        &self,
+        previous: &[Vector3<f64>; 4],
+        middle: &[Vector3<f64>; 4],
+        next: &[Vector3<f64>; 4],
+    ) -> SVector<f64, 12> {
+        let (e, a, b) = hinge_vectors(middle);
+        let (xy, g_t) = angle_gradient(&e, &a, &b);
+        let (w, g_w) = weight_gradient(&e, &a, &b);
+        let (xy_prev, w_prev) = self.reference_xy_and_weight(previous);
+        let (en, an, bn) = hinge_vectors(next);
+        let delta_prev = angle_difference(xy_prev, xy);
+        let delta_next = angle_difference(xy, angle_xy(&en, &an, &bn));
+        spread_gradient(
+            &(g_t * (2.0 * (delta_next * w - delta_prev * w_prev))
+                + g_w * (delta_next * delta_next)),
+        )
+    }
+
     /// `∂W/∂x` (deformed) from the reference-dependent coefficient: for
     /// `W = Σ_i (θ̄_i − θ)² w̄_i` pass `sum_delta_w = Σ (θ̄_i − θ) w̄_i`; the
     /// gradient is `−2 sum_delta_w ∇θ`, with `∇θ` computed once for all

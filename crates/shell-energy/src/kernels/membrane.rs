@@ -214,6 +214,17 @@ impl Invariants {
         )
     }
 
+    /// `W_d̄ = ∂W/∂√d̄` (the partial in `s = √d̄`, `d̄ = det ḡ`): with
+    /// `W_t` the reference side's share of `∂W/∂ḡ = W_t α + W_d̄ ᾱ`.
+    #[inline]
+    fn reference_partial(&self, k: &MembraneKernel) -> f64 {
+        let (mu, lambda, c) = (k.mu, k.lambda, k.c());
+        let (t, d, s, l) = (self.t, self.d, self.s, self.log_ratio);
+        let s3 = s * s * s;
+        -mu * t / (8.0 * s3) - lambda * d / (16.0 * s3) - c * l / (2.0 * s) + c / s
+            - k.k() / (2.0 * s)
+    }
+
     #[inline]
     fn new(gbar: &Vector3<f64>, g: &Vector3<f64>) -> Self {
         let t = gbar[2] * g[0] - 2.0 * gbar[1] * g[1] + gbar[0] * g[2];
@@ -292,8 +303,7 @@ impl MembraneKernel {
         let s3 = s * s * s;
         let s5 = s3 * s * s;
         let (w_t, w_d) = v.first_partials(self);
-        let w_db = -mu * t / (8.0 * s3) - lambda * d / (16.0 * s3) - c * l / (2.0 * s) + c / s
-            - k / (2.0 * s);
+        let w_db = v.reference_partial(self);
         let w_tdb = -mu / (8.0 * s3);
         let w_dd = c * s / (d * d);
         let w_ddb = -lambda / (16.0 * s3) - c / (2.0 * s * d);
@@ -346,6 +356,31 @@ impl MembraneKernel {
         w: &Vector3<f64>,
     ) -> SVector<f64, 9> {
         spread_gradient(&m.pull_back(w))
+    }
+
+    /// The gradient in `q` of `W[previous, q] + W[q, next]` (9 entries in
+    /// local DOF order): `∂₂W[previous, q] + ∂₁W[q, next]`, the middle
+    /// shape's part of a discrete path's gradient. Both terms are
+    /// functions of `q`'s metric `g`, so their metric gradients (`∂W/∂g` of
+    /// the first, `∂W/∂ḡ` of the second) are added before one chain rule
+    /// to the vertices, and `q`'s metric is computed once.
+    pub fn gradient_middle(
+        &self,
+        previous: &[Vector3<f64>; 3],
+        middle: &[Vector3<f64>; 3],
+        next: &[Vector3<f64>; 3],
+    ) -> SVector<f64, 9> {
+        let (mp, m, mn) = (
+            FaceMetric::new(previous),
+            FaceMetric::new(middle),
+            FaceMetric::new(next),
+        );
+        let before = self.deformed_metric_gradient(&Invariants::new(&mp.g, &m.g), &mp.g, &m.g);
+        let v = Invariants::new(&m.g, &mn.g);
+        let (w_t, _) = v.first_partials(self);
+        let after =
+            adjugate_vector(&mn.g) * w_t + adjugate_vector(&m.g) * v.reference_partial(self);
+        spread_gradient(&m.pull_back(&(before + after)))
     }
 
     /// `∂W/∂q̄` (reference), 9 entries in local DOF order.

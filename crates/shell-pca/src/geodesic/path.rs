@@ -388,20 +388,27 @@ impl Objective for GeodesicObjective<'_> {
         Ok(self.segments as f64 * sum)
     }
 
+    /// Each interior shape's part `K (∂₂W[y_{k−1}, y_k] + ∂₁W[y_k, y_{k+1}])`
+    /// in one element pass ([`ShellEnergy::gradient_middle`]), the shapes
+    /// in parallel on native targets (FAUST `K = 8`: 26.4 → 11.4 ms on two
+    /// cores, where the two terms of each shape had been two passes, one
+    /// after the other).
     fn gradient(&self, x: &[f64], out: &mut [f64]) -> Result<(), EnergyError> {
         let d = self.start.len();
         let scale = self.segments as f64;
-        let mut g = vec![0.0; d];
-        out.fill(0.0);
-        for s in 1..=self.segments {
-            let (a, b) = (self.shape(x, s - 1), self.shape(x, s));
-            if s >= 2 {
-                self.energy.gradient_reference(a, b, &mut g)?;
-                add_scaled(&mut out[(s - 2) * d..(s - 1) * d], &g, scale);
-            }
-            if s < self.segments {
-                self.energy.gradient_deformed(a, b, &mut g)?;
-                add_scaled(&mut out[(s - 1) * d..s * d], &g, scale);
+        let parts = try_map((1..self.segments).collect(), |k| {
+            let mut g = vec![0.0; d];
+            self.energy.gradient_middle(
+                self.shape(x, k - 1),
+                self.shape(x, k),
+                self.shape(x, k + 1),
+                &mut g,
+            )?;
+            Ok(g)
+        })?;
+        for (o, g) in out.chunks_exact_mut(d).zip(&parts) {
+            for (o, g) in o.iter_mut().zip(g) {
+                *o = scale * g;
             }
         }
         Ok(())
@@ -536,12 +543,6 @@ impl Objective for GeodesicObjective<'_> {
                 .flat_map(|j| [j.reference, j.deformed, j.mixed]),
         );
         Ok(true)
-    }
-}
-
-fn add_scaled(dst: &mut [f64], src: &[f64], scale: f64) {
-    for (d, s) in dst.iter_mut().zip(src) {
-        *d += scale * s;
     }
 }
 
