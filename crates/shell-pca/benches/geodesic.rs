@@ -115,10 +115,14 @@ fn faust_path_system(
         .enumerate()
         .map(|(p, v)| if fixed.contains(&p) { 0.0 } else { -v })
         .collect();
-    // The path's gradient (once per Newton iteration, and again in the
-    // line search below the value's round-off), against its two
+    // The path's energy (each trial step of a line search) and gradient
+    // (once per Newton iteration, and again in the line search below the
+    // value's round-off), the gradient also against its two
     // single-purpose terms per interior shape one after the other (the
     // path gradient before session 30).
+    group.bench_function("FAUST K = 8 path energy (8 segments)", |bch| {
+        bch.iter(|| objective.value(&x).expect("energy"))
+    });
     group.bench_function("FAUST K = 8 path gradient (7 interior shapes)", |bch| {
         bch.iter(|| objective.gradient(&x, &mut g).expect("gradient"))
     });

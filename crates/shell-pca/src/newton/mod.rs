@@ -54,7 +54,7 @@ pub use options::{
     AfterDampedStep, FirstStep, HessianReuse, LinearSolver, LocalRelaxation, NegativeCurvature,
     NewtonOptions,
 };
-pub use pcg::{BlockElimination, BlockJacobiCg, CgEnd, CgReport};
+pub use pcg::{BlockElimination, BlockJacobiCg, BlockShifts, CgEnd, CgReport};
 pub use relax::{relax_dofs, stiff_vertices};
 pub use report::{HessianUsed, Iteration, NewtonReport, Termination, Truncation};
 pub use solve::{NewtonError, minimize};

@@ -27,6 +27,16 @@ use super::linear::{
 };
 use crate::parallel::{join, threads, try_map};
 
+/// The shifts [`BlockJacobiCg::factorize_shifting_failed_blocks`] needed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BlockShifts {
+    /// The largest `τ` of a block's `H_b + τD_b` (0: every block factorised
+    /// unshifted).
+    pub largest: f64,
+    /// How many of the shifts the block that needed the most tried (0: none).
+    pub tried: usize,
+}
+
 /// What one [`BlockJacobiCg::solve_in_place`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CgReport {
@@ -93,6 +103,29 @@ struct Block {
     cholesky: ShiftedCholesky,
 }
 
+impl Block {
+    /// Factorises the block's part of `H + shift·D` (the values `full` of
+    /// the whole matrix); a failed pivot is reported at its index in the
+    /// whole matrix.
+    fn factorize(
+        &mut self,
+        full: &[f64],
+        shift: f64,
+        floor: f64,
+    ) -> Result<(), FactorizationError> {
+        self.cholesky
+            .factorize_values(full, shift, floor)
+            .map_err(|e| match e {
+                FactorizationError::NotPositiveDefinite { index } => {
+                    FactorizationError::NotPositiveDefinite {
+                        index: self.offset + index,
+                    }
+                }
+                other => other,
+            })
+    }
+}
+
 /// Block-Jacobi preconditioned CG for `(H + τD) d = r` on the free DOFs
 /// (fixed DOFs as identity rows and columns, the shift as in
 /// [`ShiftedCholesky::factorize`]), for matrices `H` of one pattern split
@@ -114,8 +147,9 @@ pub struct BlockJacobiCg {
     /// `τ` and `ε` of the last factorisation's matrix (`D = diag(|H_cc| +
     /// ε)`), which CG multiplies by …
     shift: Shift,
-    /// … and the `τ` of its diagonal blocks' factors, when larger than the
-    /// matrix's ([`Self::factorize_shifted_blocks`]; 0 otherwise).
+    /// … and the largest `τ` of its diagonal blocks' factors, when larger
+    /// than the matrix's ([`Self::factorize_shifted_blocks`],
+    /// [`Self::factorize_shifting_failed_blocks`]; 0 otherwise).
     block_shift: f64,
     /// How the block solves of the preconditioner share the threads.
     schedule: Schedule,
@@ -268,6 +302,62 @@ impl BlockJacobiCg {
         self.factorize_blocks(h, 0.0, block_shift)
     }
 
+    /// Prepares CG on `H` itself (no shift), preconditioned by the factors
+    /// of its diagonal blocks where they are positive definite, and of
+    /// `H_b + τD_b` for each block `b` that is not, with `τ` the first of
+    /// `block_shifts` (increasing, positive) that factorises it. As
+    /// [`Self::factorize_shifted_blocks`] with one `τ` for every block, but
+    /// neither shifting nor factorising again the blocks that factorise as
+    /// they are (FAUST `K = 8`: one of seven blocks, typically, is
+    /// indefinite where the path Hessian is). Where a block was shifted the
+    /// solves run block Jacobi, as there.
+    ///
+    /// Errors: [`FactorizationError::NotPositiveDefinite`] for a block that
+    /// none of the shifts makes positive definite.
+    ///
+    /// # Panics
+    /// If `h` does not have the pattern given to [`Self::new`], or a shift
+    /// is not positive.
+    pub fn factorize_shifting_failed_blocks(
+        &mut self,
+        h: &SparseColMat<usize, f64>,
+        block_shifts: &[f64],
+    ) -> Result<BlockShifts, FactorizationError> {
+        assert_eq!(h.val().len(), self.len, "h has another pattern");
+        assert!(
+            block_shifts.iter().all(|&tau| tau > 0.0),
+            "the blocks' shifts must be positive"
+        );
+        self.factored = false;
+        let floor = diagonal_floor(h, &self.fixed, &self.diagonal);
+        let full = h.val();
+        let used = try_map(self.blocks.iter_mut().collect(), |block| {
+            let mut outcome = block.factorize(full, 0.0, floor);
+            let mut used = BlockShifts::default();
+            for &tau in block_shifts {
+                if !matches!(outcome, Err(FactorizationError::NotPositiveDefinite { .. })) {
+                    break;
+                }
+                used = BlockShifts {
+                    largest: tau,
+                    tried: used.tried + 1,
+                };
+                outcome = block.factorize(full, tau, floor);
+            }
+            outcome.map(|()| used)
+        })?;
+        let used = used
+            .iter()
+            .fold(BlockShifts::default(), |a, b| BlockShifts {
+                largest: a.largest.max(b.largest),
+                tried: a.tried.max(b.tried),
+            });
+        self.shift = Shift { tau: 0.0, floor };
+        self.block_shift = used.largest;
+        self.factored = true;
+        Ok(used)
+    }
+
     /// The factorisation for products by `H + shift·D` and block factors
     /// of `H + block_shift·D`.
     fn factorize_blocks(
@@ -281,17 +371,7 @@ impl BlockJacobiCg {
         let floor = diagonal_floor(h, &self.fixed, &self.diagonal);
         let full = h.val();
         try_map(self.blocks.iter_mut().collect(), |block| {
-            block
-                .cholesky
-                .factorize_values(full, block_shift, floor)
-                .map_err(|e| match e {
-                    FactorizationError::NotPositiveDefinite { index } => {
-                        FactorizationError::NotPositiveDefinite {
-                            index: block.offset + index,
-                        }
-                    }
-                    other => other,
-                })
+            block.factorize(full, block_shift, floor)
         })?;
         self.shift = Shift { tau: shift, floor };
         self.block_shift = if block_shift > shift {

@@ -5,7 +5,7 @@ use thiserror::Error;
 use super::linear::{FactorizationError, ShiftedCholesky};
 use super::objective::{Objective, Relaxed};
 use super::options::{AfterDampedStep, FirstStep, LinearSolver, NegativeCurvature, NewtonOptions};
-use super::pcg::{BlockJacobiCg, CgEnd};
+use super::pcg::{BlockJacobiCg, BlockShifts, CgEnd};
 use super::report::{HessianUsed, Iteration, NewtonReport, Termination, Truncation};
 use super::trust::{StepOutcome, TrustRegion};
 
@@ -114,26 +114,38 @@ impl System {
     }
 
     /// [`Self::solve`] with `H` itself in a trust region, CG preconditioned
-    /// by the diagonal blocks of `H + τD` (`τ = block_shift`; see
-    /// [`BlockJacobiCg::factorize_shifted_blocks`]).
+    /// by its diagonal blocks, each block that is not positive definite
+    /// shifted by the first of `block_shifts` that makes it so (see
+    /// [`BlockJacobiCg::factorize_shifting_failed_blocks`]); the shifts
+    /// needed come back with the solve's outcome, also where it failed.
     ///
     /// # Panics
     /// For Cholesky, which has no trust region (the Newton loop keeps one
     /// only for CG).
-    fn solve_with_shifted_blocks(
+    fn solve_shifting_failed_blocks(
         &mut self,
         h: &faer::sparse::SparseColMat<usize, f64>,
-        block_shift: f64,
+        block_shifts: &[f64],
         grad: &[f64],
         forcing: Forcing,
         radius: f64,
         dir: &mut [f64],
-    ) -> Result<Solved, FactorizationError> {
-        match self {
+    ) -> (BlockShifts, Result<Solved, FactorizationError>) {
+        let shifts = match self {
             Self::Cholesky(_) => unreachable!("a trust region is kept only for CG"),
-            Self::Cg { solver, .. } => solver.factorize_shifted_blocks(h, block_shift)?,
+            Self::Cg { solver, .. } => solver.factorize_shifting_failed_blocks(h, block_shifts),
+        };
+        match shifts {
+            Ok(used) => (used, self.resolve(h, grad, forcing, Some(radius), dir)),
+            // Every shift was tried on the block that failed.
+            Err(e) => (
+                BlockShifts {
+                    largest: block_shifts.last().copied().unwrap_or(0.0),
+                    tried: block_shifts.len(),
+                },
+                Err(e),
+            ),
         }
-        self.resolve(h, grad, forcing, Some(radius), dir)
     }
 
     /// [`Self::solve`] with the matrix of the last successful
@@ -360,6 +372,13 @@ pub fn minimize<O: Objective>(
     let mut region = (options.negative_curvature == NegativeCurvature::TrustRegion
         && system.is_cg())
     .then(TrustRegion::unbounded);
+    // The shifts a diagonal block that is not positive definite may take
+    // in the trust region's preconditioner.
+    let block_shifts: Vec<f64> = std::iter::successors(Some(options.initial_shift), |s| {
+        Some(s * options.shift_factor)
+    })
+    .take_while(|&s| s <= MAX_BLOCK_SHIFT)
+    .collect();
     for it in 1..=options.max_iterations {
         // Plain Newton when H is positive definite. Otherwise the objective's
         // convex stand-in if it has one, else H itself, shifted by the
@@ -415,29 +434,25 @@ pub fn minimize<O: Objective>(
                 .hessian(x, &mut hess)
                 .map_err(NewtonError::Objective)?;
             report.factorizations += 1;
-            let mut outcome = system.solve(&hess, 0.0, &grad, forcing, radius, &mut dir);
-            // In a trust region, diagonal blocks that are not positive
-            // definite need only a shift of the preconditioner's blocks.
-            if let (Some(radius), Err(FactorizationError::NotPositiveDefinite { .. })) =
-                (radius, &outcome)
-            {
-                let mut block_shift = options.initial_shift;
-                while block_shift <= MAX_BLOCK_SHIFT {
-                    report.factorizations += 1;
-                    outcome = system.solve_with_shifted_blocks(
+            let outcome = match radius {
+                // In a trust region, diagonal blocks that are not positive
+                // definite need only a shift of the preconditioner's
+                // blocks, and only theirs (each shift tried counts as a
+                // factorisation attempt).
+                Some(radius) => {
+                    let (shifts, outcome) = system.solve_shifting_failed_blocks(
                         &hess,
-                        block_shift,
+                        &block_shifts,
                         &grad,
                         forcing,
                         radius,
                         &mut dir,
                     );
-                    if !matches!(outcome, Err(FactorizationError::NotPositiveDefinite { .. })) {
-                        break;
-                    }
-                    block_shift *= options.shift_factor;
+                    report.factorizations += shifts.tried;
+                    outcome
                 }
-            }
+                None => system.solve(&hess, 0.0, &grad, forcing, None, &mut dir),
+            };
             match outcome {
                 Ok(s) => {
                     exact_failures = 0;

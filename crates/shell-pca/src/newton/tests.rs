@@ -1490,6 +1490,90 @@ fn issue_4_shifted_blocks_precondition_truncated_cg_on_indefinite_blocks() {
     }
 }
 
+#[test]
+fn issue_4_only_the_blocks_that_do_not_factorise_are_shifted() {
+    // Ten uncoupled 4 × 4 blocks tridiag(3, d, 3): d = 6 for the first five
+    // (positive definite), d = 1 for the last five (λ_min ≈ −3.9).
+    let n = 40;
+    let p = tridiagonal(n);
+    let mut a = SparseColMat::new(p.clone(), vec![0.0; p.row_idx().len()]);
+    for c in 0..n {
+        set(&mut a, c, c, if c < 20 { 6.0 } else { 1.0 });
+        if c + 1 < n && (c + 1) % 4 != 0 {
+            set(&mut a, c + 1, c, 3.0);
+            set(&mut a, c, c + 1, 3.0);
+        }
+    }
+    // A right-hand side on the definite blocks alone: with their exact
+    // factors CG solves it in one iteration.
+    let b: Vec<f64> = (0..n)
+        .map(|i| if i < 20 { (1.3 * i as f64).sin() } else { 0.0 })
+        .collect();
+    let mut cg = BlockJacobiCg::new(
+        &p,
+        &[],
+        10,
+        SolvePrecision::Double,
+        BlockElimination::Nothing,
+    )
+    .unwrap();
+    // Too small a shift for the indefinite blocks: an error at one of them.
+    match cg.factorize_shifting_failed_blocks(&a, &[0.1]) {
+        Err(FactorizationError::NotPositiveDefinite { index }) => assert!(index >= 20, "{index}"),
+        other => panic!("{other:?}"),
+    }
+    let used = cg
+        .factorize_shifting_failed_blocks(&a, &[0.1, 5.0])
+        .unwrap();
+    assert_eq!(
+        used,
+        BlockShifts {
+            largest: 5.0,
+            tried: 2
+        }
+    );
+    let mut x = b.clone();
+    let r = cg
+        .solve_in_trust_region(&a, &mut x, 1e-12, 100, 1e3)
+        .unwrap();
+    assert_eq!((r.iterations, r.end), (1, CgEnd::Converged), "{r:?}");
+    let mut ax = vec![0.0; n];
+    sparse_mul_into(&a, &x, &mut ax);
+    for (i, (u, v)) in ax.iter().zip(&b).enumerate() {
+        assert!((u - v).abs() <= 1e-12, "row {i}: {u} vs {v}");
+    }
+    // Every block shifted alike needs more iterations on the same system.
+    cg.factorize_shifted_blocks(&a, 5.0).unwrap();
+    let mut y = b.clone();
+    let shifted = cg
+        .solve_in_trust_region(&a, &mut y, 1e-12, 100, 1e3)
+        .unwrap();
+    assert!(shifted.iterations > 1, "{shifted:?}");
+    // Definite blocks throughout: no shift, and the plain factorisation's
+    // solve bit for bit, the even blocks eliminated as asked.
+    let pd = tridiagonal_matrix(n, 6.0, 1.0);
+    let rhs = sine_rhs(n, &[]);
+    for elimination in BOTH_ELIMINATIONS {
+        let mut solvers = [(); 2]
+            .map(|_| BlockJacobiCg::new(&p, &[], 10, SolvePrecision::Single, elimination).unwrap());
+        assert_eq!(
+            solvers[0]
+                .factorize_shifting_failed_blocks(&pd, &[0.1, 5.0])
+                .unwrap(),
+            BlockShifts::default()
+        );
+        solvers[1].factorize(&pd, 0.0).unwrap();
+        let [u, v] = [0, 1].map(|i| {
+            let mut z = rhs.clone();
+            let r = solvers[i]
+                .solve_in_trust_region(&pd, &mut z, 1e-10, 100, 1e3)
+                .unwrap();
+            (z, r)
+        });
+        assert_eq!(u, v, "{elimination:?}");
+    }
+}
+
 /// A chain of unknowns in a double well of their differences:
 /// `f(x) = Σ k x_i² / 2 + Σ φ(x_{i+1} − x_i)`, `φ(t) = t⁴/4 − t²/2`. At
 /// `x ≈ 0` (`k = 3`) every 1 × 1 diagonal block of `∇²f` is positive
