@@ -76,22 +76,20 @@ impl ShellEnergy {
         let mem = self.membrane();
         let bend = self.bending();
         out.fill(0.0);
-        let faces = par::map(t.faces().len(), |k| {
-            let f = &t.faces()[k];
-            let (p, m, n) = (gather(previous, f), gather(middle, f), gather(next, f));
-            mem.gradient_middle(&p, &m, &n)
-        });
-        for (f, g) in t.faces().iter().zip(&faces) {
-            scatter_gradient(out, f, g, 1.0);
-        }
-        let hinges = par::map(t.hinges().len(), |k| {
-            let h = &t.hinges()[k].vertices;
-            let (p, m, n) = (gather(previous, h), gather(middle, h), gather(next, h));
-            bend.gradient_middle(&p, &m, &n)
-        });
-        for (h, g) in t.hinges().iter().zip(&hinges) {
-            scatter_gradient(out, &h.vertices, g, self.params.bending_weight);
-        }
+        self.add_element_gradients(
+            out,
+            1.0,
+            |k| {
+                let f = &t.faces()[k];
+                let (p, m, n) = (gather(previous, f), gather(middle, f), gather(next, f));
+                mem.gradient_middle(&p, &m, &n)
+            },
+            |k| {
+                let h = &t.hinges()[k].vertices;
+                let (p, m, n) = (gather(previous, h), gather(middle, h), gather(next, h));
+                bend.gradient_middle(&p, &m, &n)
+            },
+        );
         Ok(())
     }
 
@@ -112,28 +110,47 @@ impl ShellEnergy {
         let t = &self.topology;
         let mem = self.membrane();
         let bend = self.bending();
-        let gamma = self.params.bending_weight;
-        let faces = par::map(t.faces().len(), |k| {
-            let f = &t.faces()[k];
-            let (r, d) = (gather(reference, f), gather(deformed, f));
-            match arg {
-                Argument::Deformed => mem.gradient_deformed(&r, &d),
-                Argument::Reference => mem.gradient_reference(&r, &d),
-            }
-        });
+        self.add_element_gradients(
+            out,
+            scale,
+            |k| {
+                let f = &t.faces()[k];
+                let (r, d) = (gather(reference, f), gather(deformed, f));
+                match arg {
+                    Argument::Deformed => mem.gradient_deformed(&r, &d),
+                    Argument::Reference => mem.gradient_reference(&r, &d),
+                }
+            },
+            |k| {
+                let h = &t.hinges()[k].vertices;
+                let (r, d) = (gather(reference, h), gather(deformed, h));
+                match arg {
+                    Argument::Deformed => bend.gradient_deformed(&r, &d),
+                    Argument::Reference => bend.gradient_reference(&r, &d),
+                }
+            },
+        );
+    }
+
+    /// `out += scale · Σ_faces face(k) + scale · γ · Σ_hinges hinge(k)`,
+    /// each element's gradient (local DOF order) evaluated in parallel and
+    /// scattered in element order: the assembly shared by the gradients of
+    /// one shape.
+    fn add_element_gradients(
+        &self,
+        out: &mut [f64],
+        scale: f64,
+        face: impl Fn(usize) -> SVector<f64, 9> + Sync + Send,
+        hinge: impl Fn(usize) -> SVector<f64, 12> + Sync + Send,
+    ) {
+        let t = &self.topology;
+        let faces = par::map(t.faces().len(), face);
         for (f, g) in t.faces().iter().zip(&faces) {
             scatter_gradient(out, f, g, scale);
         }
-        let hinges = par::map(t.hinges().len(), |k| {
-            let h = &t.hinges()[k].vertices;
-            let (r, d) = (gather(reference, h), gather(deformed, h));
-            match arg {
-                Argument::Deformed => bend.gradient_deformed(&r, &d),
-                Argument::Reference => bend.gradient_reference(&r, &d),
-            }
-        });
+        let hinges = par::map(t.hinges().len(), hinge);
         for (h, g) in t.hinges().iter().zip(&hinges) {
-            scatter_gradient(out, &h.vertices, g, scale * gamma);
+            scatter_gradient(out, &h.vertices, g, scale * self.params.bending_weight);
         }
     }
 }
