@@ -214,8 +214,9 @@ impl Invariants {
         )
     }
 
-    /// `W_d̄ = ∂W/∂√d̄` (the partial in `s = √d̄`, `d̄ = det ḡ`): with
-    /// `W_t` the reference side's share of `∂W/∂ḡ = W_t α + W_d̄ ᾱ`.
+    /// `W_d̄ = ∂W/∂d̄` at fixed `t` and `d` (`d̄ = det ḡ`, `s = √d̄`):
+    /// with `W_t`, the reference side's metric gradient is
+    /// `∂W/∂ḡ = W_t α + W_d̄ ᾱ`.
     #[inline]
     fn reference_partial(&self, k: &MembraneKernel) -> f64 {
         let (mu, lambda, c) = (k.mu, k.lambda, k.c());
