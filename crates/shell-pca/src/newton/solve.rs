@@ -95,22 +95,21 @@ impl System {
     }
 
     /// `dir = −(H + τD)⁻¹ grad` on the free DOFs (0 on the fixed ones);
-    /// CG (if used) to the relative residual [`Forcing::eta`], and within
-    /// the trust region `|dir| ≤ radius` if one is given.
+    /// CG (if used) to the relative residual [`Forcing::eta`], without a
+    /// trust region (see [`Self::solve_shifting_failed_blocks`]).
     fn solve(
         &mut self,
         h: &faer::sparse::SparseColMat<usize, f64>,
         shift: f64,
         grad: &[f64],
         forcing: Forcing,
-        radius: Option<f64>,
         dir: &mut [f64],
     ) -> Result<Solved, FactorizationError> {
         match self {
             Self::Cholesky(c) => c.factorize(h, shift)?,
             Self::Cg { solver, .. } => solver.factorize(h, shift)?,
         }
-        self.resolve(h, grad, forcing, radius, dir)
+        self.resolve(h, grad, forcing, None, dir)
     }
 
     /// [`Self::solve`] with `H` itself in a trust region, CG preconditioned
@@ -451,7 +450,7 @@ pub fn minimize<O: Objective>(
                     report.factorizations += shifts.tried;
                     outcome
                 }
-                None => system.solve(&hess, 0.0, &grad, forcing, None, &mut dir),
+                None => system.solve(&hess, 0.0, &grad, forcing, &mut dir),
             };
             match outcome {
                 Ok(s) => {
@@ -486,7 +485,7 @@ pub fn minimize<O: Objective>(
             loop {
                 report.factorizations += 1;
                 attempts += 1;
-                match system.solve(&hess, shift, &grad, forcing, None, &mut dir) {
+                match system.solve(&hess, shift, &grad, forcing, &mut dir) {
                     Ok(s) => {
                         solved = s;
                         break;
