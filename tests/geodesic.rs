@@ -9,7 +9,7 @@ use shell_pca::geodesic::{
     Exp2Options, Exp2Restart, Exp2Solver, Exp2Start, FinerLevelStart, GeodesicError,
     GeodesicObjective, GeodesicOptions, discrete_exp, discrete_geodesic, discrete_log, shoot,
 };
-use shell_pca::newton::{HessianUsed, LinearSolver, Objective};
+use shell_pca::newton::{HessianUsed, LinearSolver, Objective, RelaxationPoint};
 use shell_pca::synthetic::bent_tube;
 
 use common::norm;
@@ -1073,10 +1073,10 @@ fn issue_4_averages_started_from_midpoints_reach_the_same_geodesic_sooner() {
 /// Issue 4: the repaired FAUST pair `tr_reg_000 → tr_reg_003` has a sliver
 /// (face 1558, a tenth of its neighbours' area or less) whose two short-edge
 /// vertices carry most of `|∇E|²` after nearly every Newton step. Relaxing
-/// them by a local solve after each step (the default
-/// `LocalRelaxation::STIFF_VERTICES`) reaches the same `K = 2` geodesic in
-/// fewer Newton iterations, its start average included (measured: path
-/// 15 → 12 iterations).
+/// them by a local solve, at every trial point of the line search (the
+/// default) or after each accepted step (`LocalRelaxation::STIFF_VERTICES`),
+/// reaches the same `K = 2` geodesic in fewer Newton iterations, its start
+/// average included (measured: path 16 → 11 iterations either way).
 #[test]
 fn issue_4_relaxing_stiff_vertices_reaches_the_same_faust_geodesic_in_fewer_iterations() {
     use shell_pca::newton::LocalRelaxation;
@@ -1090,31 +1090,42 @@ fn issue_4_relaxing_stiff_vertices_reaches_the_same_faust_geodesic_in_fewer_iter
     let relaxed = options(2);
     assert_eq!(
         relaxed.newton.local_relaxation,
-        LocalRelaxation::STIFF_VERTICES
+        LocalRelaxation {
+            at: RelaxationPoint::EveryTrialPoint,
+            ..LocalRelaxation::STIFF_VERTICES
+        }
     );
     let mut plain = options(2);
     plain.newton.local_relaxation = LocalRelaxation::NEVER;
+    let mut after_steps = options(2);
+    after_steps.newton.local_relaxation = LocalRelaxation::STIFF_VERTICES;
     let solve = |o: &GeodesicOptions| discrete_geodesic(&energy, a, b, o, |_, _| {}).unwrap();
-    let (g, g0) = (solve(&relaxed), solve(&plain));
+    let (g, g0, g1) = (solve(&relaxed), solve(&plain), solve(&after_steps));
     let total = |g: &shell_pca::geodesic::Geodesic| {
         g.report.iterations + g.averages.iter().map(|r| r.iterations).sum::<usize>()
     };
     eprintln!(
-        "faust 000 -> 003, K = 2: relaxed {} path + {} average iterations ({} relaxations), E = {:.12}; plain {} + {}, E = {:.12}",
+        "faust 000 -> 003, K = 2: trial points relaxed {} path + {} average iterations ({} relaxations), E = {:.12}; plain {} + {}, E = {:.12}; accepted steps relaxed {} + {} ({} relaxations), E = {:.12}",
         g.report.iterations,
         total(&g) - g.report.iterations,
         g.report.relaxations,
         g.energy,
         g0.report.iterations,
         total(&g0) - g0.report.iterations,
-        g0.energy
+        g0.energy,
+        g1.report.iterations,
+        total(&g1) - g1.report.iterations,
+        g1.report.relaxations,
+        g1.energy
     );
-    assert!(g.report.converged() && g0.report.converged());
+    assert!(g.report.converged() && g0.report.converged() && g1.report.converged());
     assert_eq!(g0.report.relaxations, 0);
-    assert!(g.report.relaxations > 0);
-    assert!((g.energy - g0.energy).abs() <= 1e-9 * g0.energy);
-    assert!(g.report.iterations < g0.report.iterations);
-    assert!(total(&g) < total(&g0));
+    for relaxed in [&g, &g1] {
+        assert!(relaxed.report.relaxations > 0);
+        assert!((relaxed.energy - g0.energy).abs() <= 1e-9 * g0.energy);
+        assert!(relaxed.report.iterations < g0.report.iterations);
+        assert!(total(relaxed) < total(&g0));
+    }
     // Both satisfy the Euler–Lagrange equation to the tolerance.
     let end = align_to(b, a);
     let objective = GeodesicObjective::new(&energy, a, &end, 2);

@@ -216,6 +216,10 @@ pub struct GeodesicArgs {
     /// local solve; 0: never (see `LocalRelaxation` in the library docs).
     #[arg(long, default_value_t = LocalRelaxation::STIFF_VERTICES.max_vertices)]
     relax_vertices: usize,
+    /// Which points of each Newton iteration the relaxation relaxes (the
+    /// path's solves and the averages).
+    #[arg(long, value_enum, default_value_t = crate::RelaxAtArg::EveryTrialPoint)]
+    relax_at: crate::RelaxAtArg,
     #[command(flatten)]
     levels: crate::LevelArgs,
     #[command(flatten)]
@@ -324,7 +328,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             linear_solver: args.linear_solver.into(),
             after_damped_step: args.after_damped_step.into(),
             negative_curvature: args.negative_curvature.into(),
-            local_relaxation: crate::relaxation(args.relax_vertices),
+            local_relaxation: crate::relaxation(args.relax_vertices, args.relax_at.into()),
             ..GeodesicOptions::default().newton
         },
         init: args.init.into(),

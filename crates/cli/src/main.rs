@@ -198,15 +198,40 @@ fn relaxed_note(it: &shell_pca::newton::Iteration) -> &'static str {
 }
 
 /// `--relax-vertices N`: local relaxation of at most `N` stiff vertices
-/// after each Newton step (the library's other constants), 0 for none.
-fn relaxation(max_vertices: usize) -> shell_pca::newton::LocalRelaxation {
+/// at the points `at` of each Newton iteration (the library's other
+/// constants), 0 for none.
+fn relaxation(
+    max_vertices: usize,
+    at: shell_pca::newton::RelaxationPoint,
+) -> shell_pca::newton::LocalRelaxation {
     use shell_pca::newton::LocalRelaxation;
     if max_vertices == 0 {
         LocalRelaxation::NEVER
     } else {
         LocalRelaxation {
             max_vertices,
+            at,
             ..LocalRelaxation::STIFF_VERTICES
+        }
+    }
+}
+
+/// Which points of each Newton iteration the local relaxation relaxes
+/// (`--relax-at`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RelaxAtArg {
+    /// The point the line search accepted, after it was accepted.
+    AcceptedStep,
+    /// Every trial point of the line search, before it is judged (the
+    /// step judged with its stiff vertices minimised out).
+    EveryTrialPoint,
+}
+
+impl From<RelaxAtArg> for shell_pca::newton::RelaxationPoint {
+    fn from(a: RelaxAtArg) -> Self {
+        match a {
+            RelaxAtArg::AcceptedStep => Self::AcceptedStep,
+            RelaxAtArg::EveryTrialPoint => Self::EveryTrialPoint,
         }
     }
 }
@@ -358,7 +383,10 @@ fn mean(args: &MeanArgs) -> Result<ExitCode> {
             relative_tolerance: args.tolerance,
             absolute_tolerance: args.absolute_tolerance,
             max_iterations: args.max_iterations,
-            local_relaxation: relaxation(args.relax_vertices),
+            local_relaxation: relaxation(
+                args.relax_vertices,
+                shell_pca::newton::RelaxationPoint::AcceptedStep,
+            ),
             ..NewtonOptions::default()
         },
         init: match args.init {

@@ -194,7 +194,10 @@ pub fn build(args: &BuildArgs) -> Result<()> {
             TangentOptions::Logarithms(GeodesicOptions {
                 segments: args.log_segments,
                 newton: shell_pca::newton::NewtonOptions {
-                    local_relaxation: crate::relaxation(args.relax_vertices),
+                    local_relaxation: crate::relaxation(
+                        args.relax_vertices,
+                        GeodesicOptions::default().newton.local_relaxation.at,
+                    ),
                     ..defaults.newton
                 },
                 ..defaults

@@ -29,7 +29,7 @@ use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
     AfterDampedStep, FirstStep, HessianReuse, HessianUsed, Iteration, LinearSolver,
-    LocalRelaxation, NewtonOptions, NewtonReport, Objective, Relaxed, minimize,
+    LocalRelaxation, NewtonOptions, NewtonReport, Objective, RelaxationPoint, Relaxed, minimize,
 };
 use crate::parallel::try_map;
 use crate::patch::VertexPatch;
@@ -211,7 +211,10 @@ impl Default for GeodesicOptions {
                 linear_solver: LinearSolver::BLOCK_JACOBI_CG,
                 hessian_reuse: HessianReuse::AFTER_FAST_STEPS,
                 after_damped_step: AfterDampedStep::ConvexStandIn,
-                local_relaxation: LocalRelaxation::STIFF_VERTICES,
+                local_relaxation: LocalRelaxation {
+                    at: RelaxationPoint::EveryTrialPoint,
+                    ..LocalRelaxation::STIFF_VERTICES
+                },
                 ..NewtonOptions::default()
             },
             init: GeodesicInit::default(),

@@ -52,7 +52,7 @@ pub use lu::PinnedLu;
 pub use objective::{Objective, Relaxed};
 pub use options::{
     AfterDampedStep, FirstStep, HessianReuse, LinearSolver, LocalRelaxation, NegativeCurvature,
-    NewtonOptions,
+    NewtonOptions, RelaxationPoint,
 };
 pub use pcg::{BlockElimination, BlockJacobiCg, BlockShifts, CgEnd, CgReport};
 pub use relax::{relax_dofs, stiff_vertices};

@@ -135,7 +135,32 @@ pub enum AfterDampedStep {
     ConvexStandIn,
 }
 
-/// Local relaxation of stiff vertices: after an accepted step, where at
+/// Which points of a Newton iteration [`LocalRelaxation`] relaxes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RelaxationPoint {
+    /// The point the line search accepted, after it was accepted: Armijo
+    /// and the trust region judge the step as the global model made it.
+    AcceptedStep,
+    /// Every trial point of the line search, before it is judged: Armijo
+    /// and the trust region's agreement `ρ` see the step with its stiff
+    /// vertices minimised out (a nonlinear elimination of the few DOFs
+    /// where the quadratic model fails), at the cost of a gradient per
+    /// trial point (the accepted one's is needed anyway).
+    ///
+    /// Why: on the FAUST `K = 8` geodesic `tr_reg_024 → tr_reg_063`, after
+    /// a trust-region step, 66–100 % (median 97 %) of the error
+    /// `|∇f(x + d) − ∇f(x) − H d|²` of the model's gradient sat on the 10
+    /// vertices that carried it most (of 48 230), which carried at most
+    /// 0.1 % of `|d|²`; those few vertices decided the step's `ρ`, and the
+    /// trust region's radius stayed near 1 (a root mean square of 5 mm a
+    /// vertex). Relaxing the trial points took the eight FAUST pairs of
+    /// the README's Performance table from 68.6 to 66.0 s in all, every
+    /// path energy the same.
+    EveryTrialPoint,
+}
+
+/// Local relaxation of stiff vertices: after a step (or at every trial
+/// point of its line search, [`LocalRelaxation::at`]), where at
 /// most `max_vertices` vertices carry at least `share` of `|∇f|²`, the
 /// objective minimises itself over those vertices alone (all their copies,
 /// e.g. in every interior shape of a path), the rest held fixed, by a dense
@@ -164,6 +189,8 @@ pub struct LocalRelaxation {
     pub relative_tolerance: f64,
     /// … or after this many iterations.
     pub max_iterations: usize,
+    /// Which points are relaxed.
+    pub at: RelaxationPoint,
 }
 
 impl LocalRelaxation {
@@ -173,6 +200,7 @@ impl LocalRelaxation {
         share: 1.0,
         relative_tolerance: 1e-3,
         max_iterations: 0,
+        at: RelaxationPoint::AcceptedStep,
     };
 
     /// At most 16 vertices holding at least 80 % of `|∇f|²`, solved to a
@@ -182,6 +210,7 @@ impl LocalRelaxation {
         share: 0.8,
         relative_tolerance: 1e-3,
         max_iterations: 10,
+        at: RelaxationPoint::AcceptedStep,
     };
 
     /// Whether relaxation is on.

@@ -153,6 +153,7 @@ mod tests {
         share: 0.8,
         relative_tolerance: 1e-8,
         max_iterations: 50,
+        at: crate::newton::RelaxationPoint::AcceptedStep,
     };
 
     #[test]

@@ -4,7 +4,9 @@ use thiserror::Error;
 
 use super::linear::{FactorizationError, ShiftedCholesky};
 use super::objective::{Objective, Relaxed};
-use super::options::{AfterDampedStep, FirstStep, LinearSolver, NegativeCurvature, NewtonOptions};
+use super::options::{
+    AfterDampedStep, FirstStep, LinearSolver, NegativeCurvature, NewtonOptions, RelaxationPoint,
+};
 use super::pcg::{BlockJacobiCg, BlockShifts, CgEnd};
 use super::report::{HessianUsed, Iteration, NewtonReport, Termination, Truncation};
 use super::trust::{StepOutcome, TrustRegion};
@@ -277,7 +279,10 @@ fn indefinite(e: &FactorizationError) -> bool {
 /// With [`NewtonOptions::local_relaxation`] on, every accepted step is
 /// followed by the objective's [`Objective::relax`] (kept only if it did
 /// not raise `f` and, where it lowered `f` by no more than the value's
-/// round-off, did not raise `|∇f|`), before the convergence test. The
+/// round-off, did not raise `|∇f|`), before the convergence test; or,
+/// with [`RelaxationPoint::EveryTrialPoint`], every trial point of the
+/// line search is relaxed so (its gradient evaluated first) before Armijo,
+/// the gradient test and the trust region judge it. The
 /// relaxed point's `f` and `∇f` are the objective's own update where it
 /// gives one ([`Relaxed::Updated`]), evaluated afresh otherwise.
 ///
@@ -313,11 +318,19 @@ pub fn minimize<O: Objective>(
     let mut dir = vec![0.0; n];
     let mut trial = vec![0.0; n];
     let mut trial_grad = vec![0.0; n];
-    let mut before_relaxation = if options.local_relaxation.enabled() {
-        vec![0.0; n]
+    let mut undo = if options.local_relaxation.enabled() {
+        Undo {
+            x: vec![0.0; n],
+            grad: vec![0.0; n],
+        }
     } else {
-        Vec::new()
+        Undo {
+            x: Vec::new(),
+            grad: Vec::new(),
+        }
     };
+    let relax_trials = options.local_relaxation.enabled()
+        && options.local_relaxation.at == RelaxationPoint::EveryTrialPoint;
 
     let mut value = objective.value(x).map_err(NewtonError::Objective)?;
     if !value.is_finite() {
@@ -516,28 +529,52 @@ pub fn minimize<O: Objective>(
         // predicted decrease `−slope` drops to the round-off of the value
         // (`value_resolution · |f|`) and Armijo can no longer tell a good
         // step from a bad one: the first step sizes are then judged by the
-        // gradient norm ([`UNRESOLVED_TRIALS`]).
+        // gradient norm ([`UNRESOLVED_TRIALS`]). Relaxed trial points
+        // (`RelaxationPoint::EveryTrialPoint`) are judged relaxed.
         let unresolved = -slope <= options.value_resolution * value.abs();
         let at_floor = gnorm <= 1e3 * tolerance;
         let mut alpha = 1.0;
         let mut steps = 0;
-        let mut trial_grad_ready = false;
+        // The accepted trial's value, whether `trial_grad` holds its
+        // gradient, and whether it was relaxed.
         let accepted = loop {
             for p in 0..n {
                 trial[p] = x[p] + alpha * dir[p];
             }
-            let v = objective.value(&trial).map_err(NewtonError::Objective)?;
+            let mut v = objective.value(&trial).map_err(NewtonError::Objective)?;
+            let mut grad_ready = false;
+            let mut trial_relaxed = false;
+            if relax_trials && v.is_finite() {
+                objective
+                    .gradient(&trial, &mut trial_grad)
+                    .map_err(NewtonError::Objective)?;
+                grad_ready = true;
+                if let Some(r) = relax_kept(
+                    objective,
+                    &mut trial,
+                    v,
+                    &mut trial_grad,
+                    fixed,
+                    options,
+                    &mut undo,
+                )? {
+                    v = r;
+                    trial_relaxed = true;
+                }
+            }
             if unresolved && steps < UNRESOLVED_TRIALS && v.is_finite() {
                 // Armijo's verdict is round-off here: the gradient norm
                 // alone judges the first few step sizes (issue 4: FAUST
                 // `000 → 095` took an Armijo-passing step at |∇E| 1.0e-6
                 // that raised it to 8.8e-6 and spent five more iterations).
-                objective
-                    .gradient(&trial, &mut trial_grad)
-                    .map_err(NewtonError::Objective)?;
+                if !grad_ready {
+                    objective
+                        .gradient(&trial, &mut trial_grad)
+                        .map_err(NewtonError::Objective)?;
+                    grad_ready = true;
+                }
                 if norm(&trial_grad) < gnorm {
-                    trial_grad_ready = true;
-                    break Some(v);
+                    break Some((v, grad_ready, trial_relaxed));
                 }
                 if at_floor && steps + 1 == UNRESOLVED_TRIALS {
                     // At the gradient's round-off floor nothing smaller
@@ -545,7 +582,7 @@ pub fn minimize<O: Objective>(
                     break None;
                 }
             } else if v.is_finite() && v <= value + options.armijo * alpha * slope {
-                break Some(v);
+                break Some((v, grad_ready, trial_relaxed));
             }
             alpha *= options.backtracking;
             steps += 1;
@@ -553,7 +590,7 @@ pub fn minimize<O: Objective>(
                 break None;
             }
         };
-        let Some(new_value) = accepted else {
+        let Some((new_value, trial_grad_ready, mut relaxed)) = accepted else {
             if reused {
                 // A stale matrix is no reason to stop: the next iteration
                 // factorises afresh.
@@ -598,47 +635,19 @@ pub fn minimize<O: Objective>(
                 .gradient(x, &mut grad)
                 .map_err(NewtonError::Objective)?;
         }
-        // Local relaxation of the few vertices the step left stiff; undone
-        // if round-off in the local sums let it raise f.
-        let mut relaxed = false;
-        if options.local_relaxation.enabled() {
-            before_relaxation.copy_from_slice(x);
-            trial_grad.copy_from_slice(&grad);
-            let outcome = objective
-                .relax(x, &mut grad, fixed, &options.local_relaxation)
-                .map_err(NewtonError::Objective)?;
-            // The relaxed value, and whether `grad` holds its gradient.
-            let relaxed_value = match outcome {
-                Relaxed::Unchanged => None,
-                Relaxed::Moved => {
-                    Some((objective.value(x).map_err(NewtonError::Objective)?, false))
-                }
-                Relaxed::Updated { value_change } => Some((value + value_change, true)),
-            };
-            if let Some((v, mut grad_ready)) = relaxed_value {
-                let keep = v.is_finite() && v <= value && {
-                    if !grad_ready {
-                        objective
-                            .gradient(x, &mut grad)
-                            .map_err(NewtonError::Objective)?;
-                        grad_ready = true;
-                    }
-                    // A lower value within round-off proves nothing: then
-                    // the relaxation must not raise the gradient norm.
-                    value - v > options.value_resolution * value.abs()
-                        || norm(&grad) <= norm(&trial_grad)
-                };
-                if keep {
-                    value = v;
-                    relaxed = true;
-                    report.relaxations += 1;
-                } else {
-                    x.copy_from_slice(&before_relaxation);
-                    if grad_ready {
-                        std::mem::swap(&mut grad, &mut trial_grad);
-                    }
-                }
-            }
+        // Local relaxation of the few vertices the step left stiff (unless
+        // the line search relaxed its trial points already).
+        let after_step = if options.local_relaxation.enabled() && !relax_trials {
+            relax_kept(objective, x, value, &mut grad, fixed, options, &mut undo)?
+        } else {
+            None
+        };
+        if let Some(v) = after_step {
+            value = v;
+            relaxed = true;
+        }
+        if relaxed {
+            report.relaxations += 1;
         }
         if options.after_damped_step == AfterDampedStep::ConvexStandIn
             && !reused
@@ -689,6 +698,59 @@ pub fn minimize<O: Objective>(
     report.final_value = value;
     report.final_gradient_norm = gnorm;
     Ok(report)
+}
+
+/// Where a relaxation that did not pay is undone from.
+struct Undo {
+    x: Vec<f64>,
+    grad: Vec<f64>,
+}
+
+/// The objective's local relaxation ([`Objective::relax`]) of `x`, whose
+/// value is `value` and gradient `grad`, kept only if it did not raise `f`
+/// and, where it lowered `f` by no more than the value's round-off, did
+/// not raise `|∇f|`: the relaxed value, with `x` and `grad` moved to the
+/// relaxed point; `None` where nothing moved or the relaxation was undone
+/// (`x` and `grad` as they were).
+fn relax_kept<O: Objective>(
+    objective: &O,
+    x: &mut [f64],
+    value: f64,
+    grad: &mut Vec<f64>,
+    fixed: &[usize],
+    options: &NewtonOptions,
+    undo: &mut Undo,
+) -> Result<Option<f64>, NewtonError<O::Error>> {
+    undo.x.copy_from_slice(x);
+    undo.grad.copy_from_slice(grad);
+    let outcome = objective
+        .relax(x, grad, fixed, &options.local_relaxation)
+        .map_err(NewtonError::Objective)?;
+    // The relaxed value, and whether `grad` holds its gradient.
+    let (v, mut grad_ready) = match outcome {
+        Relaxed::Unchanged => return Ok(None),
+        Relaxed::Moved => (objective.value(x).map_err(NewtonError::Objective)?, false),
+        Relaxed::Updated { value_change } => (value + value_change, true),
+    };
+    let keep = v.is_finite() && v <= value && {
+        if !grad_ready {
+            objective
+                .gradient(x, grad)
+                .map_err(NewtonError::Objective)?;
+            grad_ready = true;
+        }
+        // A lower value within round-off proves nothing: then the
+        // relaxation must not raise the gradient norm.
+        value - v > options.value_resolution * value.abs() || norm(grad) <= norm(&undo.grad)
+    };
+    if keep {
+        return Ok(Some(v));
+    }
+    x.copy_from_slice(&undo.x);
+    if grad_ready {
+        std::mem::swap(grad, &mut undo.grad);
+    }
+    Ok(None)
 }
 
 #[cfg(test)]

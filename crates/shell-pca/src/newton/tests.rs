@@ -1271,6 +1271,108 @@ fn a_relaxation_that_raises_f_is_undone_and_one_that_lowers_it_is_kept() {
     assert!(r0.converged());
 }
 
+/// `f(a, b) = ½ a² + k (b − a²)²`: a smooth problem in `a` with a stiff
+/// DOF `b` bent along the valley `b = a²`, which the relaxation follows
+/// exactly (`b ← a²`, the minimum over `b`).
+struct Valley {
+    k: f64,
+    pattern: SymbolicSparseColMat<usize>,
+}
+
+impl Objective for Valley {
+    type Error = NoError;
+    fn dim(&self) -> usize {
+        2
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.pattern
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
+        let bend = x[1] - x[0] * x[0];
+        Ok(0.5 * x[0] * x[0] + self.k * bend * bend)
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
+        let bend = x[1] - x[0] * x[0];
+        g[0] = x[0] - 4.0 * self.k * x[0] * bend;
+        g[1] = 2.0 * self.k * bend;
+        Ok(())
+    }
+    fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
+        let bend = x[1] - x[0] * x[0];
+        h.val_mut().fill(0.0);
+        set(
+            h,
+            0,
+            0,
+            1.0 - 4.0 * self.k * bend + 8.0 * self.k * x[0] * x[0],
+        );
+        set(h, 0, 1, -4.0 * self.k * x[0]);
+        set(h, 1, 0, -4.0 * self.k * x[0]);
+        set(h, 1, 1, 2.0 * self.k);
+        Ok(())
+    }
+    fn relax(
+        &self,
+        x: &mut [f64],
+        gradient: &mut [f64],
+        _fixed: &[usize],
+        _options: &LocalRelaxation,
+    ) -> Result<Relaxed, NoError> {
+        let before = self.value(x)?;
+        if x[1] == x[0] * x[0] {
+            return Ok(Relaxed::Unchanged);
+        }
+        x[1] = x[0] * x[0];
+        self.gradient(x, gradient)?;
+        Ok(Relaxed::Updated {
+            value_change: self.value(x)? - before,
+        })
+    }
+}
+
+/// The Newton step from `(1, 1)` on [`Valley`] with `k = 100` is `(−1,
+/// −2)`: exact in `a`, but it leaves the valley, to `f(0, −1) = 100`
+/// against `f(1, 1) = ½`. Judged at its relaxed trial point `(0, 0)`
+/// (up to round-off)
+/// (`RelaxationPoint::EveryTrialPoint`) the full step lands on the
+/// minimum; judged as the model made it, the line search backtracks.
+#[test]
+fn issue_4_a_relaxed_trial_point_is_judged_relaxed() {
+    let valley = Valley {
+        k: 100.0,
+        pattern: tridiagonal(2),
+    };
+    let solve = |at| {
+        let options = NewtonOptions {
+            relative_tolerance: 1e-12,
+            local_relaxation: LocalRelaxation {
+                at,
+                ..LocalRelaxation::STIFF_VERTICES
+            },
+            ..Default::default()
+        };
+        let mut x = vec![1.0, 1.0];
+        let report = minimize(&valley, &mut x, &[], &options, |_| {}).unwrap();
+        (x, report)
+    };
+    let (x, trials) = solve(RelaxationPoint::EveryTrialPoint);
+    assert_eq!(trials.termination, Termination::Converged);
+    assert_eq!(trials.iterations, 1);
+    let first = trials.history[0];
+    assert_eq!((first.step_size, first.line_search_steps), (1.0, 0));
+    assert!(first.relaxed);
+    assert_eq!(trials.relaxations, 1);
+    // The minimum (0, 0), to the round-off of the Cholesky solve.
+    assert!(x.iter().all(|v| v.abs() < 1e-12), "{x:?}");
+    assert!(trials.final_value < 1e-24);
+
+    let (x, after) = solve(RelaxationPoint::AcceptedStep);
+    assert_eq!(after.termination, Termination::Converged);
+    assert!(after.history[0].step_size < 1.0, "{:?}", after.history[0]);
+    assert!(after.iterations > 1);
+    assert!(x[0].abs() < 1e-6, "{x:?}");
+}
+
 /// A relaxation that reports its value change and updates the gradient
 /// itself ([`Relaxed::Updated`], what the path and the average do since
 /// issue 4's session 30) goes as one whose point the solver evaluates
