@@ -211,9 +211,10 @@ pub struct GeodesicArgs {
     /// coarsest tries first.
     #[arg(long, value_enum, default_value_t = FinerLevelStartArg::LikeCoarsest)]
     finer_level_start: FinerLevelStartArg,
-    /// After each Newton step, relax the vertices that carry most of the
-    /// gradient (at most this many, in every interior shape at once) by a
-    /// local solve; 0: never (see `LocalRelaxation` in the library docs).
+    /// In each Newton iteration (where `--relax-at` says), relax the
+    /// vertices that carry most of the gradient (at most this many, in
+    /// every interior shape at once) by a local solve; 0: never (see
+    /// `LocalRelaxation` in the library docs).
     #[arg(long, default_value_t = LocalRelaxation::STIFF_VERTICES.max_vertices)]
     relax_vertices: usize,
     /// Which points of each Newton iteration the relaxation relaxes (the

@@ -59,7 +59,8 @@ pub struct Iteration {
     pub reused: bool,
     /// Where the trust region stopped the step's CG, if it did.
     pub truncated: Option<Truncation>,
-    /// Whether a local relaxation followed the step (see
+    /// Whether a local relaxation moved the accepted point (after the
+    /// step, or at the accepted trial point before it was judged; see
     /// `NewtonOptions::local_relaxation`; `value` and `gradient_norm` are
     /// after it).
     pub relaxed: bool,
@@ -102,7 +103,7 @@ pub struct NewtonReport {
     /// Iterations whose step reused an earlier iteration's factorised
     /// matrix (no assembly, no factorisation).
     pub reused_hessians: usize,
-    /// Iterations followed by a local relaxation.
+    /// Iterations whose accepted point a local relaxation moved.
     pub relaxations: usize,
     /// Per-iteration history.
     pub history: Vec<Iteration>,

@@ -318,16 +318,14 @@ pub fn minimize<O: Objective>(
     let mut dir = vec![0.0; n];
     let mut trial = vec![0.0; n];
     let mut trial_grad = vec![0.0; n];
-    let mut undo = if options.local_relaxation.enabled() {
-        Undo {
-            x: vec![0.0; n],
-            grad: vec![0.0; n],
-        }
+    let undo_len = if options.local_relaxation.enabled() {
+        n
     } else {
-        Undo {
-            x: Vec::new(),
-            grad: Vec::new(),
-        }
+        0
+    };
+    let mut undo = Undo {
+        x: vec![0.0; undo_len],
+        grad: vec![0.0; undo_len],
     };
     let relax_trials = options.local_relaxation.enabled()
         && options.local_relaxation.at == RelaxationPoint::EveryTrialPoint;
@@ -700,7 +698,8 @@ pub fn minimize<O: Objective>(
     Ok(report)
 }
 
-/// Where a relaxation that did not pay is undone from.
+/// Where a relaxation that did not pay is undone from (empty without
+/// relaxation).
 struct Undo {
     x: Vec<f64>,
     grad: Vec<f64>,
