@@ -15,7 +15,8 @@
 //! length; by default ([`BlockElimination::AlternateBlocks`]) the even
 //! blocks, coupled only to odd ones, are eliminated exactly by their own
 //! factors and CG runs on the odd blocks' Schur complement (odd–even
-//! reduction): FAUST `K = 8`, the geodesic's CG iterations at `K = 8` 128 →
+//! reduction; the odd blocks are eliminated instead where the even ones
+//! cannot be): FAUST `K = 8`, the geodesic's CG iterations at `K = 8` 128 →
 //! 33 on `tr_reg_000 → tr_reg_003`.
 
 use std::convert::Infallible;
@@ -88,8 +89,12 @@ pub enum BlockElimination {
     /// nodes (condition number `≈ (2K/π)²`), the reduced system as that on
     /// `K/2 − 1` nodes, a quarter of it, at the same cost per iteration:
     /// the even blocks' solves inside each product by `S` take the place
-    /// of their preconditioner solves. Where the even blocks are coupled
-    /// among themselves, [`BlockJacobiCg`] falls back to
+    /// of their preconditioner solves. The odd blocks are eliminated
+    /// instead (CG on the even ones) where the even blocks are coupled
+    /// among themselves, one of their factors is shifted
+    /// ([`BlockJacobiCg::factorize_shifting_failed_blocks`]) or the even
+    /// start leaves the trust region; where neither parity can be
+    /// eliminated so, [`BlockJacobiCg`] falls back to
     /// [`BlockElimination::Nothing`].
     #[default]
     AlternateBlocks,
@@ -147,15 +152,17 @@ pub struct BlockJacobiCg {
     /// `τ` and `ε` of the last factorisation's matrix (`D = diag(|H_cc| +
     /// ε)`), which CG multiplies by …
     shift: Shift,
-    /// … and the largest `τ` of its diagonal blocks' factors, when larger
-    /// than the matrix's ([`Self::factorize_shifted_blocks`],
-    /// [`Self::factorize_shifting_failed_blocks`]; 0 otherwise).
-    block_shift: f64,
+    /// Which diagonal blocks' factors are of a block more shifted than the
+    /// matrix's ([`Self::factorize_shifted_blocks`],
+    /// [`Self::factorize_shifting_failed_blocks`]): those blocks cannot be
+    /// eliminated.
+    shifted: Vec<bool>,
     /// How the block solves of the preconditioner share the threads.
     schedule: Schedule,
-    /// Whether the even blocks are eliminated ([`BlockElimination`]; only
-    /// where they are coupled to odd blocks alone).
-    elimination: BlockElimination,
+    /// For each parity (`EVEN`, `ODD`), whether its blocks may be
+    /// eliminated ([`BlockElimination::AlternateBlocks`] asked for, and
+    /// each block of that parity coupled to blocks of the other alone).
+    eliminable: [bool; 2],
     factored: bool,
     /// CG vectors: residual, preconditioned residual (and the previous
     /// one), search direction and its product with the matrix.
@@ -229,15 +236,13 @@ impl BlockJacobiCg {
         let mut blocks: Vec<(usize, Block)> = firsts.into_iter().chain(others).collect();
         blocks.sort_by_key(|&(b, _)| b);
         let blocks: Vec<Block> = blocks.into_iter().map(|(_, block)| block).collect();
-        let schedule = Schedule::for_blocks(blocks.len(), threads());
-        let elimination = match elimination {
-            BlockElimination::AlternateBlocks
-                if blocks.len() >= 2 && even_blocks_decouple(pattern, m) =>
-            {
-                BlockElimination::AlternateBlocks
-            }
-            _ => BlockElimination::Nothing,
-        };
+        let blocks_len = blocks.len();
+        let schedule = Schedule::for_blocks(blocks_len, threads());
+        let eliminable = [EVEN, ODD].map(|parity| {
+            elimination == BlockElimination::AlternateBlocks
+                && blocks_len >= 2
+                && blocks_decouple(pattern, m, parity)
+        });
         Ok(Self {
             len: pattern.row_idx().len(),
             block_rows: BlockRows::of(pattern, m),
@@ -248,10 +253,10 @@ impl BlockJacobiCg {
                 tau: 0.0,
                 floor: 0.0,
             },
-            block_shift: 0.0,
+            shifted: vec![false; blocks_len],
             factored: false,
             schedule,
-            elimination,
+            eliminable,
             r: vec![0.0; n],
             z: vec![0.0; n],
             z_previous: vec![0.0; n],
@@ -309,8 +314,13 @@ impl BlockJacobiCg {
     /// [`Self::factorize_shifted_blocks`] with one `τ` for every block, but
     /// neither shifting nor factorising again the blocks that factorise as
     /// they are (FAUST `K = 8`: one of seven blocks, typically, is
-    /// indefinite where the path Hessian is). Where a block was shifted the
-    /// solves run block Jacobi, as there.
+    /// indefinite where the path Hessian is). A shifted block cannot be
+    /// eliminated: the solves eliminate the blocks of the other parity
+    /// where those all factorised as they are
+    /// ([`BlockElimination::AlternateBlocks`]; FAUST `K = 8`,
+    /// `tr_reg_024 → tr_reg_063`: the shifted blocks were all even in four
+    /// of five such iterations), and run block Jacobi where both parities
+    /// have a shifted block.
     ///
     /// Errors: [`FactorizationError::NotPositiveDefinite`] for a block that
     /// none of the shifts makes positive definite.
@@ -346,6 +356,9 @@ impl BlockJacobiCg {
             }
             outcome.map(|()| used)
         })?;
+        for (shifted, u) in self.shifted.iter_mut().zip(&used) {
+            *shifted = u.tried > 0;
+        }
         let used = used
             .iter()
             .fold(BlockShifts::default(), |a, b| BlockShifts {
@@ -353,7 +366,6 @@ impl BlockJacobiCg {
                 tried: a.tried.max(b.tried),
             });
         self.shift = Shift { tau: 0.0, floor };
-        self.block_shift = used.largest;
         self.factored = true;
         Ok(used)
     }
@@ -374,11 +386,7 @@ impl BlockJacobiCg {
             block.factorize(full, block_shift, floor)
         })?;
         self.shift = Shift { tau: shift, floor };
-        self.block_shift = if block_shift > shift {
-            block_shift
-        } else {
-            0.0
-        };
+        self.shifted.fill(block_shift > shift);
         self.factored = true;
         Ok(())
     }
@@ -478,16 +486,19 @@ impl BlockJacobiCg {
             });
         }
         let x = rhs;
-        // The odd–even reduction, unless the blocks are shifted or its start
-        // leaves the trust region (then block Jacobi, below).
-        let reduced =
-            if self.elimination == BlockElimination::AlternateBlocks && self.block_shift == 0.0 {
-                self.solve_reduced(h, x, b_norm, tolerance, max_iterations, radius)?
-            } else {
-                None
-            };
-        if let Some(report) = reduced {
-            return Ok(report);
+        // The odd–even reduction, eliminating the even blocks, or the odd
+        // ones where an even block's factor is shifted or the even start
+        // leaves the trust region; block Jacobi (below) where neither
+        // parity can be eliminated so.
+        for parity in [EVEN, ODD] {
+            if !self.eliminable[parity] || self.shifted.iter().skip(parity).step_by(2).any(|&s| s) {
+                continue;
+            }
+            let reduced =
+                self.solve_reduced(h, x, b_norm, tolerance, max_iterations, radius, parity)?;
+            if let Some(report) = reduced {
+                return Ok(report);
+            }
         }
         self.precondition();
         self.p.copy_from_slice(&self.z);
@@ -546,17 +557,19 @@ impl BlockJacobiCg {
 
     /// [`Self::solve_truncated`] by [`BlockElimination::AlternateBlocks`],
     /// `self.r` holding the right-hand side `b` (zero at the fixed DOFs)
-    /// of norm `b_norm > 0` and `x` zero. Subscripts `e`, `o`: the even
-    /// and the odd blocks; `A = H + τD` pinned.
+    /// of norm `b_norm > 0` and `x` zero. Subscripts `e`, `o`: the blocks
+    /// of index parity `eliminated` (`b mod 2`: even by default, odd where
+    /// an even block's factor is shifted) and the others; `A = H + τD`
+    /// pinned.
     ///
     /// CG solves `S x_o = b_o − A_oe A_ee⁻¹ b_e` with `S = A_oo −
-    /// A_oe A_ee⁻¹ A_eo`, preconditioned by the odd diagonal blocks; each
+    /// A_oe A_ee⁻¹ A_eo`, preconditioned by the `o` diagonal blocks; each
     /// product `S p_o` is `(A [−A_ee⁻¹ A_eo p_o; p_o])_o`. The residual of
     /// the whole system at `x = [A_ee⁻¹ (b_e − A_eo x_o); x_o]` is zero on
-    /// the even blocks and the reduced residual on the odd ones, so CG
+    /// the `e` blocks and the reduced residual on the `o` ones, so CG
     /// stops on the same `|r| ≤ tolerance · |b|` as block Jacobi does.
     ///
-    /// The whole iterate is kept (its even part `x_e = A_ee⁻¹ (b_e −
+    /// The whole iterate is kept (its `e` part `x_e = A_ee⁻¹ (b_e −
     /// A_eo x_o)` moves by `α p_e`, `p_e = −A_ee⁻¹ A_eo p_o`, with each
     /// step `α p_o`) for the trust region, which bounds the whole step; the
     /// model is that of the whole system, `m(x) = −½ b_eᵀA_ee⁻¹b_e +
@@ -572,10 +585,15 @@ impl BlockJacobiCg {
         tolerance: f64,
         max_iterations: usize,
         radius: Option<f64>,
+        eliminated: usize,
     ) -> Result<Option<CgReport>, FactorizationError> {
         let m = self.r.len() / self.blocks.len();
-        let whole = Product::Blocks { m, parity: ODD };
-        let coupling = Product::OffDiagonal { m, parity: EVEN };
+        let kept = 1 - eliminated;
+        let whole = Product::Blocks { m, parity: kept };
+        let coupling = Product::OffDiagonal {
+            m,
+            parity: eliminated,
+        };
         // `q ← (A p)` restricted as `part` says.
         let (rows, fixed, diagonal, shift) = (
             self.block_rows.as_ref(),
@@ -588,12 +606,17 @@ impl BlockJacobiCg {
         };
         // r_o = b_o − A_oe A_ee⁻¹ b_e (r_e keeps b_e for the end).
         self.p.copy_from_slice(&self.r);
-        solve_blocks(&mut self.blocks, &mut self.p, EVEN, BlockSolve::Elimination);
+        solve_blocks(
+            &mut self.blocks,
+            &mut self.p,
+            eliminated,
+            BlockSolve::Elimination,
+        );
         // The start x = [A_ee⁻¹ b_e; 0], the minimum of the model over the
-        // even blocks, and its model value −½ b_eᵀ A_ee⁻¹ b_e.
+        // `e` blocks, and its model value −½ b_eᵀ A_ee⁻¹ b_e.
         let mut model = Model::default();
         for (b, (chunk, x)) in self.p.chunks_mut(m).zip(x.chunks_mut(m)).enumerate() {
-            if b % 2 == EVEN {
+            if b % 2 == eliminated {
                 x.copy_from_slice(chunk);
                 chunk.iter_mut().for_each(|v| *v = -*v);
             } else {
@@ -603,21 +626,21 @@ impl BlockJacobiCg {
         model.value = -0.5 * dot(x, &self.r);
         if radius.is_some_and(|r| dot(x, x) >= r * r) {
             // The start already leaves the region, and its point on the
-            // boundary would move the even blocks alone: the caller runs
+            // boundary would move the `e` blocks alone: the caller runs
             // block Jacobi from zero instead.
             x.fill(0.0);
             return Ok(None);
         }
         mul(&self.p, &mut self.q, whole);
-        for (r, q) in odd_blocks_mut(&mut self.r, m).zip(odd_blocks(&self.q, m)) {
+        for (r, q) in parity_blocks_mut(&mut self.r, m, kept).zip(parity_blocks(&self.q, m, kept)) {
             for (ri, qi) in r.iter_mut().zip(q) {
                 *ri += qi;
             }
         }
-        precondition_odd(&mut self.blocks, &self.r, &mut self.z);
+        precondition_parity(&mut self.blocks, &self.r, &mut self.z, kept);
         self.p.copy_from_slice(&self.z);
-        let mut rz = dot_odd(&self.r, &self.z, m);
-        let mut residual = dot_odd(&self.r, &self.r, m).sqrt();
+        let mut rz = dot_parity(&self.r, &self.z, m, kept);
+        let mut residual = dot_parity(&self.r, &self.r, m, kept).sqrt();
         let mut iterations = 0;
         let mut end = if residual > 0.0 {
             CgEnd::IterationLimit
@@ -625,14 +648,19 @@ impl BlockJacobiCg {
             CgEnd::Converged
         };
         // At least one iteration, as block Jacobi takes: a zero `x_o` would
-        // move the even blocks alone.
+        // move the `e` blocks alone.
         while iterations < max_iterations && residual > 0.0 {
             iterations += 1;
             // q_o = S p_o: p_e = −A_ee⁻¹ A_eo p_o, then (A p)_o.
             mul(&self.p, &mut self.q, coupling);
-            solve_blocks(&mut self.blocks, &mut self.q, EVEN, BlockSolve::Elimination);
+            solve_blocks(
+                &mut self.blocks,
+                &mut self.q,
+                eliminated,
+                BlockSolve::Elimination,
+            );
             for (b, (p, q)) in self.p.chunks_mut(m).zip(self.q.chunks(m)).enumerate() {
-                if b % 2 == EVEN {
+                if b % 2 == eliminated {
                     for (pi, qi) in p.iter_mut().zip(q) {
                         *pi = -qi;
                     }
@@ -641,8 +669,8 @@ impl BlockJacobiCg {
             mul(&self.p, &mut self.q, whole);
             let direction = Direction {
                 p: &self.p,
-                curvature: dot_odd(&self.p, &self.q, m),
-                slope: dot_odd(&self.r, &self.p, m),
+                curvature: dot_parity(&self.p, &self.q, m, kept),
+                slope: dot_parity(&self.r, &self.p, m, kept),
             };
             let alpha = rz / direction.curvature;
             if let Some(stop) = truncate(radius, direction, alpha, x, &mut model, iterations)? {
@@ -650,30 +678,32 @@ impl BlockJacobiCg {
                 break;
             }
             for (b, (x, p)) in x.chunks_mut(m).zip(self.p.chunks(m)).enumerate() {
-                if b % 2 == EVEN {
+                if b % 2 == eliminated {
                     axpy(x, alpha, p);
                 }
             }
-            for ((x, r), (p, q)) in odd_blocks_mut(x, m)
-                .zip(odd_blocks_mut(&mut self.r, m))
-                .zip(odd_blocks(&self.p, m).zip(odd_blocks(&self.q, m)))
+            for ((x, r), (p, q)) in parity_blocks_mut(x, m, kept)
+                .zip(parity_blocks_mut(&mut self.r, m, kept))
+                .zip(parity_blocks(&self.p, m, kept).zip(parity_blocks(&self.q, m, kept)))
             {
                 for i in 0..x.len() {
                     x[i] += alpha * p[i];
                     r[i] -= alpha * q[i];
                 }
             }
-            residual = dot_odd(&self.r, &self.r, m).sqrt();
+            residual = dot_parity(&self.r, &self.r, m, kept).sqrt();
             if residual <= tolerance * b_norm {
                 end = CgEnd::Converged;
                 break;
             }
             std::mem::swap(&mut self.z, &mut self.z_previous);
-            precondition_odd(&mut self.blocks, &self.r, &mut self.z);
-            let rz_next = dot_odd(&self.r, &self.z, m);
-            let beta = (rz_next - dot_odd(&self.r, &self.z_previous, m)) / rz;
+            precondition_parity(&mut self.blocks, &self.r, &mut self.z, kept);
+            let rz_next = dot_parity(&self.r, &self.z, m, kept);
+            let beta = (rz_next - dot_parity(&self.r, &self.z_previous, m, kept)) / rz;
             rz = rz_next;
-            for (p, z) in odd_blocks_mut(&mut self.p, m).zip(odd_blocks(&self.z, m)) {
+            for (p, z) in
+                parity_blocks_mut(&mut self.p, m, kept).zip(parity_blocks(&self.z, m, kept))
+            {
                 for (pi, zi) in p.iter_mut().zip(z) {
                     *pi = zi + beta * *pi;
                 }
@@ -686,13 +716,13 @@ impl BlockJacobiCg {
             .zip(self.r.chunks(m).zip(self.q.chunks(m)))
             .enumerate()
         {
-            if b % 2 == EVEN {
+            if b % 2 == eliminated {
                 for i in 0..x.len() {
                     x[i] = r[i] - q[i];
                 }
             }
         }
-        solve_blocks(&mut self.blocks, x, EVEN, BlockSolve::Elimination);
+        solve_blocks(&mut self.blocks, x, eliminated, BlockSolve::Elimination);
         Ok(Some(CgReport {
             iterations,
             relative_residual: residual / b_norm,
@@ -819,34 +849,35 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
-/// Whether no column of an even block (size `m`) has a row in another even
-/// block ([`BlockElimination::AlternateBlocks`] needs the even diagonal
-/// blocks to be all of the even–even part).
-fn even_blocks_decouple(pattern: &SymbolicSparseColMat<usize>, m: usize) -> bool {
+/// Whether no column of a block (size `m`) of index parity `parity`
+/// (`b mod 2`) has a row in another block of that parity
+/// ([`BlockElimination::AlternateBlocks`] needs the eliminated diagonal
+/// blocks to be all of the eliminated part).
+fn blocks_decouple(pattern: &SymbolicSparseColMat<usize>, m: usize, parity: usize) -> bool {
     let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
     (0..pattern.ncols())
-        .filter(|c| (c / m).is_multiple_of(2))
+        .filter(|c| c / m % 2 == parity)
         .all(|c| {
             ri[cp[c]..cp[c + 1]]
                 .iter()
-                .all(|&r| r / m % 2 == 1 || r / m == c / m)
+                .all(|&r| r / m % 2 != parity || r / m == c / m)
         })
 }
 
-/// The blocks of size `m` of `v` with odd index.
-fn odd_blocks(v: &[f64], m: usize) -> impl Iterator<Item = &[f64]> {
-    v.chunks(m).skip(1).step_by(2)
+/// The blocks of size `m` of `v` of index parity `parity`.
+fn parity_blocks(v: &[f64], m: usize, parity: usize) -> impl Iterator<Item = &[f64]> {
+    v.chunks(m).skip(parity).step_by(2)
 }
 
-/// [`odd_blocks`], mutably.
-fn odd_blocks_mut(v: &mut [f64], m: usize) -> impl Iterator<Item = &mut [f64]> {
-    v.chunks_mut(m).skip(1).step_by(2)
+/// [`parity_blocks`], mutably.
+fn parity_blocks_mut(v: &mut [f64], m: usize, parity: usize) -> impl Iterator<Item = &mut [f64]> {
+    v.chunks_mut(m).skip(parity).step_by(2)
 }
 
-/// `aᵀb` over the odd blocks of size `m`.
-fn dot_odd(a: &[f64], b: &[f64], m: usize) -> f64 {
-    odd_blocks(a, m)
-        .zip(odd_blocks(b, m))
+/// `aᵀb` over the blocks of size `m` of index parity `parity`.
+fn dot_parity(a: &[f64], b: &[f64], m: usize, parity: usize) -> f64 {
+    parity_blocks(a, m, parity)
+        .zip(parity_blocks(b, m, parity))
         .map(|(a, b)| dot(a, b))
         .sum()
 }
@@ -864,16 +895,18 @@ enum BlockSolve {
 }
 
 /// The parity of the blocks `0, 2, 4, …` ([`BlockElimination::AlternateBlocks`]
-/// eliminates them) …
+/// eliminates them, unless one of their factors is shifted) …
 const EVEN: usize = 0;
-/// … and of the blocks `1, 3, 5, …` (CG's unknowns).
+/// … and of the blocks `1, 3, 5, …` (CG's unknowns, or the eliminated
+/// blocks where an even block's factor is shifted).
 const ODD: usize = 1;
 
-/// `z_o = A_oo⁻¹ r_o` by the odd blocks' factors (applied as the
-/// preconditioner, in its precision; `z_e` is a copy of `r_e`, unused).
-fn precondition_odd(blocks: &mut [Block], r: &[f64], z: &mut [f64]) {
+/// `z_o = A_oo⁻¹ r_o` by the factors of the blocks of index parity
+/// `parity` (applied as the preconditioner, in its precision; `z` is a
+/// copy of `r` on the other blocks, unused).
+fn precondition_parity(blocks: &mut [Block], r: &[f64], z: &mut [f64], parity: usize) {
     z.copy_from_slice(r);
-    solve_blocks(blocks, z, ODD, BlockSolve::Preconditioner);
+    solve_blocks(blocks, z, parity, BlockSolve::Preconditioner);
 }
 
 /// Solves the blocks of index parity `parity` (`b mod 2`) in place in `v`
@@ -1394,7 +1427,7 @@ mod tests {
                         BlockElimination::AlternateBlocks,
                     )
                     .unwrap();
-                    assert_eq!(cg.elimination, BlockElimination::AlternateBlocks);
+                    assert_eq!(cg.eliminable, [true, true]);
                     assert!(cg.block_rows.is_some());
                     cg.factorize(&h, shift).unwrap();
                     let mut x = rhs.clone();
@@ -1467,41 +1500,47 @@ mod tests {
     }
 
     #[test]
-    fn coupled_even_blocks_fall_back_to_block_jacobi() {
-        // A dense 3-block pattern: blocks 0 and 2 are coupled.
-        let (m, blocks) = (4, 3);
-        let n = m * blocks;
-        let (mut col_ptr, mut rows) = (vec![0], Vec::new());
-        for _ in 0..n {
-            rows.extend(0..n);
-            col_ptr.push(rows.len());
+    fn coupled_blocks_of_a_parity_are_not_eliminated() {
+        // Dense patterns: with three blocks the even blocks 0 and 2 are
+        // coupled but the single odd block can be eliminated; with four,
+        // the odd blocks 1 and 3 are coupled too (block Jacobi). Either
+        // way the solve agrees with Cholesky.
+        let m = 4;
+        for (blocks, eliminable) in [(3, [false, true]), (4, [false, false])] {
+            let n = m * blocks;
+            let (mut col_ptr, mut rows) = (vec![0], Vec::new());
+            for _ in 0..n {
+                rows.extend(0..n);
+                col_ptr.push(rows.len());
+            }
+            let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows);
+            let values: Vec<f64> = (0..n * n)
+                .map(|k| if k / n == k % n { 2.0 * n as f64 } else { -1.0 })
+                .collect();
+            let h = SparseColMat::new(pattern.clone(), values);
+            let mut cg = BlockJacobiCg::new(
+                &pattern,
+                &[1],
+                blocks,
+                SolvePrecision::Double,
+                BlockElimination::AlternateBlocks,
+            )
+            .unwrap();
+            assert_eq!(cg.eliminable, eliminable, "{blocks} blocks");
+            cg.factorize(&h, 0.0).unwrap();
+            let rhs: Vec<f64> = (0..n)
+                .map(|i| if i == 1 { 0.0 } else { 1.0 + i as f64 })
+                .collect();
+            let mut x = rhs.clone();
+            cg.solve_in_place(&h, &mut x, 1e-12, 100).unwrap();
+            let mut chol = ShiftedCholesky::new(&pattern, &[1]).unwrap();
+            chol.factorize(&h, 0.0).unwrap();
+            let mut y = rhs;
+            chol.solve_in_place(&mut y);
+            assert!(relative_difference(&x, &y) <= 1e-10, "{blocks} blocks");
         }
-        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows);
-        let values: Vec<f64> = (0..n * n)
-            .map(|k| if k / n == k % n { 2.0 * n as f64 } else { -1.0 })
-            .collect();
-        let h = SparseColMat::new(pattern.clone(), values);
-        let mut cg = BlockJacobiCg::new(
-            &pattern,
-            &[1],
-            blocks,
-            SolvePrecision::Double,
-            BlockElimination::AlternateBlocks,
-        )
-        .unwrap();
-        assert_eq!(cg.elimination, BlockElimination::Nothing);
-        cg.factorize(&h, 0.0).unwrap();
-        let rhs: Vec<f64> = (0..n)
-            .map(|i| if i == 1 { 0.0 } else { 1.0 + i as f64 })
-            .collect();
-        let mut x = rhs.clone();
-        cg.solve_in_place(&h, &mut x, 1e-12, 100).unwrap();
-        let mut chol = ShiftedCholesky::new(&pattern, &[1]).unwrap();
-        chol.factorize(&h, 0.0).unwrap();
-        let mut y = rhs;
-        chol.solve_in_place(&mut y);
-        assert!(relative_difference(&x, &y) <= 1e-10);
-        // A path pattern of the same size is reduced.
+        // A path pattern is reduced by either parity.
+        let blocks = 3;
         let path = path_kronecker(m, blocks, 0.0);
         let cg = BlockJacobiCg::new(
             &path.symbolic().to_owned().unwrap(),
@@ -1511,7 +1550,115 @@ mod tests {
             BlockElimination::AlternateBlocks,
         )
         .unwrap();
-        assert_eq!(cg.elimination, BlockElimination::AlternateBlocks);
+        assert_eq!(cg.eliminable, [true, true]);
+    }
+
+    #[test]
+    fn issue_4_odd_blocks_are_eliminated_where_an_even_block_is_shifted() {
+        // Each block's factor marked shifted in turn, as
+        // `factorize_shifting_failed_blocks` marks a block that needed a
+        // shift (the factors are left unshifted here, so the solve must
+        // still agree with Cholesky): a shifted even block leaves the odd
+        // blocks to eliminate, shifted blocks of both parities leave
+        // block Jacobi.
+        let m = 8;
+        for blocks in [2, 3, 4, 7] {
+            let h = path_kronecker(m, blocks, 0.1);
+            let pattern = h.symbolic().to_owned().unwrap();
+            let n = m * blocks;
+            let fixed = [1, n - 2];
+            let rhs: Vec<f64> = (0..n).map(|i| (0.7 * i as f64).cos() - 0.1).collect();
+            let mut chol = ShiftedCholesky::new(&pattern, &fixed).unwrap();
+            chol.factorize(&h, 0.0).unwrap();
+            let mut expected = rhs.clone();
+            for &p in &fixed {
+                expected[p] = 0.0;
+            }
+            chol.solve_in_place(&mut expected);
+            for shifted in 0..blocks {
+                let mut cg = BlockJacobiCg::new(
+                    &pattern,
+                    &fixed,
+                    blocks,
+                    SolvePrecision::Double,
+                    BlockElimination::AlternateBlocks,
+                )
+                .unwrap();
+                cg.factorize(&h, 0.0).unwrap();
+                cg.shifted[shifted] = true;
+                let mut x = rhs.clone();
+                let report = cg.solve_in_place(&h, &mut x, 1e-12, 200).unwrap();
+                assert!(report.relative_residual <= 1e-12, "{report:?}");
+                let error = relative_difference(&x, &expected);
+                assert!(
+                    error <= 1e-10,
+                    "{blocks} blocks, block {shifted} shifted: {error:e}"
+                );
+            }
+        }
+        // `T ⊗ M` on a path of seven interior nodes (see
+        // `issue_4_odd_even_reduction_needs_fewer_cg_iterations_than_block_jacobi_on_a_path`):
+        // eliminating the odd nodes leaves four coupled even ones, so CG
+        // takes at most four iterations; with an even and an odd block
+        // shifted, block Jacobi takes seven.
+        let (m, blocks) = (12, 7);
+        let h = path_kronecker(m, blocks, 0.0);
+        let pattern = h.symbolic().to_owned().unwrap();
+        let rhs: Vec<f64> = (0..m * blocks)
+            .map(|i| (0.37 * i as f64).sin() + 0.1)
+            .collect();
+        let iterations = |shifted: &[usize]| {
+            let mut cg = BlockJacobiCg::new(
+                &pattern,
+                &[],
+                blocks,
+                SolvePrecision::Double,
+                BlockElimination::AlternateBlocks,
+            )
+            .unwrap();
+            cg.factorize(&h, 0.0).unwrap();
+            for &b in shifted {
+                cg.shifted[b] = true;
+            }
+            let mut x = rhs.clone();
+            let report = cg.solve_in_place(&h, &mut x, 1e-10, 100).unwrap();
+            assert!(report.relative_residual <= 1e-10, "{report:?}");
+            report.iterations
+        };
+        assert!(iterations(&[]) <= 3);
+        assert!(iterations(&[4]) <= 4);
+        assert_eq!(iterations(&[4, 5]), 7);
+    }
+
+    #[test]
+    fn shifting_failed_blocks_marks_only_the_blocks_it_shifted() {
+        let m = 6;
+        let blocks = 3;
+        for indefinite in 0..blocks {
+            let mut h = path_kronecker(m, blocks, 0.1);
+            let pattern = h.symbolic().to_owned().unwrap();
+            // One diagonal entry of block `indefinite` made negative.
+            let c = indefinite * m + 2;
+            let k = diagonal_positions(pattern.as_ref()).unwrap()[c];
+            h.val_mut()[k] = -0.5;
+            let mut cg = BlockJacobiCg::new(
+                &pattern,
+                &[],
+                blocks,
+                SolvePrecision::Double,
+                BlockElimination::AlternateBlocks,
+            )
+            .unwrap();
+            let used = cg
+                .factorize_shifting_failed_blocks(&h, &[1e-2, 1.0, 1e2])
+                .unwrap();
+            assert!(used.tried > 0);
+            let expected: Vec<bool> = (0..blocks).map(|b| b == indefinite).collect();
+            assert_eq!(cg.shifted, expected);
+            // A factorisation without shifts clears the marks.
+            cg.factorize(&path_kronecker(m, blocks, 0.1), 0.0).unwrap();
+            assert_eq!(cg.shifted, vec![false; blocks]);
+        }
     }
 
     #[test]
