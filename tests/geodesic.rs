@@ -7,7 +7,8 @@ use shell_energy::{ShellEnergy, ShellParams, Topology};
 use shell_pca::align::{RigidMotion, align_to, aligned_rms_distance, rms_distance};
 use shell_pca::geodesic::{
     Exp2Options, Exp2Restart, Exp2Solver, Exp2Start, FinerLevelStart, GeodesicError,
-    GeodesicObjective, GeodesicOptions, discrete_exp, discrete_geodesic, discrete_log, shoot,
+    GeodesicObjective, GeodesicOptions, PinnedVertices, discrete_exp, discrete_geodesic,
+    discrete_log, shoot,
 };
 use shell_pca::newton::{HessianUsed, LinearSolver, Objective, RelaxationPoint};
 use shell_pca::synthetic::bent_tube;
@@ -1132,6 +1133,49 @@ fn issue_4_relaxing_stiff_vertices_reaches_the_same_faust_geodesic_in_fewer_iter
     let mut grad = vec![0.0; a.len()];
     objective.gradient(&g.path[1], &mut grad).unwrap();
     assert!(norm(&grad) <= g.report.tolerance * 1.0001);
+}
+
+/// Issue 4 (speed): the pins of each interior shape spread over the
+/// vertices that move least between the ends (`PinnedVertices::LeastMoving`,
+/// the default) instead of over the whole body (a fingertip, a toe and a
+/// hand, which move most between two poses): the same `K = 2` geodesic
+/// between two FAUST subjects, inputs as they come, in fewer Newton
+/// iterations (measured: 76 → 62).
+#[test]
+fn issue_4_pins_on_the_least_moving_vertices_reach_the_same_faust_geodesic_in_fewer_iterations() {
+    let Some(root) = common::data_dir("issue_4_pins_on_the_least_moving_vertices") else {
+        return;
+    };
+    let dir = root.join("faust-registrations-subset");
+    let set = shell_pca::io::load_mesh_set(
+        &[dir.join("tr_reg_024.off"), dir.join("tr_reg_063.off")],
+        &Default::default(),
+    )
+    .unwrap();
+    let (a, b) = (&set.shapes[0], &set.shapes[1]);
+    let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
+    let least_moving = options(2);
+    assert_eq!(
+        least_moving.pinned_vertices,
+        PinnedVertices::LeastMoving { fraction: 0.25 }
+    );
+    let spread = GeodesicOptions {
+        pinned_vertices: PinnedVertices::Spread,
+        ..options(2)
+    };
+    let solve = |o: &GeodesicOptions| discrete_geodesic(&energy, a, b, o, |_, _| {}).unwrap();
+    let (g, g0) = (solve(&least_moving), solve(&spread));
+    eprintln!(
+        "faust 024 -> 063, K = 2: least-moving pins {} iterations, E = {:.12}; spread pins {}, E = {:.12}",
+        g.report.iterations, g.energy, g0.report.iterations, g0.energy
+    );
+    assert!(g.report.converged() && g0.report.converged());
+    assert!((g.energy - g0.energy).abs() <= 1e-9 * g0.energy);
+    assert!(g.report.iterations < g0.report.iterations);
+    // The pins change the gauge only: the midpoints agree up to a rigid
+    // motion, to the solves' tolerance.
+    let gap = aligned_rms_distance(&g.path[1], &g0.path[1]);
+    assert!(gap <= 1e-5 * diag(a), "{gap:e}");
 }
 
 /// Issue 4 (speed): where the coarsest level's first exact Hessian is

@@ -9,7 +9,7 @@ use clap::Args;
 use shell_energy::ShellEnergy;
 use shell_pca::geodesic::{
     Exp2Options, Exp2Start, FinerLevelStart, GeodesicError, GeodesicInit, GeodesicOptions,
-    discrete_geodesic, path_energy, shoot,
+    PinnedVertices, discrete_geodesic, path_energy, shoot,
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
 use shell_pca::newton::{
@@ -140,6 +140,35 @@ impl From<FinerLevelStartArg> for FinerLevelStart {
     }
 }
 
+/// Which vertices of each interior shape pin its rigid motion
+/// (`--pinned-vertices`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PinnedVerticesArg {
+    /// Spread over the whole shape.
+    Spread,
+    /// Spread over the `--pinned-fraction` of the vertices that move least
+    /// between the two ends.
+    LeastMoving,
+}
+
+impl PinnedVerticesArg {
+    /// The library's setting, with `fraction` for `least-moving`.
+    fn with_fraction(self, fraction: f64) -> PinnedVertices {
+        match self {
+            Self::Spread => PinnedVertices::Spread,
+            Self::LeastMoving => PinnedVertices::LeastMoving { fraction },
+        }
+    }
+}
+
+/// The fraction of the library's default `PinnedVertices::LeastMoving`.
+fn default_pinned_fraction() -> f64 {
+    match PinnedVertices::default() {
+        PinnedVertices::LeastMoving { fraction } => fraction,
+        PinnedVertices::Spread => 1.0,
+    }
+}
+
 /// Mesh format of written frames.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum FrameFormat {
@@ -221,6 +250,15 @@ pub struct GeodesicArgs {
     /// path's solves and the averages).
     #[arg(long, value_enum, default_value_t = crate::RelaxAtArg::EveryTrialPoint)]
     relax_at: crate::RelaxAtArg,
+    /// Which three vertices of each interior shape pin its rigid motion
+    /// in the path's solves (the path's minimisers are the same either
+    /// way; only the way there changes).
+    #[arg(long, value_enum, default_value_t = PinnedVerticesArg::LeastMoving)]
+    pinned_vertices: PinnedVerticesArg,
+    /// With `--pinned-vertices least-moving`: the fraction (0, 1] of the
+    /// vertices the pins are chosen from.
+    #[arg(long, default_value_t = default_pinned_fraction())]
+    pinned_fraction: f64,
     #[command(flatten)]
     levels: crate::LevelArgs,
     #[command(flatten)]
@@ -309,6 +347,11 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         "--coarse-level-tolerance must be in (0, 1), got {}",
         args.coarse_level_tolerance
     );
+    anyhow::ensure!(
+        args.pinned_fraction > 0.0 && args.pinned_fraction <= 1.0,
+        "--pinned-fraction must be in (0, 1], got {}",
+        args.pinned_fraction
+    );
     let (set, a, b) = load_pair(&args.start, &args.end, &args.defects)?;
     let params = args.material.params(&a);
     eprintln!(
@@ -337,6 +380,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         average_tolerance: args.average_tolerance,
         coarse_level_tolerance: args.coarse_level_tolerance,
         finer_level_start: args.finer_level_start.into(),
+        pinned_vertices: args.pinned_vertices.with_fraction(args.pinned_fraction),
     };
     let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {
         eprintln!(

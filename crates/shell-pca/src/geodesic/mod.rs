@@ -30,7 +30,7 @@ pub use exp2::{
 };
 pub use path::{
     FinerLevelStart, Geodesic, GeodesicInit, GeodesicMeshLevel, GeodesicObjective, GeodesicOptions,
-    discrete_geodesic, discrete_log, path_energy,
+    PinnedVertices, discrete_geodesic, discrete_log, path_energy,
 };
 pub use predict::repeated_face_motions;
 pub use shoot::{ShootPath, discrete_exp, shoot};

@@ -24,7 +24,7 @@ use shell_energy::{EnergyError, HessianKind, JointHessianValues, ShellEnergy};
 use super::GeodesicError;
 use super::blocks::{BlockTerm, BlockTridiagonal};
 use crate::align::{align_to, rigid_alignment};
-use crate::mean::frame::PinnedFrame;
+use crate::mean::frame::{PinnedFrame, least_moving_vertices};
 use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
@@ -136,6 +136,67 @@ pub enum FinerLevelStart {
     LikeCoarsestLevel,
 }
 
+/// Which three vertices of each interior shape pin its rigid motion while
+/// a path is solved (a 3-2-1 frame, [`PinnedFrame`]). The pins change
+/// neither the problem nor its minimisers (every `W` is invariant under
+/// rigid motions of either shape), only how far each Newton step must
+/// carry rigid motions: the step is linear, so a rotation it carries
+/// stretches the shape by the square of the angle, which the quadratic
+/// model does not see.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PinnedVertices {
+    /// Spread over the whole shape ([`PinnedFrame::choose`]): on a body,
+    /// a fingertip, a toe and a hand, the parts that move most between
+    /// poses, so that each step moves the rest of the body rigidly about
+    /// them.
+    Spread,
+    /// Spread over the `fraction` of the vertices that move least between
+    /// the path's two ends ([`least_moving_vertices`], the end rigidly
+    /// aligned to the start; [`PinnedFrame::choose_among`]). The default,
+    /// with a quarter: on FAUST `K = 8` `tr_reg_024 → tr_reg_063` the
+    /// spread pins (vertices 3425, 414 and one of the hand's 2445–2563 or
+    /// 5907–6135) had the path's exact Newton steps largest around the
+    /// hand pin; the interior shapes' way from the `K = 8` start to the
+    /// solution (pinned coordinates) 7.2 → 4.1, the `K = 4` level's 17.4 →
+    /// 11.4, iterations `K = 2 / 4 / 8` 24 / 27 / 40 → 16 / 19 / 19, the
+    /// same path energy. A tenth reached a higher minimum there; a half,
+    /// one on `tr_reg_003 → tr_reg_025`.
+    LeastMoving {
+        /// The fraction of vertices the pins are chosen from, in `(0, 1]`.
+        fraction: f64,
+    },
+}
+
+impl Default for PinnedVertices {
+    fn default() -> Self {
+        Self::LeastMoving { fraction: 0.25 }
+    }
+}
+
+impl PinnedVertices {
+    /// The frames of the interior shapes `path[1 .. K]` of a path from
+    /// `path[0]` to `path[K]` (`K ≥ 2`).
+    fn frames(self, path: &[Vec<f64>]) -> Result<Vec<PinnedFrame>, GeodesicError> {
+        let k = path.len() - 1;
+        let candidates = match self {
+            Self::Spread => None,
+            Self::LeastMoving { fraction } => {
+                Some(least_moving_vertices(&path[0], &path[k], fraction))
+            }
+        };
+        path[1..k]
+            .iter()
+            .map(|y| {
+                match &candidates {
+                    Some(c) => PinnedFrame::choose_among(y, c),
+                    None => PinnedFrame::choose(y),
+                }
+                .ok_or(GeodesicError::DegenerateShape)
+            })
+            .collect()
+    }
+}
+
 /// Settings of [`discrete_geodesic`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeodesicOptions {
@@ -201,6 +262,8 @@ pub struct GeodesicOptions {
     pub coarse_level_tolerance: f64,
     /// What the first iteration of each finer level in `K` tries first.
     pub finer_level_start: FinerLevelStart,
+    /// Which vertices of each interior shape pin its rigid motion.
+    pub pinned_vertices: PinnedVertices,
 }
 
 impl Default for GeodesicOptions {
@@ -222,6 +285,7 @@ impl Default for GeodesicOptions {
             average_tolerance: 1e-3,
             coarse_level_tolerance: 1e-3,
             finer_level_start: FinerLevelStart::default(),
+            pinned_vertices: PinnedVertices::default(),
         }
     }
 }
@@ -668,7 +732,9 @@ fn geodesic_with(
                 .relative_tolerance
                 .max(options.coarse_level_tolerance);
         }
-        report = solve_level(energy, &mut path, &newton, |it| progress(segments, it))?;
+        report = solve_level(energy, &mut path, &newton, options.pinned_vertices, |it| {
+            progress(segments, it)
+        })?;
         if level == 0
             && options.finer_level_start == FinerLevelStart::LikeCoarsestLevel
             && first_iteration_projected(&report)
@@ -755,7 +821,9 @@ fn multires_geodesic(
             }
             next.push(ends[level].clone());
             path = next;
-            report = solve_level(e, &mut path, &newton, |it| progress(k, it))?;
+            report = solve_level(e, &mut path, &newton, options.pinned_vertices, |it| {
+                progress(k, it)
+            })?;
         }
         if level + 1 < l {
             mesh_levels.push(GeodesicMeshLevel {
@@ -875,12 +943,14 @@ fn refine_by_averages(
     Ok(out)
 }
 
-/// Solves for the interior shapes of `path` (its ends fixed) in place; each
-/// interior shape is returned rigidly aligned to where it started.
+/// Solves for the interior shapes of `path` (its ends fixed, each interior
+/// shape pinned as `pinned` says) in place; each interior shape is
+/// returned rigidly aligned to where it started.
 fn solve_level(
     energy: &ShellEnergy,
     path: &mut [Vec<f64>],
     newton: &NewtonOptions,
+    pinned: PinnedVertices,
     progress: impl FnMut(&Iteration),
 ) -> Result<NewtonReport, GeodesicError> {
     let k = path.len() - 1;
@@ -894,8 +964,7 @@ fn solve_level(
     // Every interior shape moved into its own 3-2-1 frame and pinned there.
     let mut x = Vec::with_capacity((k - 1) * d);
     let mut fixed = Vec::with_capacity(6 * (k - 1));
-    for (i, y) in path[1..k].iter().enumerate() {
-        let frame = PinnedFrame::choose(y).ok_or(GeodesicError::DegenerateShape)?;
+    for (i, (y, frame)) in path[1..k].iter().zip(pinned.frames(path)?).enumerate() {
         x.extend(frame.motion_into(y).apply(y));
         fixed.extend(frame.fixed_dofs().iter().map(|p| i * d + p));
     }

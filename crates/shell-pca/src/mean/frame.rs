@@ -36,10 +36,35 @@ impl PinnedFrame {
     /// farthest from the line `ij` (well-spread, hence well-conditioned).
     /// `None` if all vertices are collinear.
     pub fn choose(x: &[f64]) -> Option<Self> {
-        let n = x.len() / 3;
-        let c = (0..n).map(|v| point(x, v)).sum::<Vector3<f64>>() / n as f64;
-        let argmax =
-            |f: &dyn Fn(usize) -> f64| (0..n).max_by(|&a, &b| f(a).total_cmp(&f(b))).unwrap_or(0);
+        let all: Vec<usize> = (0..x.len() / 3).collect();
+        Self::choose_from(x, &all)
+    }
+
+    /// [`Self::choose`] among the vertices flagged in `candidates` (one
+    /// flag per vertex of `x`) only: `i` farthest from their centroid, `j`
+    /// farthest from `i`, `k` farthest from the line `ij`. `None` if the
+    /// candidates are collinear (or fewer than three).
+    ///
+    /// # Panics
+    /// If `candidates` has another length than `x` has vertices.
+    pub fn choose_among(x: &[f64], candidates: &[bool]) -> Option<Self> {
+        assert_eq!(candidates.len() * 3, x.len(), "one flag per vertex");
+        let pool: Vec<usize> = (0..candidates.len()).filter(|&v| candidates[v]).collect();
+        Self::choose_from(x, &pool)
+    }
+
+    /// [`Self::choose_among`] the vertices `pool`.
+    fn choose_from(x: &[f64], pool: &[usize]) -> Option<Self> {
+        if pool.len() < 3 {
+            return None;
+        }
+        let c = pool.iter().map(|&v| point(x, v)).sum::<Vector3<f64>>() / pool.len() as f64;
+        let argmax = |f: &dyn Fn(usize) -> f64| {
+            pool.iter()
+                .copied()
+                .max_by(|&a, &b| f(a).total_cmp(&f(b)))
+                .unwrap_or(pool[0])
+        };
         let i = argmax(&|v| (point(x, v) - c).norm_squared());
         let j = argmax(&|v| (point(x, v) - point(x, i)).norm_squared());
         let axis = (point(x, j) - point(x, i)).try_normalize(0.0)?;
@@ -75,5 +100,119 @@ impl PinnedFrame {
     pub fn fixed_dofs(&self) -> [usize; 6] {
         let [i, j, k] = self.vertices;
         [3 * i, 3 * i + 1, 3 * i + 2, 3 * j + 1, 3 * j + 2, 3 * k + 2]
+    }
+}
+
+/// The `fraction` (in `(0, 1]`) of the vertices of `a` that move least on
+/// the way to `b` (same vertex count; `b` rigidly aligned to `a` first, so
+/// a rigid motion of either moves nothing): `true` for the
+/// `⌈fraction · n⌉` vertices (at least three, at most all) of smallest
+/// `|b_v − a_v|`, ties broken by index.
+///
+/// Where a shape is pinned ([`PinnedFrame`]) for a problem between `a` and
+/// `b`, pinning vertices that move between them makes every step carry
+/// the rigid motion about the pins of whatever moves less (the rest of the
+/// shape), which a linear step can only follow by stretching.
+///
+/// # Panics
+/// If `a` and `b` differ in length or `fraction` is not in `(0, 1]`.
+pub fn least_moving_vertices(a: &[f64], b: &[f64], fraction: f64) -> Vec<bool> {
+    assert_eq!(a.len(), b.len(), "both shapes need the same vertices");
+    assert!(
+        fraction > 0.0 && fraction <= 1.0,
+        "the fraction must be in (0, 1], got {fraction}"
+    );
+    let b = crate::align::align_to(b, a);
+    let n = a.len() / 3;
+    let moved: Vec<f64> = (0..n)
+        .map(|v| (point(&b, v) - point(a, v)).norm_squared())
+        .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&u, &v| moved[u].total_cmp(&moved[v]).then(u.cmp(&v)));
+    let count = ((fraction * n as f64).ceil() as usize).clamp(3.min(n), n);
+    let mut flags = vec![false; n];
+    for &v in &order[..count] {
+        flags[v] = true;
+    }
+    flags
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Rotation3, Vector3};
+
+    use super::{PinnedFrame, least_moving_vertices, point};
+    use crate::synthetic::bent_tube;
+
+    /// A closed tube (its vertices along its axis in rings) straight and
+    /// bent by `angle`: the bend moves the far end most.
+    fn tube(angle: f64) -> Vec<f64> {
+        bent_tube(10, 12, 4.0, 0.4, 0.6, angle, 0.3).0
+    }
+
+    #[test]
+    fn choosing_among_all_vertices_is_choosing() {
+        let x = tube(0.8);
+        let all = vec![true; x.len() / 3];
+        assert_eq!(PinnedFrame::choose_among(&x, &all), PinnedFrame::choose(&x));
+        // Too few or collinear candidates give no frame.
+        let mut two = vec![false; x.len() / 3];
+        two[0] = true;
+        two[5] = true;
+        assert_eq!(PinnedFrame::choose_among(&x, &two), None);
+        let line = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        let mut flags = [true, true, true, false];
+        assert_eq!(PinnedFrame::choose_among(&line, &flags), None);
+        flags[3] = true;
+        assert!(PinnedFrame::choose_among(&line, &flags).is_some());
+    }
+
+    #[test]
+    fn issue_4_the_pins_of_a_bent_tube_stay_on_the_part_that_moves_least() {
+        let (straight, bent) = (tube(0.0), tube(1.2));
+        let n = straight.len() / 3;
+        // The bent tube moved rigidly as well: the flags see the bend only.
+        let motion = Rotation3::from_axis_angle(&Vector3::y_axis(), 0.7);
+        let moved: Vec<f64> = bent
+            .chunks(3)
+            .flat_map(|p| {
+                let q = motion * Vector3::new(p[0], p[1], p[2]) + Vector3::new(3.0, -1.0, 2.0);
+                [q.x, q.y, q.z]
+            })
+            .collect();
+        for fraction in [0.1, 0.25, 0.5] {
+            let flags = least_moving_vertices(&straight, &moved, fraction);
+            assert_eq!(
+                flags.iter().filter(|&&f| f).count(),
+                (fraction * n as f64).ceil() as usize
+            );
+            // Every flagged vertex moves less than every other one (the
+            // bent tube aligned to the straight one).
+            let aligned = crate::align::align_to(&moved, &straight);
+            let distance = |v: usize| (point(&aligned, v) - point(&straight, v)).norm();
+            let most_flagged = (0..n)
+                .filter(|&v| flags[v])
+                .map(distance)
+                .fold(0.0, f64::max);
+            let least_other = (0..n)
+                .filter(|&v| !flags[v])
+                .map(distance)
+                .fold(f64::INFINITY, f64::min);
+            assert!(most_flagged <= least_other, "{fraction}");
+            // The pins lie among them, unlike the spread pins, one of which
+            // is at an end of the tube.
+            let frame = PinnedFrame::choose_among(&straight, &flags).unwrap();
+            assert!(frame.vertices.iter().all(|&v| flags[v]), "{fraction}");
+            let spread = PinnedFrame::choose(&straight).unwrap();
+            assert!(spread.vertices.iter().any(|&v| !flags[v]), "{fraction}");
+        }
+        // All vertices for a fraction of one, at least three for a tiny one.
+        assert!(
+            least_moving_vertices(&straight, &moved, 1.0)
+                .iter()
+                .all(|&f| f)
+        );
+        let few = least_moving_vertices(&straight, &moved, 1e-9);
+        assert_eq!(few.iter().filter(|&&f| f).count(), 3);
     }
 }

@@ -105,8 +105,9 @@ pub enum Tangents {
 /// from the same problem: the geodesic's `K`, its start, and where its
 /// solves stop. Not recorded (their defaults are used when the settings
 /// are turned back into [`GeodesicOptions`]): the Newton solver's iteration
-/// limits, line search and linear solver, and a multiresolution solve's
-/// collapse thresholds and prolongation.
+/// limits, line search and linear solver, the pinned vertices (none of
+/// these change the problem), and a multiresolution solve's collapse
+/// thresholds and prolongation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LogarithmSettings {
     /// Segments `K` of each logarithm's geodesic.
@@ -175,6 +176,7 @@ impl LogarithmSettings {
             average_tolerance: self.average_tolerance,
             coarse_level_tolerance: self.coarse_level_tolerance,
             finer_level_start: defaults.finer_level_start,
+            pinned_vertices: defaults.pinned_vertices,
         }
     }
 }
