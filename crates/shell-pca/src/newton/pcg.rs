@@ -1403,6 +1403,36 @@ mod tests {
             / scale
     }
 
+    /// Block CG in `f64` with the odd–even reduction (where the pattern
+    /// allows it) for `pattern` in `blocks` blocks, `fixed` pinned.
+    fn reduced_cg(
+        pattern: &SymbolicSparseColMat<usize>,
+        fixed: &[usize],
+        blocks: usize,
+    ) -> BlockJacobiCg {
+        BlockJacobiCg::new(
+            pattern,
+            fixed,
+            blocks,
+            SolvePrecision::Double,
+            BlockElimination::AlternateBlocks,
+        )
+        .unwrap()
+    }
+
+    /// `h⁻¹ rhs` by Cholesky, `fixed` pinned (zero there).
+    fn cholesky_solution(h: &SparseColMat<usize, f64>, fixed: &[usize], rhs: &[f64]) -> Vec<f64> {
+        let pattern = h.symbolic().to_owned().unwrap();
+        let mut chol = ShiftedCholesky::new(&pattern, fixed).unwrap();
+        chol.factorize(h, 0.0).unwrap();
+        let mut y = rhs.to_vec();
+        for &p in fixed {
+            y[p] = 0.0;
+        }
+        chol.solve_in_place(&mut y);
+        y
+    }
+
     #[test]
     fn issue_4_odd_even_reduced_cg_agrees_with_cholesky_on_a_pinned_shifted_path_system() {
         let m = 9;
@@ -1518,14 +1548,7 @@ mod tests {
                 .map(|k| if k / n == k % n { 2.0 * n as f64 } else { -1.0 })
                 .collect();
             let h = SparseColMat::new(pattern.clone(), values);
-            let mut cg = BlockJacobiCg::new(
-                &pattern,
-                &[1],
-                blocks,
-                SolvePrecision::Double,
-                BlockElimination::AlternateBlocks,
-            )
-            .unwrap();
+            let mut cg = reduced_cg(&pattern, &[1], blocks);
             assert_eq!(cg.eliminable, eliminable, "{blocks} blocks");
             cg.factorize(&h, 0.0).unwrap();
             let rhs: Vec<f64> = (0..n)
@@ -1533,23 +1556,13 @@ mod tests {
                 .collect();
             let mut x = rhs.clone();
             cg.solve_in_place(&h, &mut x, 1e-12, 100).unwrap();
-            let mut chol = ShiftedCholesky::new(&pattern, &[1]).unwrap();
-            chol.factorize(&h, 0.0).unwrap();
-            let mut y = rhs;
-            chol.solve_in_place(&mut y);
+            let y = cholesky_solution(&h, &[1], &rhs);
             assert!(relative_difference(&x, &y) <= 1e-10, "{blocks} blocks");
         }
         // A path pattern is reduced by either parity.
         let blocks = 3;
         let path = path_kronecker(m, blocks, 0.0);
-        let cg = BlockJacobiCg::new(
-            &path.symbolic().to_owned().unwrap(),
-            &[1],
-            blocks,
-            SolvePrecision::Double,
-            BlockElimination::AlternateBlocks,
-        )
-        .unwrap();
+        let cg = reduced_cg(&path.symbolic().to_owned().unwrap(), &[1], blocks);
         assert_eq!(cg.eliminable, [true, true]);
     }
 
@@ -1568,22 +1581,9 @@ mod tests {
             let n = m * blocks;
             let fixed = [1, n - 2];
             let rhs: Vec<f64> = (0..n).map(|i| (0.7 * i as f64).cos() - 0.1).collect();
-            let mut chol = ShiftedCholesky::new(&pattern, &fixed).unwrap();
-            chol.factorize(&h, 0.0).unwrap();
-            let mut expected = rhs.clone();
-            for &p in &fixed {
-                expected[p] = 0.0;
-            }
-            chol.solve_in_place(&mut expected);
+            let expected = cholesky_solution(&h, &fixed, &rhs);
             for shifted in 0..blocks {
-                let mut cg = BlockJacobiCg::new(
-                    &pattern,
-                    &fixed,
-                    blocks,
-                    SolvePrecision::Double,
-                    BlockElimination::AlternateBlocks,
-                )
-                .unwrap();
+                let mut cg = reduced_cg(&pattern, &fixed, blocks);
                 cg.factorize(&h, 0.0).unwrap();
                 cg.shifted[shifted] = true;
                 let mut x = rhs.clone();
@@ -1608,14 +1608,7 @@ mod tests {
             .map(|i| (0.37 * i as f64).sin() + 0.1)
             .collect();
         let iterations = |shifted: &[usize]| {
-            let mut cg = BlockJacobiCg::new(
-                &pattern,
-                &[],
-                blocks,
-                SolvePrecision::Double,
-                BlockElimination::AlternateBlocks,
-            )
-            .unwrap();
+            let mut cg = reduced_cg(&pattern, &[], blocks);
             cg.factorize(&h, 0.0).unwrap();
             for &b in shifted {
                 cg.shifted[b] = true;
@@ -1641,14 +1634,7 @@ mod tests {
             let c = indefinite * m + 2;
             let k = diagonal_positions(pattern.as_ref()).unwrap()[c];
             h.val_mut()[k] = -0.5;
-            let mut cg = BlockJacobiCg::new(
-                &pattern,
-                &[],
-                blocks,
-                SolvePrecision::Double,
-                BlockElimination::AlternateBlocks,
-            )
-            .unwrap();
+            let mut cg = reduced_cg(&pattern, &[], blocks);
             let used = cg
                 .factorize_shifting_failed_blocks(&h, &[1e-2, 1.0, 1e2])
                 .unwrap();
