@@ -1135,6 +1135,27 @@ fn issue_4_relaxing_stiff_vertices_reaches_the_same_faust_geodesic_in_fewer_iter
     assert!(norm(&grad) <= g.report.tolerance * 1.0001);
 }
 
+#[test]
+fn a_pinned_fraction_outside_the_unit_interval_is_an_error() {
+    let (a, faces) = tube(0.0, 0.0);
+    let (b, _) = tube(0.6, 0.0);
+    let energy = energy_for(&a, &faces);
+    for fraction in [0.0, -0.5, 1.5, f64::NAN] {
+        let o = GeodesicOptions {
+            pinned_vertices: PinnedVertices::LeastMoving { fraction },
+            ..options(2)
+        };
+        let e = discrete_geodesic(&energy, &a, &b, &o, |_, _| {}).unwrap_err();
+        assert!(matches!(e, GeodesicError::PinnedFraction(_)), "{e}");
+    }
+    // The whole shape (a fraction of one) is a valid pool.
+    let o = GeodesicOptions {
+        pinned_vertices: PinnedVertices::LeastMoving { fraction: 1.0 },
+        ..options(2)
+    };
+    assert!(discrete_geodesic(&energy, &a, &b, &o, |_, _| {}).is_ok());
+}
+
 /// Issue 4 (speed): the pins of each interior shape spread over the
 /// vertices that move least between the ends (`PinnedVertices::LeastMoving`,
 /// the default) instead of over the whole body (a fingertip, a toe and a

@@ -41,6 +41,9 @@ pub enum GeodesicError {
     /// A path needs at least one segment.
     #[error("a discrete path needs at least one segment")]
     NoSegments,
+    /// `PinnedVertices::LeastMoving` with a fraction outside `(0, 1]`.
+    #[error("the pinned vertices' fraction must be in (0, 1], got {0}")]
+    PinnedFraction(f64),
     /// A shape whose vertices are all collinear (no 3-2-1 frame) or whose
     /// linear extrapolation has a degenerate face.
     #[error("a shape is degenerate (collinear vertices or a zero-area face)")]

@@ -150,8 +150,9 @@ pub enum PinnedVertices {
     /// poses, so that each step moves the rest of the body rigidly about
     /// them.
     Spread,
-    /// Spread over the `fraction` of the vertices that move least between
-    /// the path's two ends ([`least_moving_vertices`], the end rigidly
+    /// Spread over the `fraction` (in `(0, 1]`, else
+    /// [`GeodesicError::PinnedFraction`]) of the vertices that move least
+    /// between the path's two ends ([`least_moving_vertices`], the end rigidly
     /// aligned to the start; [`PinnedFrame::choose_among`]). The default,
     /// with a quarter: on FAUST `K = 8` `tr_reg_024 → tr_reg_063` the
     /// spread pins (vertices 3425, 414 and one of the hand's 2445–2563 or
@@ -650,6 +651,12 @@ fn geodesic_with(
     let k = options.segments;
     if k == 0 {
         return Err(GeodesicError::NoSegments);
+    }
+    match options.pinned_vertices {
+        PinnedVertices::LeastMoving { fraction } if !(fraction > 0.0 && fraction <= 1.0) => {
+            return Err(GeodesicError::PinnedFraction(fraction));
+        }
+        PinnedVertices::LeastMoving { .. } | PinnedVertices::Spread => {}
     }
     let d = energy.topology().dof_count();
     for (which, s) in [("start", start), ("end", end)] {

@@ -144,8 +144,8 @@ mod tests {
     use super::{PinnedFrame, least_moving_vertices, point};
     use crate::synthetic::bent_tube;
 
-    /// A closed tube (its vertices along its axis in rings) straight and
-    /// bent by `angle`: the bend moves the far end most.
+    /// A closed tube bent at its middle by `angle` (`0`: straight); the
+    /// bend turns its far half rigidly.
     fn tube(angle: f64) -> Vec<f64> {
         bent_tube(10, 12, 4.0, 0.4, 0.6, angle, 0.3).0
     }
