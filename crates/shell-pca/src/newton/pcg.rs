@@ -559,8 +559,8 @@ impl BlockJacobiCg {
     /// `self.r` holding the right-hand side `b` (zero at the fixed DOFs)
     /// of norm `b_norm > 0` and `x` zero. Subscripts `e`, `o`: the blocks
     /// of index parity `eliminated` (`b mod 2`: even by default, odd where
-    /// an even block's factor is shifted) and the others; `A = H + τD`
-    /// pinned.
+    /// an even block's factor is shifted or the even start left the trust
+    /// region) and the others; `A = H + τD` pinned.
     ///
     /// CG solves `S x_o = b_o − A_oe A_ee⁻¹ b_e` with `S = A_oo −
     /// A_oe A_ee⁻¹ A_eo`, preconditioned by the `o` diagonal blocks; each
@@ -626,8 +626,8 @@ impl BlockJacobiCg {
         model.value = -0.5 * dot(x, &self.r);
         if radius.is_some_and(|r| dot(x, x) >= r * r) {
             // The start already leaves the region, and its point on the
-            // boundary would move the `e` blocks alone: the caller runs
-            // block Jacobi from zero instead.
+            // boundary would move the `e` blocks alone: the caller tries
+            // the other parity, then block Jacobi from zero.
             x.fill(0.0);
             return Ok(None);
         }
@@ -895,10 +895,10 @@ enum BlockSolve {
 }
 
 /// The parity of the blocks `0, 2, 4, …` ([`BlockElimination::AlternateBlocks`]
-/// eliminates them, unless one of their factors is shifted) …
+/// eliminates them where it can) …
 const EVEN: usize = 0;
 /// … and of the blocks `1, 3, 5, …` (CG's unknowns, or the eliminated
-/// blocks where an even block's factor is shifted).
+/// blocks where the even ones cannot be eliminated).
 const ODD: usize = 1;
 
 /// `z_o = A_oo⁻¹ r_o` by the factors of the blocks of index parity
