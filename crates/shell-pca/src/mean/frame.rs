@@ -142,6 +142,7 @@ mod tests {
     use nalgebra::{Rotation3, Vector3};
 
     use super::{PinnedFrame, least_moving_vertices, point};
+    use crate::align::RigidMotion;
     use crate::synthetic::bent_tube;
 
     /// A closed tube bent at its middle by `angle` (`0`: straight); the
@@ -172,14 +173,11 @@ mod tests {
         let (straight, bent) = (tube(0.0), tube(1.2));
         let n = straight.len() / 3;
         // The bent tube moved rigidly as well: the flags see the bend only.
-        let motion = Rotation3::from_axis_angle(&Vector3::y_axis(), 0.7);
-        let moved: Vec<f64> = bent
-            .chunks(3)
-            .flat_map(|p| {
-                let q = motion * Vector3::new(p[0], p[1], p[2]) + Vector3::new(3.0, -1.0, 2.0);
-                [q.x, q.y, q.z]
-            })
-            .collect();
+        let moved = RigidMotion {
+            rotation: Rotation3::from_axis_angle(&Vector3::y_axis(), 0.7),
+            translation: Vector3::new(3.0, -1.0, 2.0),
+        }
+        .apply(&bent);
         for fraction in [0.1, 0.25, 0.5] {
             let flags = least_moving_vertices(&straight, &moved, fraction);
             assert_eq!(

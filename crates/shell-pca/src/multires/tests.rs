@@ -267,14 +267,11 @@ fn rigid_blend_prolongation_is_exact_for_rigid_motions() {
     assert!(max_abs_diff(&back, reference) < 1e-12);
     // A rotation by about 1.4 rad: exact here, while the displacement rule
     // shears the removed vertices off their coarse triangles' planes.
-    let r = Rotation3::new(Vector3::new(0.3, -1.1, 0.7));
-    let moved: Vec<f64> = reference
-        .chunks(3)
-        .flat_map(|q| {
-            let y = r * Vector3::new(q[0], q[1], q[2]) + Vector3::new(1.0, -2.0, 0.5);
-            [y.x, y.y, y.z]
-        })
-        .collect();
+    let moved = crate::align::RigidMotion {
+        rotation: Rotation3::new(Vector3::new(0.3, -1.1, 0.7)),
+        translation: Vector3::new(1.0, -2.0, 0.5),
+    }
+    .apply(reference);
     let coarse = level.restrict(&moved);
     let err = max_abs_diff(&p.apply_rigid_blend(&coarse), &moved);
     assert!(err < 1e-11, "rotation: {err}");
