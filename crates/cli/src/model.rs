@@ -196,7 +196,7 @@ pub fn build(args: &BuildArgs) -> Result<()> {
                 newton: shell_pca::newton::NewtonOptions {
                     local_relaxation: crate::relaxation(
                         args.relax_vertices,
-                        GeodesicOptions::default().newton.local_relaxation.at,
+                        defaults.newton.local_relaxation.at,
                     ),
                     ..defaults.newton
                 },

@@ -154,8 +154,9 @@ pub enum RelaxationPoint {
     /// 0.1 % of `|d|²`; those few vertices decided the step's `ρ`, and the
     /// trust region's radius stayed near 1 (a root mean square of 5 mm a
     /// vertex). Relaxing the trial points took the eight FAUST pairs of
-    /// the README's Performance table from 68.6 to 66.0 s in all, every
-    /// path energy the same.
+    /// the README's Performance table from 70.1 to 67.3 s in all
+    /// (alternated with the accepted-step relaxation), every path energy
+    /// the same.
     EveryTrialPoint,
 }
 
