@@ -102,13 +102,32 @@ pub struct ShiftedCholesky {
     factored: bool,
     precision: SolvePrecision,
     /// `values` rounded to `f32` when the last factorisation is solved in
-    /// single precision, else empty.
+    /// single precision and `rounding` is [`Rounding::Done`], else empty.
     single: Vec<f32>,
+    /// Whether `single` was made from the last factorisation yet.
+    rounding: Rounding,
     /// The permuted right-hand side of a solve.
     rhs_double: Vec<f64>,
     rhs_single: Vec<f32>,
     /// What [`Self::solve_forward_in_place`] left for the backward half.
     pending: Pending,
+}
+
+/// The `f32` copy of the last factorisation, made on its first solve in
+/// single precision rather than by the factorisation: a block factor that
+/// only ever serves exact (`f64`) solves, as the eliminated blocks of the
+/// odd–even reduction do ([`super::BlockJacobiCg`]), is never rounded
+/// (rounding was ≈ 2.5 % of a whole FAUST `K = 8` geodesic, four sevenths
+/// of it for those blocks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Rounding {
+    /// Not asked for yet (or solves are in `f64`).
+    Pending,
+    /// `single` holds the factor in `f32`.
+    Done,
+    /// An entry of the factor is outside the normal `f32` range: solved
+    /// in `f64`.
+    OutOfRange,
 }
 
 /// The state of a solve split into its halves.
@@ -319,6 +338,7 @@ impl ShiftedCholesky {
             factored: false,
             precision: SolvePrecision::Double,
             single: Vec::new(),
+            rounding: Rounding::Pending,
             rhs_double: vec![0.0; n],
             rhs_single: Vec::new(),
             pending: Pending::Nothing,
@@ -348,8 +368,9 @@ impl ShiftedCholesky {
     /// Whether the last successful factorisation is solved in `f32`: asked
     /// for by [`SolvePrecision::Single`], and every nonzero entry of the
     /// factor within the normal `f32` range (else it is solved in `f64`).
-    pub fn solves_in_single(&self) -> bool {
-        self.factored && !self.single.is_empty()
+    /// Makes the `f32` copy of the factor if no solve has made it yet.
+    pub fn solves_in_single(&mut self) -> bool {
+        self.single_factor()
     }
 
     /// Replaces the fixed DOFs (the pattern and its analysis are kept).
@@ -404,6 +425,7 @@ impl ShiftedCholesky {
         self.factored = false;
         self.pending = Pending::Nothing;
         self.single.clear();
+        self.rounding = Rounding::Pending;
         for ((w, &k), &role) in self.work.iter_mut().zip(&self.source).zip(&self.roles) {
             *w = match role {
                 Role::Free => values[k],
@@ -427,7 +449,6 @@ impl ShiftedCholesky {
         ) {
             Ok(_) => {
                 self.factored = true;
-                self.round_factor();
                 Ok(())
             }
             Err(DenseLltError::NonPositivePivot { index }) => {
@@ -447,7 +468,7 @@ impl ShiftedCholesky {
             self.factored,
             "solve_in_place needs a successful factorize first"
         );
-        if !self.single.is_empty() && self.solve_single(rhs) {
+        if self.single_factor() && self.solve_single(rhs) {
             return;
         }
         self.solve_double(rhs);
@@ -499,14 +520,16 @@ impl ShiftedCholesky {
             self.factored,
             "solve_forward_in_place needs a successful factorize first"
         );
-        let SymbolicCholeskyRaw::Supernodal(symbolic) = self.analysis.symbolic.raw() else {
+        // A handle of its own, so that the `f32` factor can be made below.
+        let analysis = Arc::clone(&self.analysis);
+        let SymbolicCholeskyRaw::Supernodal(symbolic) = analysis.symbolic.raw() else {
             self.pending = Pending::Whole;
             return;
         };
         let n = rhs.len();
-        let perm = &self.analysis.perm;
+        let perm = &analysis.perm;
         let scale = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        self.pending = if !self.single.is_empty() && scale != 0.0 && scale.is_finite() {
+        self.pending = if scale != 0.0 && scale.is_finite() && self.single_factor() {
             self.rhs_single.clear();
             self.rhs_single
                 .extend(perm.iter().map(|&p| (rhs[p] / scale) as f32));
@@ -609,18 +632,27 @@ impl ShiftedCholesky {
         true
     }
 
-    /// Fills `single` with the factor rounded to `f32` when the solves are
-    /// to be in single precision and every nonzero entry is a normal `f32`
-    /// (no overflow to infinity, no loss to subnormals or zero); leaves it
-    /// empty otherwise.
-    fn round_factor(&mut self) {
-        let representable = |v: f64| {
-            v == 0.0 || (f64::from(f32::MIN_POSITIVE)..=f64::from(f32::MAX)).contains(&v.abs())
-        };
-        if self.precision == SolvePrecision::Single && self.values.iter().all(|&v| representable(v))
-        {
-            self.single.extend(self.values.iter().map(|&v| v as f32));
+    /// Whether the last successful factorisation is solved in `f32`:
+    /// rounds it into `single` on the first call after the factorisation
+    /// when the solves are to be in single precision and every nonzero
+    /// entry is a normal `f32` (no overflow to infinity, no loss to
+    /// subnormals or zero); leaves `single` empty otherwise.
+    fn single_factor(&mut self) -> bool {
+        if !self.factored || self.precision != SolvePrecision::Single {
+            return false;
         }
+        if self.rounding == Rounding::Pending {
+            let representable = |v: f64| {
+                v == 0.0 || (f64::from(f32::MIN_POSITIVE)..=f64::from(f32::MAX)).contains(&v.abs())
+            };
+            self.rounding = if self.values.iter().all(|&v| representable(v)) {
+                self.single.extend(self.values.iter().map(|&v| v as f32));
+                Rounding::Done
+            } else {
+                Rounding::OutOfRange
+            };
+        }
+        self.rounding == Rounding::Done
     }
 
     /// Whether DOF `p` is fixed.
@@ -849,5 +881,37 @@ mod tests {
             chol.factorize(&bad, 0.0),
             Err(FactorizationError::NotPositiveDefinite { .. })
         ));
+    }
+
+    #[test]
+    fn issue_4_a_factor_solved_only_in_f64_is_never_rounded_to_f32() {
+        let h = grid(6);
+        let n = h.ncols();
+        let pattern = h.symbolic().to_owned().unwrap();
+        let mut chol = ShiftedCholesky::new(&pattern, &[]).unwrap();
+        chol.set_solve_precision(SolvePrecision::Single);
+        let rhs: Vec<f64> = (0..n).map(|p| (0.3 * p as f64).sin()).collect();
+        for _ in 0..2 {
+            chol.factorize(&h, 0.0).unwrap();
+            // Exact solves (an eliminated block of the odd–even
+            // reduction) leave the f32 copy unmade …
+            let mut exact = rhs.clone();
+            chol.solve_in_place_double(&mut exact);
+            assert!(chol.single.is_empty());
+            assert_eq!(chol.rounding, Rounding::Pending);
+            // … a preconditioner's solve makes it, from this factor.
+            let mut both = rhs.clone();
+            chol.solve_forward_in_place(&rhs);
+            chol.solve_backward_in_place(&mut both);
+            assert_eq!(chol.single.len(), chol.values.len());
+            assert!(chol.solves_in_single());
+            let mut single = rhs.clone();
+            chol.solve_in_place(&mut single);
+            assert_eq!(single, both);
+            let scale = exact.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (s, e) in single.iter().zip(&exact) {
+                assert!((s - e).abs() <= 1e-5 * scale, "{s} vs {e}");
+            }
+        }
     }
 }
