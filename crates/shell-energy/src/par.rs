@@ -34,6 +34,26 @@ fn map_grained<T: Send>(n: usize, min_len: usize, f: impl Fn(usize) -> T + Sync 
     }
 }
 
+/// [`map`] into `out` (cleared first), reusing its allocation: a caller
+/// that maps batch after batch keeps two buffers instead of allocating,
+/// and the kernel faulting in, fresh pages for every batch.
+pub(crate) fn map_into<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send, out: &mut Vec<T>) {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use rayon::prelude::*;
+        (0..n)
+            .into_par_iter()
+            .with_min_len(MIN_TASK)
+            .map(f)
+            .collect_into_vec(out);
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        out.clear();
+        out.extend((0..n).map(f));
+    }
+}
+
 /// `out[i] = f(i)` for every `i`, in parallel, into an existing buffer (no
 /// allocation; each entry is written by exactly one task, so the result does
 /// not depend on the number of threads).

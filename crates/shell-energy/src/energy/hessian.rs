@@ -12,29 +12,41 @@ use crate::par;
 
 /// Elements evaluated in parallel per batch before the (sequential, ordered)
 /// scatter; bounds the scratch memory.
-const BATCH: usize = 4096;
+const BATCH: usize = 1024;
 
 /// Evaluates `local` for `count` elements in batches of [`BATCH`] (in
 /// parallel) and hands each batch to `scatter` in element order; the
 /// sequential scatter of one batch runs alongside the evaluation of the
 /// next, so the scatter's core is not idle. The result does not depend on
-/// the number of threads (one scatter order).
+/// the number of threads (one scatter order). Two batch buffers serve the
+/// whole call (a FAUST hinge batch of joint Hessians is ≈ 14 MB: a fresh
+/// one per batch made a third of a geodesic's page faults).
 pub(crate) fn pipelined<M: Send + Sync, T: Send + ?Sized>(
     count: usize,
     local: &(impl Fn(usize) -> M + Sync + Send),
     values: &mut T,
     scatter: impl Fn(&mut T, usize, &[M]) + Sync + Send,
 ) {
-    let batch = |start: usize| par::map((start + BATCH).min(count) - start, |i| local(start + i));
+    let batch = |start: usize, out: &mut Vec<M>| {
+        par::map_into(
+            (start + BATCH).min(count) - start,
+            |i| local(start + i),
+            out,
+        );
+    };
     if count == 0 {
         return;
     }
+    let (mut current, mut next) = (Vec::new(), Vec::new());
+    batch(0, &mut current);
     let mut start = 0;
-    let mut current = batch(0);
     while start + BATCH < count {
         let next_start = start + BATCH;
-        let ((), next) = par::join(|| scatter(values, start, &current), || batch(next_start));
-        current = next;
+        par::join(
+            || scatter(values, start, &current),
+            || batch(next_start, &mut next),
+        );
+        std::mem::swap(&mut current, &mut next);
         start = next_start;
     }
     scatter(values, start, &current);
