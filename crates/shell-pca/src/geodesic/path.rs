@@ -29,9 +29,10 @@ use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
     AfterDampedStep, FirstStep, HessianReuse, HessianUsed, Iteration, LinearSolver,
-    LocalRelaxation, NewtonOptions, NewtonReport, Objective, RelaxationPoint, Relaxed, minimize,
+    LocalRelaxation, NewtonError, NewtonOptions, NewtonReport, NewtonWorkspace, Objective,
+    RelaxationPoint, Relaxed, minimize_in,
 };
-use crate::parallel::try_map;
+use crate::parallel::{join, try_map};
 use crate::patch::VertexPatch;
 
 /// How the interior shapes of a geodesic are initialised.
@@ -403,12 +404,24 @@ struct JointBlocks {
 impl<'a> GeodesicObjective<'a> {
     /// The objective between `start` and `end` with `segments ≥ 2`.
     pub fn new(energy: &'a ShellEnergy, start: &'a [f64], end: &'a [f64], segments: usize) -> Self {
+        let pattern = BlockTridiagonal::new(energy.pattern().symbolic(), segments - 1);
+        Self::with_pattern(energy, start, end, pattern)
+    }
+
+    /// [`Self::new`] with the path's Hessian pattern made beforehand
+    /// (`segments − 1` blocks of `energy`'s pattern).
+    fn with_pattern(
+        energy: &'a ShellEnergy,
+        start: &'a [f64],
+        end: &'a [f64],
+        pattern: BlockTridiagonal,
+    ) -> Self {
         Self {
             energy,
             start,
             end,
-            segments,
-            pattern: BlockTridiagonal::new(energy.pattern().symbolic(), segments - 1),
+            segments: pattern.blocks() + 1,
+            pattern,
             blocks: BlockValues::new(energy.pattern().nnz()),
         }
     }
@@ -703,35 +716,51 @@ fn geodesic_with(
         GeodesicInit::ElasticAveragesFromMidpoints => Some(AverageStart::Midpoint),
         GeodesicInit::LinearMidpoints | GeodesicInit::LinearBlend => None,
     };
+    // Each level's workspace is made while the averages that start it run
+    // (the solver is the same at every level).
+    let linear_solver = options.newton.linear_solver;
+    let prepare = |segments| LevelWorkspace::of_level(energy, segments, linear_solver);
+    let mut workspace = None;
     if refine_start.is_some() {
         // The averages are independent Newton solves whose factorisations
         // are sequential, so two at once keep both cores busy.
-        let interior = try_map((0..k0 - 1).collect(), |i| {
-            elastic_average(
-                energy,
-                start,
-                &end,
-                (i + 1) as f64 / k0 as f64,
-                &average_newton,
-                AverageStart::Neighbour,
-            )
-        })?;
-        for (i, (y, r)) in interior.into_iter().enumerate() {
+        let (interior, prepared) = join(
+            || {
+                try_map((0..k0 - 1).collect(), |i| {
+                    elastic_average(
+                        energy,
+                        start,
+                        &end,
+                        (i + 1) as f64 / k0 as f64,
+                        &average_newton,
+                        AverageStart::Neighbour,
+                    )
+                })
+            },
+            || prepare(k0),
+        );
+        for (i, (y, r)) in interior?.into_iter().enumerate() {
             path[i + 1] = align_to(&y, &path[i + 1]);
             averages.push(r);
         }
+        workspace = prepared?;
     }
     let mut levels = Vec::new();
     let mut report = NewtonReport::nothing_to_solve(linear_energy);
     let mut level_newton = options.newton;
     for (level, &segments) in counts.iter().enumerate() {
         if level > 0 {
-            path = match refine_start {
-                Some(from) => {
-                    refine_by_averages(energy, &path, &average_newton, from, &mut averages)?
-                }
-                None => refine(&path),
-            };
+            let (refined, prepared) = join(
+                || match refine_start {
+                    Some(from) => {
+                        refine_by_averages(energy, &path, &average_newton, from, &mut averages)
+                    }
+                    None => Ok(refine(&path)),
+                },
+                || prepare(segments),
+            );
+            path = refined?;
+            workspace = prepared?;
         }
         let mut newton = level_newton;
         if level + 1 < counts.len() {
@@ -739,9 +768,14 @@ fn geodesic_with(
                 .relative_tolerance
                 .max(options.coarse_level_tolerance);
         }
-        report = solve_level(energy, &mut path, &newton, options.pinned_vertices, |it| {
-            progress(segments, it)
-        })?;
+        report = solve_level(
+            energy,
+            &mut path,
+            &newton,
+            options.pinned_vertices,
+            workspace.take(),
+            |it| progress(segments, it),
+        )?;
         if level == 0
             && options.finer_level_start == FinerLevelStart::LikeCoarsestLevel
             && first_iteration_projected(&report)
@@ -828,7 +862,7 @@ fn multires_geodesic(
             }
             next.push(ends[level].clone());
             path = next;
-            report = solve_level(e, &mut path, &newton, options.pinned_vertices, |it| {
+            report = solve_level(e, &mut path, &newton, options.pinned_vertices, None, |it| {
                 progress(k, it)
             })?;
         }
@@ -950,6 +984,47 @@ fn refine_by_averages(
     Ok(out)
 }
 
+/// What the solve of one level of `K` segments sets up from the topology
+/// alone: the path's block-tridiagonal Hessian pattern and the Newton
+/// workspace of that pattern (FAUST `K = 8`: ≈ 0.08 + 0.25 s, much of it
+/// allocating and first touching a few hundred MB; made while the elastic
+/// averages that start the level run, whose sequential factorisations and
+/// solves leave a core idle).
+struct LevelWorkspace {
+    pattern: BlockTridiagonal,
+    newton_workspace: NewtonWorkspace,
+}
+
+impl LevelWorkspace {
+    /// The workspace of a level of `segments ≥ 2`.
+    fn new(
+        energy: &ShellEnergy,
+        segments: usize,
+        linear_solver: LinearSolver,
+    ) -> Result<Self, GeodesicError> {
+        let pattern = BlockTridiagonal::new(energy.pattern().symbolic(), segments - 1);
+        let newton_workspace =
+            NewtonWorkspace::new(pattern.symbolic(), segments - 1, linear_solver)
+                .map_err(|e| GeodesicError::Newton(NewtonError::Factorization(e)))?;
+        Ok(Self {
+            pattern,
+            newton_workspace,
+        })
+    }
+
+    /// [`Self::new`] where a level of `segments` has interior shapes to
+    /// solve for, else nothing.
+    fn of_level(
+        energy: &ShellEnergy,
+        segments: usize,
+        linear_solver: LinearSolver,
+    ) -> Result<Option<Self>, GeodesicError> {
+        (segments >= 2)
+            .then(|| Self::new(energy, segments, linear_solver))
+            .transpose()
+    }
+}
+
 /// Solves for the interior shapes of `path` (its ends fixed, each interior
 /// shape pinned as `pinned` says) in place; each interior shape is
 /// returned rigidly aligned to where it started.
@@ -958,6 +1033,7 @@ fn solve_level(
     path: &mut [Vec<f64>],
     newton: &NewtonOptions,
     pinned: PinnedVertices,
+    workspace: Option<LevelWorkspace>,
     progress: impl FnMut(&Iteration),
 ) -> Result<NewtonReport, GeodesicError> {
     let k = path.len() - 1;
@@ -967,6 +1043,13 @@ fn solve_level(
             path_energy(energy, &refs)?.0,
         ));
     }
+    let LevelWorkspace {
+        pattern,
+        mut newton_workspace,
+    } = match workspace {
+        Some(w) => w,
+        None => LevelWorkspace::new(energy, k, newton.linear_solver)?,
+    };
     let d = path[0].len();
     // Every interior shape moved into its own 3-2-1 frame and pinned there.
     let mut x = Vec::with_capacity((k - 1) * d);
@@ -975,8 +1058,15 @@ fn solve_level(
         x.extend(frame.motion_into(y).apply(y));
         fixed.extend(frame.fixed_dofs().iter().map(|p| i * d + p));
     }
-    let objective = GeodesicObjective::new(energy, &path[0], &path[k], k);
-    let report = minimize(&objective, &mut x, &fixed, newton, progress)?;
+    let objective = GeodesicObjective::with_pattern(energy, &path[0], &path[k], pattern);
+    let report = minimize_in(
+        &objective,
+        &mut x,
+        &fixed,
+        newton,
+        &mut newton_workspace,
+        progress,
+    )?;
     if !report.converged_to_round_off() {
         return Err(GeodesicError::NotConverged(Box::new(report)));
     }

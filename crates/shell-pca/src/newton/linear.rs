@@ -655,6 +655,11 @@ impl ShiftedCholesky {
         self.rounding == Rounding::Done
     }
 
+    /// The dimension of the analysed pattern.
+    pub fn dim(&self) -> usize {
+        self.fixed.len()
+    }
+
     /// Whether DOF `p` is fixed.
     pub fn is_fixed(&self, p: usize) -> bool {
         self.fixed[p]

@@ -57,7 +57,7 @@ pub use options::{
 pub use pcg::{BlockElimination, BlockJacobiCg, BlockShifts, CgEnd, CgReport};
 pub use relax::{relax_dofs, stiff_vertices};
 pub use report::{HessianUsed, Iteration, NewtonReport, Termination, Truncation};
-pub use solve::{NewtonError, minimize};
+pub use solve::{NewtonError, NewtonWorkspace, minimize, minimize_in};
 
 #[cfg(test)]
 mod tests;

@@ -744,6 +744,25 @@ impl BlockJacobiCg {
         self.fixed[p]
     }
 
+    /// Replaces the fixed DOFs (the blocks' patterns and analyses are
+    /// kept; the next solve needs a factorisation): the same solver as
+    /// [`Self::new`] with these DOFs fixed would be.
+    ///
+    /// # Panics
+    /// If a DOF in `fixed` is out of range.
+    pub fn set_fixed(&mut self, fixed: &[usize]) {
+        self.fixed.fill(false);
+        for &p in fixed {
+            self.fixed[p] = true;
+        }
+        for block in &mut self.blocks {
+            let m = block.cholesky.dim();
+            let local: Vec<usize> = (0..m).filter(|&i| self.fixed[block.offset + i]).collect();
+            block.cholesky.set_fixed(&local);
+        }
+        self.factored = false;
+    }
+
     /// How many symbolic analyses the diagonal blocks hold (blocks of one
     /// pattern share theirs, see [`Self::new`]).
     pub fn distinct_analyses(&self) -> usize {

@@ -90,6 +90,14 @@ impl System {
         }
     }
 
+    /// Replaces the fixed DOFs (patterns and analyses kept).
+    fn set_fixed(&mut self, fixed: &[usize]) {
+        match self {
+            Self::Cholesky(c) => c.set_fixed(fixed),
+            Self::Cg { solver, .. } => solver.set_fixed(fixed),
+        }
+    }
+
     /// Whether CG solves the systems (only CG can be truncated to a
     /// trust region).
     fn is_cg(&self) -> bool {
@@ -292,6 +300,85 @@ pub fn minimize<O: Objective>(
     x: &mut [f64],
     fixed: &[usize],
     options: &NewtonOptions,
+    progress: impl FnMut(&Iteration),
+) -> Result<NewtonReport, NewtonError<O::Error>> {
+    let mut workspace = NewtonWorkspace::new(
+        objective.hessian_pattern(),
+        objective.diagonal_blocks(),
+        options.linear_solver,
+    )
+    .map_err(NewtonError::Factorization)?;
+    minimize_in(objective, x, fixed, options, &mut workspace, progress)
+}
+
+/// What a Newton solve sets up before its first iteration and that depends
+/// on the Hessian's pattern alone: the linear solver (symbolic analyses,
+/// factor storage) and the Hessian's values. Made ahead, so that a caller
+/// can build it while other work runs ([`crate::geodesic`]: a `K = 8`
+/// FAUST level's ≈ 0.25 s of set-up alongside the elastic averages that
+/// start it), and used by [`minimize_in`] for as many solves as it likes.
+pub struct NewtonWorkspace {
+    system: System,
+    hess: faer::sparse::SparseColMat<usize, f64>,
+    blocks: usize,
+    linear_solver: LinearSolver,
+}
+
+impl NewtonWorkspace {
+    /// The workspace of Hessians with `pattern` (full storage, rows
+    /// sorted) and `blocks` diagonal blocks, solved by `linear_solver`.
+    pub fn new(
+        pattern: &faer::sparse::SymbolicSparseColMat<usize>,
+        blocks: usize,
+        linear_solver: LinearSolver,
+    ) -> Result<Self, FactorizationError> {
+        Ok(Self {
+            system: System::new(pattern, &[], blocks, linear_solver)?,
+            hess: faer::sparse::SparseColMat::new(
+                pattern.clone(),
+                vec![0.0; pattern.row_idx().len()],
+            ),
+            blocks,
+            linear_solver,
+        })
+    }
+
+    /// Why this workspace cannot serve `objective` solved with `options`,
+    /// if it cannot.
+    fn mismatch<O: Objective>(&self, objective: &O, options: &NewtonOptions) -> Option<String> {
+        let pattern = objective.hessian_pattern();
+        let ours = self.hess.symbolic();
+        if ours.ncols() != pattern.ncols()
+            || ours.col_ptr() != pattern.col_ptr()
+            || ours.row_idx() != pattern.row_idx()
+        {
+            Some("the workspace was made for another Hessian pattern".into())
+        } else if self.blocks != objective.diagonal_blocks() {
+            Some(format!(
+                "the workspace has {} diagonal blocks, the objective {}",
+                self.blocks,
+                objective.diagonal_blocks()
+            ))
+        } else if self.linear_solver != options.linear_solver {
+            Some("the workspace was made for another linear solver".into())
+        } else {
+            None
+        }
+    }
+}
+
+/// [`minimize`] in a workspace made beforehand ([`NewtonWorkspace::new`]
+/// of the objective's Hessian pattern and diagonal blocks, and of
+/// `options.linear_solver`): the same iterations, bit for bit.
+///
+/// Errors: as [`minimize`], and [`NewtonError::Dimension`] where the
+/// workspace was made for another pattern, block count or linear solver.
+pub fn minimize_in<O: Objective>(
+    objective: &O,
+    x: &mut [f64],
+    fixed: &[usize],
+    options: &NewtonOptions,
+    workspace: &mut NewtonWorkspace,
     mut progress: impl FnMut(&Iteration),
 ) -> Result<NewtonReport, NewtonError<O::Error>> {
     let n = objective.dim();
@@ -304,16 +391,11 @@ pub fn minimize<O: Objective>(
     if let Some(&p) = fixed.iter().find(|&&p| p >= n) {
         return Err(NewtonError::Dimension(format!("fixed DOF {p} >= {n}")));
     }
-    let pattern = objective.hessian_pattern();
-    let mut system = System::new(
-        pattern,
-        fixed,
-        objective.diagonal_blocks(),
-        options.linear_solver,
-    )
-    .map_err(NewtonError::Factorization)?;
-    let mut hess =
-        faer::sparse::SparseColMat::new(pattern.clone(), vec![0.0; pattern.row_idx().len()]);
+    if let Some(reason) = workspace.mismatch(objective, options) {
+        return Err(NewtonError::Dimension(reason));
+    }
+    let NewtonWorkspace { system, hess, .. } = workspace;
+    system.set_fixed(fixed);
     let mut grad = vec![0.0; n];
     let mut dir = vec![0.0; n];
     let mut trial = vec![0.0; n];
@@ -413,7 +495,7 @@ pub fn minimize<O: Objective>(
             // to a stale matrix: a fresh one is assembled (issue 8's
             // multiresolution tubes: such a step raised |∇E| from 0.016 to
             // 0.034).
-            match system.resolve(&hess, &grad, forcing, radius, &mut dir) {
+            match system.resolve(hess, &grad, forcing, radius, &mut dir) {
                 Ok(s)
                     if s.truncated == Some(Truncation::NegativeCurvature)
                         && radius == Some(f64::INFINITY) => {}
@@ -430,7 +512,7 @@ pub fn minimize<O: Objective>(
         if !reused && skip_exact > 0 {
             skip_exact -= 1;
             if objective
-                .convex_hessian(x, &mut hess)
+                .convex_hessian(x, hess)
                 .map_err(NewtonError::Objective)?
             {
                 hessian = HessianUsed::Projected;
@@ -440,9 +522,7 @@ pub fn minimize<O: Objective>(
             }
         }
         if !reused && hessian == HessianUsed::Exact {
-            objective
-                .hessian(x, &mut hess)
-                .map_err(NewtonError::Objective)?;
+            objective.hessian(x, hess).map_err(NewtonError::Objective)?;
             report.factorizations += 1;
             let outcome = match radius {
                 // In a trust region, diagonal blocks that are not positive
@@ -451,7 +531,7 @@ pub fn minimize<O: Objective>(
                 // factorisation attempt).
                 Some(radius) => {
                     let (shifts, outcome) = system.solve_shifting_failed_blocks(
-                        &hess,
+                        hess,
                         &block_shifts,
                         &grad,
                         forcing,
@@ -461,7 +541,7 @@ pub fn minimize<O: Objective>(
                     report.factorizations += shifts.tried;
                     outcome
                 }
-                None => system.solve(&hess, 0.0, &grad, forcing, &mut dir),
+                None => system.solve(hess, 0.0, &grad, forcing, &mut dir),
             };
             match outcome {
                 Ok(s) => {
@@ -474,7 +554,7 @@ pub fn minimize<O: Objective>(
                         ((1usize << (exact_failures - 1).min(16)) - 1).min(options.max_exact_skip);
                     unfactored = true;
                     if objective
-                        .convex_hessian(x, &mut hess)
+                        .convex_hessian(x, hess)
                         .map_err(NewtonError::Objective)?
                     {
                         hessian = HessianUsed::Projected;
@@ -496,7 +576,7 @@ pub fn minimize<O: Objective>(
             loop {
                 report.factorizations += 1;
                 attempts += 1;
-                match system.solve(&hess, shift, &grad, forcing, &mut dir) {
+                match system.solve(hess, shift, &grad, forcing, &mut dir) {
                     Ok(s) => {
                         solved = s;
                         break;

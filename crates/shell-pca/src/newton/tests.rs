@@ -1804,3 +1804,74 @@ fn issue_4_trust_region_leaves_a_saddle_with_definite_blocks_for_a_minimum() {
         assert!(trust.final_value < chain.value(&start).unwrap());
     }
 }
+
+#[test]
+fn issue_4_a_workspace_made_beforehand_solves_bit_for_bit_as_minimize() {
+    let n = 8;
+    let objective = Blocked(Rosenbrock(tridiagonal(n)), n);
+    let start: Vec<f64> = (0..n).map(|i| 1.0 + 0.4 * (2.0 * i as f64).sin()).collect();
+    let other: Vec<f64> = (0..n).map(|i| 0.3 * (3.0 * i as f64).cos()).collect();
+    let mut pinned = start.clone();
+    let fixed = [2, 5];
+    for &p in &fixed {
+        pinned[p] = 1.0;
+    }
+    for linear_solver in [
+        LinearSolver::Cholesky,
+        LinearSolver::BLOCK_JACOBI_CG.with_elimination(BlockElimination::Nothing),
+        LinearSolver::BLOCK_JACOBI_CG.with_elimination(BlockElimination::AlternateBlocks),
+    ] {
+        let options = NewtonOptions {
+            linear_solver,
+            relative_tolerance: 1e-12,
+            ..NewtonOptions::default()
+        };
+        let mut alone = pinned.clone();
+        let expected = minimize(&objective, &mut alone, &fixed, &options, |_| {}).unwrap();
+        assert!(expected.converged(), "{linear_solver:?}: {expected:?}");
+        assert!(expected.iterations >= 5, "{}", expected.iterations);
+        let mut workspace =
+            NewtonWorkspace::new(objective.hessian_pattern(), n, linear_solver).unwrap();
+        // A solve with other fixed DOFs from elsewhere first: what it
+        // leaves in the workspace must not change the next solve.
+        let mut elsewhere = other.clone();
+        minimize_in(
+            &objective,
+            &mut elsewhere,
+            &[0],
+            &options,
+            &mut workspace,
+            |_| {},
+        )
+        .unwrap();
+        let mut x = pinned.clone();
+        let report =
+            minimize_in(&objective, &mut x, &fixed, &options, &mut workspace, |_| {}).unwrap();
+        assert_eq!(x, alone, "{linear_solver:?}");
+        assert_eq!(report.iterations, expected.iterations);
+        assert_eq!(report.linear_iterations, expected.linear_iterations);
+        assert_eq!(report.final_value.to_bits(), expected.final_value.to_bits());
+        for &p in &fixed {
+            assert_eq!(x[p], 1.0, "{linear_solver:?}: fixed DOF {p} moved");
+        }
+        for v in &x {
+            assert!((v - 1.0).abs() < 1e-6, "{linear_solver:?}: {x:?}");
+        }
+    }
+    // A workspace of another solver, block count or pattern is refused.
+    let options = NewtonOptions {
+        linear_solver: LinearSolver::BLOCK_JACOBI_CG,
+        ..NewtonOptions::default()
+    };
+    for mut workspace in [
+        NewtonWorkspace::new(objective.hessian_pattern(), n, LinearSolver::Cholesky).unwrap(),
+        NewtonWorkspace::new(objective.hessian_pattern(), 2, options.linear_solver).unwrap(),
+        NewtonWorkspace::new(&tridiagonal(n + 2), n + 2, options.linear_solver).unwrap(),
+    ] {
+        let mut x = pinned.clone();
+        assert!(matches!(
+            minimize_in(&objective, &mut x, &[], &options, &mut workspace, |_| {}),
+            Err(NewtonError::Dimension(_))
+        ));
+    }
+}
