@@ -35,8 +35,8 @@ fn map_grained<T: Send>(n: usize, min_len: usize, f: impl Fn(usize) -> T + Sync 
 }
 
 /// [`map`] into `out` (cleared first), reusing its allocation: a caller
-/// that maps batch after batch keeps two buffers instead of allocating,
-/// and the kernel faulting in, fresh pages for every batch.
+/// that maps batch after batch can keep two buffers rather than allocate
+/// fresh pages, which the kernel then faults in, for every batch.
 pub(crate) fn map_into<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send, out: &mut Vec<T>) {
     #[cfg(not(target_arch = "wasm32"))]
     {

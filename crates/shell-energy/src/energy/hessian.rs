@@ -19,8 +19,9 @@ const BATCH: usize = 1024;
 /// sequential scatter of one batch runs alongside the evaluation of the
 /// next, so the scatter's core is not idle. The result does not depend on
 /// the number of threads (one scatter order). Two batch buffers serve the
-/// whole call (a FAUST hinge batch of joint Hessians is ≈ 14 MB: a fresh
-/// one per batch made a third of a geodesic's page faults).
+/// whole call (a FAUST hinge batch of 4096 joint Hessians was ≈ 14 MB,
+/// allocated afresh per batch: with two buffers and batches of 1024 a
+/// FAUST `K = 8` geodesic's page faults went 347k → 310k).
 pub(crate) fn pipelined<M: Send + Sync, T: Send + ?Sized>(
     count: usize,
     local: &(impl Fn(usize) -> M + Sync + Send),
