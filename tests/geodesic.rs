@@ -256,14 +256,9 @@ enum Defects {
 }
 
 fn exp_log_on_real_pair(dir: &str, a: &str, b: &str, segments: usize, defects: Defects) {
-    let Some(root) = common::data_dir(&format!("exp_log_on_real_pair({dir})")) else {
+    let Some(mut set) = mesh_pair(&format!("exp_log_on_real_pair({dir})"), dir, a, b) else {
         return;
     };
-    let mut set = shell_pca::io::load_mesh_set(
-        &[root.join(dir).join(a), root.join(dir).join(b)],
-        &Default::default(),
-    )
-    .unwrap();
     if let Defects::Repaired = defects {
         shell_pca::defects::repair_defects(
             &set.topology,
@@ -540,15 +535,14 @@ fn issue8_multiresolution_geodesic_reaches_the_single_level_path() {
 
 #[test]
 fn issue8_multiresolution_geodesic_on_a_cactus_pair() {
-    let Some(root) = common::data_dir("issue8_multiresolution_geodesic_on_a_cactus_pair") else {
+    let Some(set) = mesh_pair(
+        "issue8_multiresolution_geodesic_on_a_cactus_pair",
+        "goast-cactus",
+        "cactus0.ply",
+        "cactus1.ply",
+    ) else {
         return;
     };
-    let dir = root.join("goast-cactus");
-    let set = shell_pca::io::load_mesh_set(
-        &[dir.join("cactus0.ply"), dir.join("cactus1.ply")],
-        &Default::default(),
-    )
-    .unwrap();
     let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(&set.shapes[0]));
     let t = std::time::Instant::now();
     let (single, multi) = compare_multires_geodesic(
@@ -613,12 +607,17 @@ fn issue_4_faust_geodesic_from_the_elastic_average_converges() {
     );
 }
 
-/// `goast-finger`'s finger0 and finger1, or `None` (with `test` named as
-/// skipped) without the shared data.
-fn finger_pair(test: &str) -> Option<shell_pca::io::MeshSet> {
-    let dir = common::data_dir(test)?.join("goast-finger");
-    let files = [dir.join("finger0.ply"), dir.join("finger1.ply")];
+/// The meshes `a` and `b` of the shared data set `dir`, loaded as they
+/// come, or `None` (with `test` named as skipped) without the shared data.
+fn mesh_pair(test: &str, dir: &str, a: &str, b: &str) -> Option<shell_pca::io::MeshSet> {
+    let dir = common::data_dir(test)?.join(dir);
+    let files = [dir.join(a), dir.join(b)];
     Some(shell_pca::io::load_mesh_set(&files, &Default::default()).unwrap())
+}
+
+/// `goast-finger`'s finger0 and finger1 (see [`mesh_pair`]).
+fn finger_pair(test: &str) -> Option<shell_pca::io::MeshSet> {
+    mesh_pair(test, "goast-finger", "finger0.ply", "finger1.ply")
 }
 
 /// Issue 4 (speed): the elastic averages that start the interior shapes
@@ -780,15 +779,14 @@ fn issue_4_block_jacobi_cg_geodesic_matches_the_cholesky_path() {
 fn issue_4_repair_that_smooths_its_own_creases_gives_a_lower_faust_geodesic() {
     use shell_energy::geometry::hinge_dihedral_angles;
     use shell_pca::defects::{DEFAULT_REPAIR_ROUNDS, DefectOptions, RepairCreases, repair_defects};
-    let Some(root) = common::data_dir("issue_4_repair_that_smooths_its_own_creases") else {
+    let Some(set) = mesh_pair(
+        "issue_4_repair_that_smooths_its_own_creases",
+        "faust-registrations-subset",
+        "tr_reg_000.ply",
+        "tr_reg_003.ply",
+    ) else {
         return;
     };
-    let dir = root.join("faust-registrations-subset");
-    let set = shell_pca::io::load_mesh_set(
-        &[dir.join("tr_reg_000.ply"), dir.join("tr_reg_003.ply")],
-        &Default::default(),
-    )
-    .unwrap();
     let t = &set.topology;
     let hinge_of = |edge: u32| t.hinges().iter().position(|h| h.edge == edge).unwrap();
     let (h12819, h16517) = (hinge_of(12819), hinge_of(16517));
@@ -1164,15 +1162,14 @@ fn a_pinned_fraction_outside_the_unit_interval_is_an_error() {
 /// iterations (measured: 76 → 62).
 #[test]
 fn issue_4_pins_on_the_least_moving_vertices_reach_the_same_faust_geodesic_in_fewer_iterations() {
-    let Some(root) = common::data_dir("issue_4_pins_on_the_least_moving_vertices") else {
+    let Some(set) = mesh_pair(
+        "issue_4_pins_on_the_least_moving_vertices",
+        "faust-registrations-subset",
+        "tr_reg_024.off",
+        "tr_reg_063.off",
+    ) else {
         return;
     };
-    let dir = root.join("faust-registrations-subset");
-    let set = shell_pca::io::load_mesh_set(
-        &[dir.join("tr_reg_024.off"), dir.join("tr_reg_063.off")],
-        &Default::default(),
-    )
-    .unwrap();
     let (a, b) = (&set.shapes[0], &set.shapes[1]);
     let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
     let least_moving = options(2);
@@ -1276,14 +1273,14 @@ fn issue_4_finer_levels_start_on_the_stand_in_like_the_coarsest_level() {
 #[test]
 fn issue_4_trust_region_reaches_the_faust_geodesic_in_fewer_iterations_than_the_stand_in() {
     use shell_pca::newton::NegativeCurvature;
-    let Some(root) = common::data_dir(
+    let Some(set) = mesh_pair(
         "issue_4_trust_region_reaches_the_faust_geodesic_in_fewer_iterations_than_the_stand_in",
+        "faust-registrations-subset",
+        "tr_reg_024.off",
+        "tr_reg_063.off",
     ) else {
         return;
     };
-    let dir = root.join("faust-registrations-subset");
-    let files = [dir.join("tr_reg_024.off"), dir.join("tr_reg_063.off")];
-    let set = shell_pca::io::load_mesh_set(&files, &Default::default()).unwrap();
     let (a, b) = (&set.shapes[0], &set.shapes[1]);
     let energy = ShellEnergy::new(set.topology.clone(), ShellParams::for_shape(a));
     let solve = |negative_curvature| {
