@@ -756,8 +756,7 @@ impl BlockJacobiCg {
             self.fixed[p] = true;
         }
         for block in &mut self.blocks {
-            let m = block.cholesky.dim();
-            let local: Vec<usize> = (0..m).filter(|&i| self.fixed[block.offset + i]).collect();
+            let local = block_fixed(&self.fixed, block.offset, block.cholesky.dim());
             block.cholesky.set_fixed(&local);
         }
         self.factored = false;
@@ -1067,6 +1066,12 @@ impl BlockPattern {
     }
 }
 
+/// The DOFs flagged in `fixed` among the `m` from `offset` on, counted
+/// from `offset` (a diagonal block's own fixed DOFs).
+fn block_fixed(fixed: &[bool], offset: usize, m: usize) -> Vec<usize> {
+    (0..m).filter(|&i| fixed[offset + i]).collect()
+}
+
 /// The block of `pattern` (the DOFs flagged in `fixed` pinned), with a
 /// symbolic Cholesky analysis of its own, or shared with `analysed` (a
 /// block of the same pattern).
@@ -1083,7 +1088,7 @@ fn diagonal_block(
         row_idx,
         source,
     } = pattern;
-    let local_fixed: Vec<usize> = (0..m).filter(|&i| fixed[offset + i]).collect();
+    let local_fixed = block_fixed(fixed, offset, m);
     // Only a block of a pattern not analysed yet needs the pattern itself
     // (a block sharing an analysis reads its values through `source`).
     let mut cholesky = match analysed {
