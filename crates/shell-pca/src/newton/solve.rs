@@ -308,7 +308,7 @@ pub fn minimize<O: Objective>(
         options.linear_solver,
     )
     .map_err(NewtonError::Factorization)?;
-    minimize_in(objective, x, fixed, options, &mut workspace, progress)
+    minimize_unchecked(objective, x, fixed, options, &mut workspace, progress)
 }
 
 /// What a Newton solve sets up before its first iteration and that depends
@@ -379,6 +379,23 @@ pub fn minimize_in<O: Objective>(
     fixed: &[usize],
     options: &NewtonOptions,
     workspace: &mut NewtonWorkspace,
+    progress: impl FnMut(&Iteration),
+) -> Result<NewtonReport, NewtonError<O::Error>> {
+    if let Some(reason) = workspace.mismatch(objective, options) {
+        return Err(NewtonError::Dimension(reason));
+    }
+    minimize_unchecked(objective, x, fixed, options, workspace, progress)
+}
+
+/// [`minimize_in`] in a workspace known to fit (made by [`minimize`] from
+/// the objective itself: comparing a `K = 8` path pattern's 15 M row
+/// indices with themselves would be wasted).
+fn minimize_unchecked<O: Objective>(
+    objective: &O,
+    x: &mut [f64],
+    fixed: &[usize],
+    options: &NewtonOptions,
+    workspace: &mut NewtonWorkspace,
     mut progress: impl FnMut(&Iteration),
 ) -> Result<NewtonReport, NewtonError<O::Error>> {
     let n = objective.dim();
@@ -390,9 +407,6 @@ pub fn minimize_in<O: Objective>(
     }
     if let Some(&p) = fixed.iter().find(|&&p| p >= n) {
         return Err(NewtonError::Dimension(format!("fixed DOF {p} >= {n}")));
-    }
-    if let Some(reason) = workspace.mismatch(objective, options) {
-        return Err(NewtonError::Dimension(reason));
     }
     let NewtonWorkspace { system, hess, .. } = workspace;
     system.set_fixed(fixed);
