@@ -9,6 +9,8 @@
 //! block rows `j−1, j, j+1` (those that exist) one after the other, each a
 //! copy of column `c` of `P`.
 
+use std::ops::Range;
+
 use faer::sparse::SymbolicSparseColMat;
 
 /// A `B × B` block-tridiagonal pattern with blocks of one base pattern.
@@ -18,8 +20,9 @@ pub struct BlockTridiagonal {
     blocks: usize,
     base_dim: usize,
     base_col_ptr: Vec<usize>,
-    /// For entry `k` of the base pattern at `(r, c)`: the entry at `(c, r)`.
-    base_transpose: Vec<usize>,
+    /// For entry `k` of the base pattern at `(r, c)`: the entry at `(c, r)`
+    /// (`u32`: half the index traffic of the transposed blocks' writes).
+    base_transpose: Vec<u32>,
 }
 
 impl BlockTridiagonal {
@@ -42,7 +45,13 @@ impl BlockTridiagonal {
         }
         let symbolic =
             SymbolicSparseColMat::new_checked(blocks * n, blocks * n, col_ptr, None, row_idx);
-        let mut base_transpose = vec![0; br.len()];
+        // The transposed writes read their entries through `u32` indices.
+        assert!(
+            u32::try_from(br.len()).is_ok(),
+            "a base pattern of {} entries (more than u32 indexes)",
+            br.len()
+        );
+        let mut base_transpose = vec![0u32; br.len()];
         for c in 0..n {
             for k in bp[c]..bp[c + 1] {
                 let r = br[k];
@@ -51,7 +60,7 @@ impl BlockTridiagonal {
                 let p = rows.binary_search(&c).unwrap_or_else(|_| {
                     panic!("base pattern is not structurally symmetric at ({r}, {c})")
                 });
-                base_transpose[k] = bp[r] + p;
+                base_transpose[k] = (bp[r] + p) as u32;
             }
         }
         Self {
@@ -148,14 +157,10 @@ impl BlockTridiagonal {
                 dst.fill(0.0);
                 continue;
             };
-            let t = &self.base_transpose;
-            for (d, k) in dst.iter_mut().zip(bp[c]..bp[c + 1]) {
-                *d = scale * head.entry(k, t);
-            }
+            let range = bp[c]..bp[c + 1];
+            head.write_scaled(dst, range.clone(), &self.base_transpose, scale);
             for term in tail {
-                for (d, k) in dst.iter_mut().zip(bp[c]..bp[c + 1]) {
-                    *d += scale * term.entry(k, t);
-                }
+                term.add_scaled(dst, range.clone(), &self.base_transpose, scale);
             }
         }
     }
@@ -188,14 +193,32 @@ impl<'a> BlockTerm<'a> {
         }
     }
 
-    /// Entry `k` of the base pattern of this term (`S_k`, or the entry of
-    /// `S` at the transposed position, `transpose_of[k]`).
-    fn entry(&self, k: usize, transpose_of: &[usize]) -> f64 {
-        let v = self.values;
+    /// `dst[i] = scale · e(k_i)` for the entries `k_i` of `range` in
+    /// order, `e(k)` entry `k` of the base pattern of this term (`S_k`, or
+    /// the entry of `S` at the transposed position, `transpose_of[k]`);
+    /// the transpose test is made once per call, not per entry.
+    fn write_scaled(&self, dst: &mut [f64], range: Range<usize>, transpose_of: &[u32], scale: f64) {
         if self.transpose {
-            v[transpose_of[k]]
+            for (d, &t) in dst.iter_mut().zip(&transpose_of[range]) {
+                *d = scale * self.values[t as usize];
+            }
         } else {
-            v[k]
+            for (d, v) in dst.iter_mut().zip(&self.values[range]) {
+                *d = scale * v;
+            }
+        }
+    }
+
+    /// [`Self::write_scaled`] added to `dst` instead of written.
+    fn add_scaled(&self, dst: &mut [f64], range: Range<usize>, transpose_of: &[u32], scale: f64) {
+        if self.transpose {
+            for (d, &t) in dst.iter_mut().zip(&transpose_of[range]) {
+                *d += scale * self.values[t as usize];
+            }
+        } else {
+            for (d, v) in dst.iter_mut().zip(&self.values[range]) {
+                *d += scale * v;
+            }
         }
     }
 }
