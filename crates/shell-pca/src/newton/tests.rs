@@ -1794,9 +1794,8 @@ fn issue_4_trust_region_leaves_a_saddle_with_definite_blocks_for_a_minimum() {
         assert!(stand_in.converged(), "{:?}", stand_in.termination);
         assert!(trust.truncated_steps > 0);
         assert_eq!(stand_in.truncated_steps, 0);
-        // Measured: 26 and 31 iterations against 44 and 44, to the same
-        // minima (26 and 30 before the first growth after a shrinking
-        // only doubled the radius, 26 and 46 had every growth doubled).
+        // Measured: 26 and 30 iterations against 44 and 44, to the same
+        // minima.
         assert!(trust.iterations < stand_in.iterations);
         assert!((trust.final_value - stand_in.final_value).abs() <= 1e-12);
         // A minimum: the exact Hessian is positive definite there.

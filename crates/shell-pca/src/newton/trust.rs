@@ -36,9 +36,6 @@ pub(crate) fn step_to_boundary(xx: f64, xp: f64, pp: f64, radius: f64) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct TrustRegion {
     radius: f64,
-    /// Whether the last change of `radius` shrank it (a model that just
-    /// failed): the next growth is by two, not four.
-    shrunk: bool,
 }
 
 /// What [`TrustRegion::update`] learns from one accepted step `α d`.
@@ -58,7 +55,7 @@ pub(crate) struct StepOutcome {
 const POOR: f64 = 0.25;
 /// … above which a step on the boundary doubles it …
 const GOOD: f64 = 0.75;
-/// … and above which it grows fourfold, unless the radius was just shrunk.
+/// … and above which it grows fourfold.
 const EXCELLENT: f64 = 0.9;
 
 impl TrustRegion {
@@ -66,7 +63,6 @@ impl TrustRegion {
     pub(crate) fn unbounded() -> Self {
         Self {
             radius: f64::INFINITY,
-            shrunk: false,
         }
     }
 
@@ -83,16 +79,9 @@ impl TrustRegion {
     /// `ρ < 1/4` sets `Δ = |d| / 4`; a full step on the boundary doubles
     /// `Δ` where `ρ > 3/4` and quadruples it where `ρ > 0.9` (FAUST
     /// `K = 8`, `tr_reg_024 → tr_reg_063`: runs of steps on the boundary
-    /// with `ρ ≈ 1` after each shrinking), except the first growth after a
-    /// shrinking, which only doubles it. Otherwise `Δ` is kept (an
+    /// with `ρ ≈ 1` after each shrinking). Otherwise `Δ` is kept (an
     /// interior step that the model predicted well says nothing about the
     /// boundary).
-    ///
-    /// Why the first growth only doubles (issue 4): on FAUST `K = 8`,
-    /// `tr_reg_003 → tr_reg_025`, quadrupling right after a shrinking
-    /// went back to a radius the model had just failed at, and the next
-    /// step, often a reused Hessian's, was backtracked to `α = 1/2` with
-    /// `ρ ≈ 0.1`, over and over.
     ///
     /// Returns whether the step was a full one on the boundary with
     /// `ρ > 3/4`: the model held where it was tested hardest.
@@ -100,16 +89,12 @@ impl TrustRegion {
         let full = step.step_size >= 1.0;
         if !full {
             self.radius = step.step_size.max(0.25) * step.length;
-            self.shrunk = true;
         } else if step.ratio.is_nan() || step.ratio < POOR {
             self.radius = 0.25 * step.length;
-            self.shrunk = true;
         } else if step.ratio > EXCELLENT && step.on_boundary {
-            self.radius *= if self.shrunk { 2.0 } else { 4.0 };
-            self.shrunk = false;
+            self.radius *= 4.0;
         } else if step.ratio > GOOD && step.on_boundary {
             self.radius *= 2.0;
-            self.shrunk = false;
         }
         full && step.on_boundary && step.ratio > GOOD
     }
@@ -171,42 +156,5 @@ mod tests {
         assert_eq!(region.radius(), 0.5);
         assert!(!region.update(step(1.0, true, f64::NAN)));
         assert_eq!(region.radius(), 0.5);
-    }
-
-    #[test]
-    fn issue_4_the_first_growth_after_a_shrinking_only_doubles() {
-        let step = |step_size, ratio| StepOutcome {
-            length: 2.0,
-            step_size,
-            on_boundary: true,
-            ratio,
-        };
-        let mut region = TrustRegion::unbounded();
-        // Shrunk by a damped step, then by a poor full one: each time the
-        // next excellent step only doubles the radius, the one after that
-        // quadruples it.
-        for shrink in [step(0.5, 0.95), step(1.0, 0.1)] {
-            region.update(shrink);
-            let shrunk = region.radius();
-            assert!(shrunk <= 1.0, "{shrunk}");
-            assert!(region.update(step(1.0, 0.99)));
-            assert_eq!(region.radius(), 2.0 * shrunk);
-            assert!(region.update(step(1.0, 0.99)));
-            assert_eq!(region.radius(), 8.0 * shrunk);
-        }
-        // A merely good step after a shrinking doubles it too, and counts
-        // as the first growth.
-        region.update(step(0.5, 0.95));
-        assert!(region.update(step(1.0, 0.8)));
-        assert_eq!(region.radius(), 2.0);
-        assert!(region.update(step(1.0, 0.99)));
-        assert_eq!(region.radius(), 8.0);
-        // A fair step keeps both the radius and the shrinking: an
-        // excellent one after it still only doubles.
-        region.update(step(1.0, 0.1));
-        assert!(!region.update(step(1.0, 0.5)));
-        assert_eq!(region.radius(), 0.5);
-        assert!(region.update(step(1.0, 0.99)));
-        assert_eq!(region.radius(), 1.0);
     }
 }
