@@ -300,12 +300,23 @@ pub enum LinearSolver {
 
 impl LinearSolver {
     /// [`LinearSolver::BlockJacobiCg`] with `max_forcing = 0.1`, at most
-    /// 500 CG iterations per step, the preconditioner solved in `f32`
+    /// 50 CG iterations per step, the preconditioner solved in `f32`
     /// ([`SolvePrecision::Single`]) and the even blocks eliminated
     /// ([`BlockElimination::AlternateBlocks`]).
+    ///
+    /// Why 50 (issue 4; 500 before session 34): CG stopped at its
+    /// iteration limit still gives a descent direction, and a system that
+    /// needs more than a few dozen iterations to reach `η` is nearly
+    /// singular along directions where the quadratic model is least to be
+    /// trusted. On FAUST `K = 8`, `tr_reg_063 → tr_reg_095`, one
+    /// trust-region step took 163 CG iterations (about 3 s) and was then
+    /// backtracked to `α = 1/4`; with 50 at most the geodesic took 29
+    /// instead of 38 `K = 8` iterations to the same path, 20.8 → 18.5 s
+    /// (40 and 60: 18.6 and 18.3 s). No step of twelve other FAUST pairs
+    /// took more than 40, so their solves are unchanged bit for bit.
     pub const BLOCK_JACOBI_CG: Self = Self::BlockJacobiCg {
         max_forcing: 0.1,
-        max_iterations: 500,
+        max_iterations: 50,
         preconditioner: SolvePrecision::Single,
         elimination: BlockElimination::AlternateBlocks,
     };

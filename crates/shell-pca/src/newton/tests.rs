@@ -950,7 +950,7 @@ fn with_preconditioner_sets_only_the_preconditioner_precision() {
         LinearSolver::BLOCK_JACOBI_CG.with_preconditioner(SolvePrecision::Double),
         LinearSolver::BlockJacobiCg {
             max_forcing: 0.1,
-            max_iterations: 500,
+            max_iterations: 50,
             preconditioner: SolvePrecision::Double,
             elimination: BlockElimination::AlternateBlocks,
         }
@@ -1874,4 +1874,126 @@ fn issue_4_a_workspace_made_beforehand_solves_bit_for_bit_as_minimize() {
             Err(NewtonError::Dimension(_))
         ));
     }
+}
+
+/// `Σᵢ ½ tᵢ² + ¼ tᵢ⁴ + Σᵢ ½ ε xᵢ² − x₀` with `tᵢ = xᵢ₊₁ − xᵢ`: a
+/// convex chain, soft along its whole length (condition ≈ `4/ε`), pulled
+/// at one end.
+struct SoftChain {
+    pattern: SymbolicSparseColMat<usize>,
+    epsilon: f64,
+}
+
+impl Objective for SoftChain {
+    type Error = NoError;
+    fn dim(&self) -> usize {
+        self.pattern.ncols()
+    }
+    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.pattern
+    }
+    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
+        let links: f64 = x
+            .windows(2)
+            .map(|w| {
+                let t = w[1] - w[0];
+                0.5 * t * t + 0.25 * t.powi(4)
+            })
+            .sum();
+        let pins: f64 = x.iter().map(|v| 0.5 * self.epsilon * v * v).sum();
+        Ok(links + pins - x[0])
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
+        for (g, v) in g.iter_mut().zip(x) {
+            *g = self.epsilon * v;
+        }
+        g[0] -= 1.0;
+        for i in 0..x.len() - 1 {
+            let t = x[i + 1] - x[i];
+            let d = t + t * t * t;
+            g[i + 1] += d;
+            g[i] -= d;
+        }
+        Ok(())
+    }
+    fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
+        h.val_mut().fill(0.0);
+        let n = x.len();
+        let mut diagonal = vec![self.epsilon; n];
+        for i in 0..n - 1 {
+            let t = x[i + 1] - x[i];
+            let c = 1.0 + 3.0 * t * t;
+            diagonal[i] += c;
+            diagonal[i + 1] += c;
+            set(h, i, i + 1, -c);
+            set(h, i + 1, i, -c);
+        }
+        for (i, d) in diagonal.into_iter().enumerate() {
+            set(h, i, i, d);
+        }
+        Ok(())
+    }
+}
+
+/// Issue 4 (FAUST `tr_reg_063 → tr_reg_095`: one step of 163 CG
+/// iterations, then backtracked to `α = 1/4`): CG stops at the default
+/// limit of 50 iterations, its last iterate is the step, and Newton
+/// still converges, to the minimiser it reaches without the limit.
+#[test]
+fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
+    let n = 400;
+    let chain = Blocked(
+        SoftChain {
+            pattern: tridiagonal(n),
+            epsilon: 1e-3,
+        },
+        n,
+    );
+    let LinearSolver::BlockJacobiCg {
+        max_forcing,
+        max_iterations,
+        preconditioner,
+        elimination,
+    } = LinearSolver::BLOCK_JACOBI_CG
+    else {
+        unreachable!("the default CG is CG")
+    };
+    assert_eq!(max_iterations, 50);
+    let solve = |max_iterations| {
+        let options = NewtonOptions {
+            linear_solver: LinearSolver::BlockJacobiCg {
+                max_forcing,
+                max_iterations,
+                preconditioner,
+                elimination,
+            },
+            ..NewtonOptions::default()
+        };
+        let mut x = vec![0.0; n];
+        let report = minimize(&chain, &mut x, &[], &options, |_| {}).unwrap();
+        assert!(report.converged(), "{:?}", report.termination);
+        (x, report)
+    };
+    let most = |r: &NewtonReport| r.history.iter().map(|i| i.linear_iterations).max();
+    let (x, capped) = solve(max_iterations);
+    let (free_x, free) = solve(500);
+    eprintln!(
+        "limit 50: {} iterations, CG {} (most {:?}); limit 500: {} iterations, CG {} (most {:?})",
+        capped.iterations,
+        capped.linear_iterations,
+        most(&capped),
+        free.iterations,
+        free.linear_iterations,
+        most(&free)
+    );
+    // The chain needs more than the limit somewhere, and the limit holds.
+    assert!(most(&free) > Some(50));
+    assert!(most(&capped) <= Some(50));
+    let scale = free_x.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let gap = x
+        .iter()
+        .zip(&free_x)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(gap <= 1e-6 * scale, "{gap} against {scale}");
 }
