@@ -10,9 +10,11 @@
 
 mod common;
 
+use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::sync::mpsc;
+use std::time::Duration;
 
 struct Xvfb(Child);
 
@@ -24,31 +26,45 @@ impl Drop for Xvfb {
 }
 
 /// A display to draw on: `DISPLAY`, or an Xvfb started here.
+///
+/// Xvfb picks a free display itself and says which once it accepts
+/// connections (`-displayfd`): a display number chosen here (it was
+/// `40 + pid % 200`) can meet the stale lock or socket of an Xvfb that
+/// died, and the test then failed with "Failed to open connection to X
+/// server" (seen on a machine with 32 stale `/tmp/.X*-lock` files).
 fn display() -> Option<(String, Option<Xvfb>)> {
     if let Ok(d) = std::env::var("DISPLAY")
         && !d.is_empty()
     {
         return Some((d, None));
     }
-    let number = 40 + std::process::id() % 200;
-    let name = format!(":{number}");
-    let child = Command::new("Xvfb")
-        .args([&name, "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
-        .stdout(Stdio::null())
+    let mut child = Command::new("Xvfb")
+        .args([
+            "-displayfd",
+            "1",
+            "-screen",
+            "0",
+            "1280x800x24",
+            "-nolisten",
+            "tcp",
+        ])
+        .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .ok()?;
+    let stdout = child.stdout.take()?;
     let guard = Xvfb(child);
-    // Wait for its socket.
-    let socket = format!("/tmp/.X11-unix/X{number}");
-    let start = Instant::now();
-    while !Path::new(&socket).exists() {
-        if start.elapsed() > Duration::from_secs(10) {
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    Some((name, Some(guard)))
+    // Its display number, on its stdout, once it is ready (a reader
+    // thread, so that a silent Xvfb cannot hang the test).
+    let (sender, receiver) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut line);
+        let _ = sender.send(line);
+    });
+    let line = receiver.recv_timeout(Duration::from_secs(10)).ok()?;
+    let number: u32 = line.trim().parse().ok()?;
+    Some((format!(":{number}"), Some(guard)))
 }
 
 fn screenshot(display: &str, sigma: &str, out: &Path) -> common::Image {
