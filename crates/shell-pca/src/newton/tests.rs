@@ -1676,15 +1676,20 @@ fn issue_4_only_the_blocks_that_do_not_factorise_are_shifted() {
     }
 }
 
-/// A chain of unknowns in a double well of their differences:
-/// `f(x) = Σ k x_i² / 2 + Σ φ(x_{i+1} − x_i)`, `φ(t) = t⁴/4 − t²/2`. At
+/// A chain of unknowns linked by their differences:
+/// `f(x) = Σ k x_i² / 2 + Σ φ(x_{i+1} − x_i) − pull · x₀`,
+/// `φ(t) = t⁴/4 + link · t²/2`. With `link = −1` a double well: at
 /// `x ≈ 0` (`k = 3`) every 1 × 1 diagonal block of `∇²f` is positive
 /// (`k − 2`) and the coupled matrix `tridiag(1, 1, 1)` is not: the
 /// chain's saddle pulls the differences apart together, as a path's
-/// shapes move together. The convex stand-in clamps `φ''` at zero.
+/// shapes move together. With `link = 1` and a small `k` a convex chain,
+/// soft along its whole length (condition ≈ `4/k`). The convex stand-in
+/// clamps `φ''` at zero.
 struct WellChain {
     pattern: SymbolicSparseColMat<usize>,
     k: f64,
+    link: f64,
+    pull: f64,
 }
 
 impl WellChain {
@@ -1695,7 +1700,7 @@ impl WellChain {
         }
         for i in 0..x.len() - 1 {
             let t = x[i + 1] - x[i];
-            let mut c = 3.0 * t * t - 1.0;
+            let mut c = 3.0 * t * t + self.link;
             if clamp {
                 c = c.max(0.0);
             }
@@ -1720,18 +1725,19 @@ impl Objective for WellChain {
             .windows(2)
             .map(|w| {
                 let t = w[1] - w[0];
-                0.25 * t.powi(4) - 0.5 * t * t
+                0.25 * t.powi(4) + 0.5 * self.link * t * t
             })
             .sum();
-        Ok(0.5 * self.k * x.iter().map(|v| v * v).sum::<f64>() + wells)
+        Ok(0.5 * self.k * x.iter().map(|v| v * v).sum::<f64>() + wells - self.pull * x[0])
     }
     fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
         for (g, v) in g.iter_mut().zip(x) {
             *g = self.k * v;
         }
+        g[0] -= self.pull;
         for i in 0..x.len() - 1 {
             let t = x[i + 1] - x[i];
-            let d = t * t * t - t;
+            let d = t * t * t + self.link * t;
             g[i + 1] += d;
             g[i] -= d;
         }
@@ -1756,6 +1762,8 @@ fn issue_4_trust_region_leaves_a_saddle_with_definite_blocks_for_a_minimum() {
     let chain = WellChain {
         pattern: tridiagonal(n),
         k: 3.0,
+        link: -1.0,
+        pull: 0.0,
     };
     let start: Vec<f64> = (0..n).map(|i| 1e-2 * (7.0 * i as f64).sin()).collect();
     let mut h = SparseColMat::new(
@@ -1876,65 +1884,6 @@ fn issue_4_a_workspace_made_beforehand_solves_bit_for_bit_as_minimize() {
     }
 }
 
-/// `Σᵢ ½ tᵢ² + ¼ tᵢ⁴ + Σᵢ ½ ε xᵢ² − x₀` with `tᵢ = xᵢ₊₁ − xᵢ`: a
-/// convex chain, soft along its whole length (condition ≈ `4/ε`), pulled
-/// at one end.
-struct SoftChain {
-    pattern: SymbolicSparseColMat<usize>,
-    epsilon: f64,
-}
-
-impl Objective for SoftChain {
-    type Error = NoError;
-    fn dim(&self) -> usize {
-        self.pattern.ncols()
-    }
-    fn hessian_pattern(&self) -> &SymbolicSparseColMat<usize> {
-        &self.pattern
-    }
-    fn value(&self, x: &[f64]) -> Result<f64, NoError> {
-        let links: f64 = x
-            .windows(2)
-            .map(|w| {
-                let t = w[1] - w[0];
-                0.5 * t * t + 0.25 * t.powi(4)
-            })
-            .sum();
-        let pins: f64 = x.iter().map(|v| 0.5 * self.epsilon * v * v).sum();
-        Ok(links + pins - x[0])
-    }
-    fn gradient(&self, x: &[f64], g: &mut [f64]) -> Result<(), NoError> {
-        for (g, v) in g.iter_mut().zip(x) {
-            *g = self.epsilon * v;
-        }
-        g[0] -= 1.0;
-        for i in 0..x.len() - 1 {
-            let t = x[i + 1] - x[i];
-            let d = t + t * t * t;
-            g[i + 1] += d;
-            g[i] -= d;
-        }
-        Ok(())
-    }
-    fn hessian(&self, x: &[f64], h: &mut SparseColMat<usize, f64>) -> Result<(), NoError> {
-        h.val_mut().fill(0.0);
-        let n = x.len();
-        let mut diagonal = vec![self.epsilon; n];
-        for i in 0..n - 1 {
-            let t = x[i + 1] - x[i];
-            let c = 1.0 + 3.0 * t * t;
-            diagonal[i] += c;
-            diagonal[i + 1] += c;
-            set(h, i, i + 1, -c);
-            set(h, i + 1, i, -c);
-        }
-        for (i, d) in diagonal.into_iter().enumerate() {
-            set(h, i, i, d);
-        }
-        Ok(())
-    }
-}
-
 /// Issue 4 (FAUST `tr_reg_063 → tr_reg_095`: one step of 163 CG
 /// iterations, then backtracked to `α = 1/4`): CG stops at the default
 /// limit of 50 iterations, its last iterate is the step, and Newton
@@ -1942,13 +1891,14 @@ impl Objective for SoftChain {
 #[test]
 fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
     let n = 400;
-    let chain = Blocked(
-        SoftChain {
-            pattern: tridiagonal(n),
-            epsilon: 1e-3,
-        },
-        n,
-    );
+    // A soft convex chain (the double well's links made convex), one
+    // block per unknown.
+    let chain = WellChain {
+        pattern: tridiagonal(n),
+        k: 1e-3,
+        link: 1.0,
+        pull: 1.0,
+    };
     let LinearSolver::BlockJacobiCg {
         max_forcing,
         max_iterations,
