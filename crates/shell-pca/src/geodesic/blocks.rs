@@ -149,6 +149,7 @@ impl BlockTridiagonal {
     ) {
         let bp = &self.base_col_ptr;
         let cp = self.symbolic.col_ptr();
+        let t = &self.base_transpose;
         for c in 0..self.base_dim {
             let len = bp[c + 1] - bp[c];
             let start = cp[j * self.base_dim + c] - column_start + slot * len;
@@ -158,9 +159,9 @@ impl BlockTridiagonal {
                 continue;
             };
             let range = bp[c]..bp[c + 1];
-            head.write_scaled(dst, range.clone(), &self.base_transpose, scale);
+            head.combine_scaled(dst, range.clone(), t, scale, |d, v| *d = v);
             for term in tail {
-                term.add_scaled(dst, range.clone(), &self.base_transpose, scale);
+                term.combine_scaled(dst, range.clone(), t, scale, |d, v| *d += v);
             }
         }
     }
@@ -193,31 +194,27 @@ impl<'a> BlockTerm<'a> {
         }
     }
 
-    /// `dst[i] = scale · e(k_i)` for the entries `k_i` of `range` in
-    /// order, `e(k)` entry `k` of the base pattern of this term (`S_k`, or
-    /// the entry of `S` at the transposed position, `transpose_of[k]`);
-    /// the transpose test is made once per call, not per entry.
-    fn write_scaled(&self, dst: &mut [f64], range: Range<usize>, transpose_of: &[u32], scale: f64) {
+    /// `combine(&mut dst[i], scale · e(k_i))` for the entries `k_i` of
+    /// `range` in order, `e(k)` entry `k` of the base pattern of this term
+    /// (`S_k`, or the entry of `S` at the transposed position,
+    /// `transpose_of[k]`); the transpose test is made once per call, not
+    /// per entry. `combine` writes (the first term of a block) or adds
+    /// (the others).
+    fn combine_scaled(
+        &self,
+        dst: &mut [f64],
+        range: Range<usize>,
+        transpose_of: &[u32],
+        scale: f64,
+        combine: impl Fn(&mut f64, f64),
+    ) {
         if self.transpose {
             for (d, &t) in dst.iter_mut().zip(&transpose_of[range]) {
-                *d = scale * self.values[t as usize];
+                combine(d, scale * self.values[t as usize]);
             }
         } else {
             for (d, v) in dst.iter_mut().zip(&self.values[range]) {
-                *d = scale * v;
-            }
-        }
-    }
-
-    /// [`Self::write_scaled`] added to `dst` instead of written.
-    fn add_scaled(&self, dst: &mut [f64], range: Range<usize>, transpose_of: &[u32], scale: f64) {
-        if self.transpose {
-            for (d, &t) in dst.iter_mut().zip(&transpose_of[range]) {
-                *d += scale * self.values[t as usize];
-            }
-        } else {
-            for (d, v) in dst.iter_mut().zip(&self.values[range]) {
-                *d += scale * v;
+                combine(d, scale * v);
             }
         }
     }
