@@ -87,7 +87,7 @@ pub enum NegativeCurvature {
     /// each step's decrease (see `newton::trust`). Where a diagonal block
     /// is not positive definite, CG on the exact Hessian is preconditioned
     /// by the blocks of `H + τD` (`τ` from [`NewtonOptions::initial_shift`],
-    /// growing by [`NewtonOptions::shift_factor`], up to 1e-2;
+    /// growing by [`NewtonOptions::shift_factor`], up to 1;
     /// [`super::BlockJacobiCg::factorize_shifted_blocks`]), and only
     /// beyond that the stand-in takes the iteration. Measured on the FAUST
     /// `K = 8` geodesic `tr_reg_024 → tr_reg_063`, whose path Hessian

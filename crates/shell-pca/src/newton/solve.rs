@@ -39,7 +39,19 @@ const UNRESOLVED_TRIALS: usize = 4;
 /// The largest relative shift `τ` of the diagonal blocks that precondition
 /// truncated CG on an exact Hessian with indefinite blocks; beyond it the
 /// iteration takes the convex stand-in.
-const MAX_BLOCK_SHIFT: f64 = 1e-2;
+///
+/// Why 1 (issue 4; 1e-2 before session 35): the shift changes only the
+/// preconditioner, CG still works on the exact Hessian in the trust
+/// region, so a poorer preconditioner costs CG iterations where the
+/// stand-in costs the curvature that moves the shapes together (and an
+/// assembly of its own). On FAUST `K = 8` blocks needing `τ = 0.1` or `1`
+/// came up in three of thirteen pairs; with them preconditioned instead
+/// of stood in for, `tr_reg_025 → tr_reg_095` took 27 → 20 `K = 8`
+/// iterations (CG 112 → 83) and `tr_reg_063 → tr_reg_095` 264 → 202 CG
+/// iterations, the same path energies; `tr_reg_024 → tr_reg_063` went to
+/// another minimum, 0.08 % higher, in as many iterations. No block needed
+/// more than 1.
+const MAX_BLOCK_SHIFT: f64 = 1.0;
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()

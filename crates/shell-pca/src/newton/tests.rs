@@ -1947,3 +1947,75 @@ fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
         .fold(0.0, f64::max);
     assert!(gap <= 1e-6 * scale, "{gap} against {scale}");
 }
+
+/// Issue 4 (FAUST `K = 8`, `tr_reg_025 → tr_reg_095`: path Hessians whose
+/// indefinite diagonal blocks factorised only at `τ = 0.1` or `1`): such
+/// a block is preconditioned by `H_b + τD_b` and the iteration keeps the
+/// exact Hessian in the trust region, where with shifts up to 1e-2 it
+/// fell back to the convex stand-in.
+#[test]
+fn issue_4_blocks_that_need_a_shift_of_one_still_precondition_the_exact_hessian() {
+    // The double-well chain in blocks of two unknowns: at a start near 0
+    // every link's curvature is ≈ −1, so an inner block is
+    // [[0.8, 1], [1, 0.8]] (λ_min ≈ −0.2), definite once its diagonal is
+    // scaled by more than 1.25.
+    let n = 16;
+    let chain = Blocked(
+        WellChain {
+            pattern: tridiagonal(n),
+            k: 2.8,
+            link: -1.0,
+            pull: 0.0,
+        },
+        n / 2,
+    );
+    let start: Vec<f64> = (0..n).map(|i| 1e-2 * (7.0 * i as f64).sin()).collect();
+    let mut h = SparseColMat::new(
+        chain.hessian_pattern().clone(),
+        vec![0.0; chain.hessian_pattern().row_idx().len()],
+    );
+    chain.hessian(&start, &mut h).unwrap();
+    let mut blocks = BlockJacobiCg::new(
+        chain.hessian_pattern(),
+        &[],
+        n / 2,
+        SolvePrecision::Double,
+        BlockElimination::Nothing,
+    )
+    .unwrap();
+    assert!(
+        blocks
+            .factorize_shifting_failed_blocks(&h, &[1e-4, 1e-3, 1e-2, 1e-1])
+            .is_err(),
+        "the inner blocks must need more than 0.1"
+    );
+    let used = blocks
+        .factorize_shifting_failed_blocks(&h, &[1e-4, 1e-3, 1e-2, 1e-1, 1.0])
+        .unwrap();
+    assert_eq!(used.largest, 1.0);
+    for elimination in BOTH_ELIMINATIONS {
+        let options = NewtonOptions {
+            linear_solver: LinearSolver::BLOCK_JACOBI_CG.with_elimination(elimination),
+            ..NewtonOptions::default()
+        };
+        let mut x = start.clone();
+        let report = minimize(&chain, &mut x, &[], &options, |_| {}).unwrap();
+        eprintln!(
+            "{elimination:?}: {} iterations, {} projected, {} truncated, first {:?}",
+            report.iterations,
+            report.projected_iterations,
+            report.truncated_steps,
+            report.history.first()
+        );
+        // Measured: 20 and 16 iterations, none on the stand-in; with
+        // shifts up to 1e-2, 35 without elimination, 30 of them on it.
+        assert!(report.converged(), "{:?}", report.termination);
+        assert_eq!(report.projected_iterations, 0, "{elimination:?}");
+        assert!(report.truncated_steps > 0, "{elimination:?}");
+        // A minimum: the exact Hessian is positive definite there.
+        chain.hessian(&x, &mut h).unwrap();
+        let mut chol = ShiftedCholesky::new(chain.hessian_pattern(), &[]).unwrap();
+        chol.factorize(&h, 0.0).unwrap();
+        assert!(report.final_value < chain.value(&start).unwrap());
+    }
+}
