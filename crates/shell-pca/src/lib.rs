@@ -40,6 +40,8 @@ pub mod newton;
 mod parallel;
 pub mod patch;
 pub mod synthetic;
+#[cfg(test)]
+mod test_util;
 
 pub use shell_energy;
 

@@ -209,6 +209,7 @@ mod tests {
     use super::VertexPatch;
     use crate::newton::{LocalRelaxation, Objective, Relaxed};
     use crate::synthetic::{cylinder, grid, icosphere};
+    use crate::test_util::max_abs_diff;
 
     fn jitter(x: &[f64], scale: f64, rng: &mut StdRng) -> Vec<f64> {
         x.iter()
@@ -348,11 +349,7 @@ mod tests {
         let mut fresh = vec![0.0; x.len()];
         objective.gradient(&relaxed, &mut fresh).unwrap();
         let scale = fresh.iter().fold(0.0f64, |m, g| m.max(g.abs()));
-        let worst = fresh
-            .iter()
-            .zip(&gradient)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0f64, f64::max);
+        let worst = max_abs_diff(&fresh, &gradient);
         assert!(worst <= 1e-10 * scale, "{name}: {worst:e} of {scale:e}");
         // The relaxation moved the gradient beyond the relaxed vertices
         // (their neighbours'), so the check above covers those too.

@@ -4,6 +4,7 @@ use shell_energy::{ShellEnergy, ShellParams, Topology};
 use super::*;
 use crate::mean::{MeanOptions, elastic_mean};
 use crate::synthetic;
+use crate::test_util::max_abs_diff;
 
 /// An icosphere and two smooth deformations of it (a stretched and a
 /// bulged one): a closed set in correspondence.
@@ -34,13 +35,6 @@ fn sphere_level(divisor: usize) -> (Vec<Vec<f64>>, Simplified) {
     let options = SimplifyOptions::to_vertices(n / divisor);
     let level = simplify_groupwise(&faces, &refs(&shapes), &options).unwrap();
     (shapes, level)
-}
-
-fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
 }
 
 #[test]

@@ -3,6 +3,7 @@
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
 use super::*;
+use crate::test_util::max_abs_diff;
 
 /// Tridiagonal full-storage pattern of size `n`.
 fn tridiagonal(n: usize) -> SymbolicSparseColMat<usize> {
@@ -1940,11 +1941,7 @@ fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
     assert!(most(&free) > Some(50));
     assert!(most(&capped) <= Some(50));
     let scale = free_x.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    let gap = x
-        .iter()
-        .zip(&free_x)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let gap = max_abs_diff(&x, &free_x);
     assert!(gap <= 1e-6 * scale, "{gap} against {scale}");
 }
 
