@@ -13,8 +13,8 @@ use shell_pca::geodesic::{
 };
 use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
 use shell_pca::newton::{
-    AfterDampedStep, BlockElimination, LinearSolver, LocalRelaxation, NegativeCurvature,
-    NewtonOptions, SolvePrecision,
+    AfterDampedStep, BlockElimination, FinishingStep, LinearSolver, LocalRelaxation,
+    NegativeCurvature, NewtonOptions, SolvePrecision,
 };
 
 use crate::{MaterialArgs, NOT_CONVERGED, rule_note};
@@ -96,6 +96,26 @@ impl From<AfterDampedStepArg> for AfterDampedStep {
         match a {
             AfterDampedStepArg::TryExact => Self::TryExact,
             AfterDampedStepArg::StandIn => Self::ConvexStandIn,
+        }
+    }
+}
+
+/// What the last level's iteration does where quadratic convergence
+/// predicts that one fresh Newton step ends the solve (`--finishing-step`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FinishingStepArg {
+    /// A fresh exact Hessian, CG solved to the stopping test.
+    FreshExact,
+    /// Like any other iteration (a reused Hessian where the last step
+    /// earned one).
+    AsUsual,
+}
+
+impl From<FinishingStepArg> for FinishingStep {
+    fn from(a: FinishingStepArg) -> Self {
+        match a {
+            FinishingStepArg::FreshExact => Self::FreshExact,
+            FinishingStepArg::AsUsual => Self::AsUsual,
         }
     }
 }
@@ -232,6 +252,11 @@ pub struct GeodesicArgs {
     /// tries first (the path's solves and the averages).
     #[arg(long, value_enum, default_value_t = AfterDampedStepArg::StandIn)]
     after_damped_step: AfterDampedStepArg,
+    /// What the last level's Newton iteration does where the last step's
+    /// rate of convergence says one fresh step ends the solve (the coarser
+    /// levels and the averages go on as usual).
+    #[arg(long, value_enum, default_value_t = FinishingStepArg::FreshExact)]
+    finishing_step: FinishingStepArg,
     /// What CG does where the path's exact Hessian turns out indefinite
     /// (block-cg solvers; Cholesky always takes the stand-in).
     #[arg(long, value_enum, default_value_t = NegativeCurvatureArg::TrustRegion)]
@@ -371,6 +396,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             max_iterations: args.max_iterations,
             linear_solver: args.linear_solver.into(),
             after_damped_step: args.after_damped_step.into(),
+            finishing_step: args.finishing_step.into(),
             negative_curvature: args.negative_curvature.into(),
             local_relaxation: crate::relaxation(args.relax_vertices, args.relax_at.into()),
             ..GeodesicOptions::default().newton

@@ -28,7 +28,7 @@ use crate::mean::frame::{PinnedFrame, least_moving_vertices};
 use crate::mean::{MeanInit, MeanOptions, single_level_mean};
 use crate::multires::{Hierarchy, MultiresOptions, Prolongation};
 use crate::newton::{
-    AfterDampedStep, FirstStep, HessianReuse, HessianUsed, Iteration, LinearSolver,
+    AfterDampedStep, FinishingStep, FirstStep, HessianReuse, HessianUsed, Iteration, LinearSolver,
     LocalRelaxation, NewtonError, NewtonOptions, NewtonReport, NewtonWorkspace, Objective,
     RelaxationPoint, Relaxed, minimize_in,
 };
@@ -218,7 +218,14 @@ pub struct GeodesicOptions {
     /// step after a fast step ([`HessianReuse::AFTER_FAST_STEPS`]), and
     /// the iteration after a damped exact step goes straight to the convex
     /// stand-in ([`AfterDampedStep::ConvexStandIn`]; the averages inherit
-    /// both).
+    /// both). Where quadratic convergence predicts that one fresh step ends
+    /// the solve, the last level in `K` takes a fresh Hessian solved to the
+    /// stopping test ([`FinishingStep::FreshExact`]); the averages and the
+    /// coarser levels, which are only starts, go on as usual
+    /// ([`FinishingStep::AsUsual`]): with the finishing step there too,
+    /// their ends moved and three of thirteen FAUST pairs went to other
+    /// `K = 8` minima (`tr_reg_063 → tr_reg_095` to a higher one, 0.39393
+    /// against 0.39073), 221 → 226 `K = 8` iterations in all.
     pub newton: NewtonOptions,
     /// The initialisation (on the coarsest mesh when `multires` is set).
     pub init: GeodesicInit,
@@ -275,6 +282,7 @@ impl Default for GeodesicOptions {
             newton: NewtonOptions {
                 linear_solver: LinearSolver::BLOCK_JACOBI_CG,
                 hessian_reuse: HessianReuse::AFTER_FAST_STEPS,
+                finishing_step: FinishingStep::FreshExact,
                 after_damped_step: AfterDampedStep::ConvexStandIn,
                 local_relaxation: LocalRelaxation {
                     at: RelaxationPoint::EveryTrialPoint,
@@ -703,6 +711,7 @@ fn geodesic_with(
         relative_tolerance: options
             .average_tolerance
             .max(options.newton.relative_tolerance),
+        finishing_step: FinishingStep::AsUsual,
         ..options.newton
     };
     let k0 = counts[0];
@@ -767,6 +776,7 @@ fn geodesic_with(
             newton.relative_tolerance = newton
                 .relative_tolerance
                 .max(options.coarse_level_tolerance);
+            newton.finishing_step = FinishingStep::AsUsual;
         }
         report = solve_level(
             energy,

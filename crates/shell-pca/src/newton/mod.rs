@@ -51,8 +51,8 @@ pub(crate) use linear::{diagonal_positions, pin_to_identity};
 pub use lu::PinnedLu;
 pub use objective::{Objective, Relaxed};
 pub use options::{
-    AfterDampedStep, FirstStep, HessianReuse, LinearSolver, LocalRelaxation, NegativeCurvature,
-    NewtonOptions, RelaxationPoint,
+    AfterDampedStep, FinishingStep, FirstStep, HessianReuse, LinearSolver, LocalRelaxation,
+    NegativeCurvature, NewtonOptions, RelaxationPoint,
 };
 pub use pcg::{BlockElimination, BlockJacobiCg, BlockShifts, CgEnd, CgReport};
 pub use relax::{relax_dofs, stiff_vertices};

@@ -66,6 +66,9 @@ pub struct NewtonOptions {
     /// When a step may reuse the last factorised matrix instead of
     /// assembling and factorising a new one.
     pub hessian_reuse: HessianReuse,
+    /// What the iteration does whose last step's rate of convergence says
+    /// one fresh Newton step reaches the tolerance.
+    pub finishing_step: FinishingStep,
     /// Whether an accepted step is followed by a local solve over the few
     /// vertices that carry most of the gradient
     /// ([`super::Objective::relax`]).
@@ -218,6 +221,30 @@ impl LocalRelaxation {
     pub fn enabled(&self) -> bool {
         self.max_vertices > 0 && self.max_iterations > 0
     }
+}
+
+/// What an iteration does where quadratic convergence predicts that one
+/// fresh Newton step ends the solve: where the last step was a full exact
+/// step (`α = 1`) that took `|∇f|` from `g₋` to `g` with `g³ ≤ tol · g₋²`
+/// (`|∇f|` after a further step with the rate `g / g₋²` of quadratic
+/// convergence: `g · g / g₋² · g`, at most the tolerance).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FinishingStep {
+    /// Like any other iteration: the last matrix again if the last step
+    /// earned a reuse ([`HessianReuse`]), CG to the usual forcing term.
+    #[default]
+    AsUsual,
+    /// A fresh exact Hessian, never a reused one (a reused matrix converges
+    /// only linearly, and most often left the gradient above the tolerance
+    /// for one more iteration), and CG (if used) solved to half the
+    /// gradient reduction that ends the solve (`tol / (2 |∇f|)`, where the
+    /// usual forcing term `√(|∇f| / |∇f₀|)` can be looser than that).
+    /// Measured on the FAUST `K = 8` geodesics of thirteen pairs (the last
+    /// level in `K`): the same path energies, 221 → 213 `K = 8` iterations
+    /// and 1072 → 1007 CG iterations (`tr_reg_000 → tr_reg_095` 11 → 8,
+    /// `tr_reg_063 → tr_reg_095` 30 → 29 with 202 → 181 CG iterations), and
+    /// no pair took more of either.
+    FreshExact,
 }
 
 /// Lazy Newton (Shamanskii): after a step that went well, the next step
@@ -380,6 +407,7 @@ impl Default for NewtonOptions {
             linear_solver: LinearSolver::Cholesky,
             negative_curvature: NegativeCurvature::TrustRegion,
             hessian_reuse: HessianReuse::NEVER,
+            finishing_step: FinishingStep::AsUsual,
             local_relaxation: LocalRelaxation::NEVER,
         }
     }

@@ -5,7 +5,8 @@ use thiserror::Error;
 use super::linear::{FactorizationError, ShiftedCholesky};
 use super::objective::{Objective, Relaxed};
 use super::options::{
-    AfterDampedStep, FirstStep, LinearSolver, NegativeCurvature, NewtonOptions, RelaxationPoint,
+    AfterDampedStep, FinishingStep, FirstStep, LinearSolver, NegativeCurvature, NewtonOptions,
+    RelaxationPoint,
 };
 use super::pcg::{BlockJacobiCg, BlockShifts, CgEnd};
 use super::report::{HessianUsed, Iteration, NewtonReport, Termination, Truncation};
@@ -239,6 +240,15 @@ impl Forcing {
         Self {
             progress: gnorm / g0,
             needed: tolerance / gnorm,
+        }
+    }
+
+    /// For a step meant to end the solve ([`FinishingStep::FreshExact`]):
+    /// `η = min(max_forcing, needed / 2)`, never looser than [`Self::eta`].
+    fn finishing(self) -> Self {
+        Self {
+            progress: 0.0,
+            ..self
         }
     }
 
@@ -486,6 +496,9 @@ fn minimize_unchecked<O: Objective>(
     // iteration reuses it, and how many iterations in a row have.
     let mut last_matrix = (HessianUsed::Exact, 0.0);
     let (mut reuse_next, mut reuse_run) = (false, 0usize);
+    // Whether the last step's rate says one fresh Newton step ends the
+    // solve (see `FinishingStep`).
+    let mut finishing = false;
     // The trust region of the exact Hessian's truncated CG, if it has one.
     let mut region = (options.negative_curvature == NegativeCurvature::TrustRegion
         && system.is_cg())
@@ -511,7 +524,11 @@ fn minimize_unchecked<O: Objective>(
         // truncated it, and its predicted decrease.
         let mut solved = Solved::default();
         let radius = region.map(TrustRegion::radius);
-        let forcing = Forcing::new(gnorm, g0, tolerance);
+        let mut forcing = Forcing::new(gnorm, g0, tolerance);
+        if finishing && options.finishing_step == FinishingStep::FreshExact {
+            forcing = forcing.finishing();
+            reuse_next = false;
+        }
         // The last factorised matrix again, if the last step earned it.
         let mut reused = false;
         if reuse_next {
@@ -762,6 +779,12 @@ fn minimize_unchecked<O: Objective>(
         }
         let previous_gnorm = gnorm;
         gnorm = norm(&grad);
+        // Quadratic convergence at the rate `gnorm / previous²` would take
+        // the next fresh step to `gnorm³ / previous²`.
+        finishing = hessian == HessianUsed::Exact
+            && shift == 0.0
+            && alpha == 1.0
+            && gnorm.powi(3) <= tolerance * previous_gnorm * previous_gnorm;
         reuse_run = if reused { reuse_run + 1 } else { 0 };
         // Only an exact Hessian is reused: reusing the convex stand-in would
         // postpone the next attempt at the exact one (`max_exact_skip`).
@@ -877,5 +900,13 @@ mod forcing_tests {
         // In between: the larger of the two.
         assert!((eta(1e-5) - 1e-5f64.sqrt()).abs() < 1e-15);
         assert!((eta(1e-6) - 5e-3).abs() < 1e-15);
+        // A finishing step: half the reduction that ends the solve, however
+        // far the solve still is from it, and never looser than usual.
+        let finishing = |g: f64| Forcing::new(g, g0, tolerance).finishing().eta(0.1);
+        assert!((finishing(1e-5) - 5e-4).abs() < 1e-15);
+        assert!(finishing(1e-5) < eta(1e-5));
+        assert_eq!(finishing(1e-6), eta(1e-6));
+        assert!((finishing(1e-3) - 5e-6).abs() < 1e-18);
+        assert_eq!(finishing(g), 0.1);
     }
 }

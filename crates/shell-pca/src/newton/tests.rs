@@ -1165,6 +1165,64 @@ fn reused_hessians_save_factorisations_and_reach_the_same_minimiser() {
     assert!(chords.reused_hessians > lazy.reused_hessians, "{chords:?}");
 }
 
+/// Issue 4: where the last full exact step's rate of convergence says one
+/// fresh Newton step ends the solve (`g³ ≤ tol · g₋²`),
+/// [`FinishingStep::FreshExact`] takes a fresh Hessian instead of the reuse
+/// that step earned ([`FinishingStep::AsUsual`] reuses it), and ends the
+/// solve in no more iterations.
+#[test]
+fn issue_4_a_finishing_step_takes_a_fresh_hessian_where_a_reuse_was_earned() {
+    let f = Rosenbrock(tridiagonal(3));
+    let solve = |finishing_step| {
+        let opts = NewtonOptions {
+            relative_tolerance: 1e-14,
+            absolute_tolerance: 1e-12,
+            hessian_reuse: HessianReuse::AFTER_FAST_STEPS,
+            finishing_step,
+            ..Default::default()
+        };
+        let mut x = vec![-0.5, 1.0, 1.0];
+        let r = minimize(&f, &mut x, &[], &opts, |_| {}).unwrap();
+        assert!(r.converged(), "{r:?}");
+        for v in &x {
+            assert!((v - 1.0).abs() < 1e-8, "{x:?}");
+        }
+        r
+    };
+    // Whether iteration `i` (0-based) reused a matrix after a step whose
+    // rate predicted the end.
+    let reused_after_a_finishing_rate = |r: &NewtonReport, i: usize| {
+        let step = &r.history[i - 1];
+        let before = match i {
+            1 => r.initial_gradient_norm,
+            _ => r.history[i - 2].gradient_norm,
+        };
+        r.history[i].reused
+            && step.hessian == HessianUsed::Exact
+            && step.shift == 0.0
+            && step.step_size == 1.0
+            && step.gradient_norm.powi(3) <= r.tolerance * before * before
+    };
+    let usual = solve(FinishingStep::AsUsual);
+    let finishing = solve(FinishingStep::FreshExact);
+    let count = |r: &NewtonReport| {
+        (1..r.history.len())
+            .filter(|&i| reused_after_a_finishing_rate(r, i))
+            .count()
+    };
+    assert!(
+        count(&usual) > 0,
+        "the start never meets the rule: {usual:?}"
+    );
+    assert_eq!(count(&finishing), 0, "{finishing:?}");
+    assert!(
+        finishing.iterations < usual.iterations,
+        "{} vs {}",
+        finishing.iterations,
+        usual.iterations
+    );
+}
+
 /// Rosenbrock whose relaxation moves `x[which]` by `delta`, or relaxes
 /// `x[which]` exactly (`delta = None`: the minimiser of the one-dimensional
 /// quadratic model), and records the fixed DOFs it was given.
