@@ -54,6 +54,26 @@ const UNRESOLVED_TRIALS: usize = 4;
 /// more than 1.
 const MAX_BLOCK_SHIFT: f64 = 1.0;
 
+/// Iterations in a row whose CG stopped at its iteration limit after which
+/// the limit doubles (for the rest of the solve) …
+const LIMIT_RUN: usize = 2;
+/// … up to this many times the configured limit.
+///
+/// Why (issue 4): a system that needs more CG iterations than the limit
+/// once is an outlier (FAUST `tr_reg_063 → tr_reg_095`: one step of 163,
+/// see `LinearSolver::BLOCK_JACOBI_CG`), but one that needs more at every
+/// iteration makes every Newton step a truncated, poor one. On FAUST
+/// `tr_reg_003 → tr_reg_025` with `--defects repair` (a face of
+/// `tr_reg_025` the repair left collapsed, 4.8e-2 of its usual area, whose
+/// two vertices carry most of the gradient) the `K = 8` level took 93
+/// iterations (2969 CG iterations, 123 s), and with the finishing step
+/// ([`FinishingStep::FreshExact`]) 115, CG stopping at 50 in 76 of them,
+/// until the solve stagnated at 114× the tolerance (157 s). With the
+/// limit widening: 34 iterations (2357 CG iterations, 87–88 s), the same
+/// path energy. None of the thirteen unrepaired pairs measured has two
+/// solves in a row at the limit: they keep every iteration count.
+const MAX_LIMIT_WIDENING: usize = 16;
+
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -65,6 +85,9 @@ enum System {
         solver: Box<BlockJacobiCg>,
         max_forcing: f64,
         max_iterations: usize,
+        /// The limit of this solve's CG runs: `max_iterations`, doubled
+        /// after runs in a row that stopped at it ([`LIMIT_RUN`]).
+        limit: usize,
     },
 }
 
@@ -91,6 +114,7 @@ impl System {
                 )?),
                 max_forcing,
                 max_iterations,
+                limit: max_iterations,
             },
             _ => Self::Cholesky(Box::new(ShiftedCholesky::new(pattern, fixed)?)),
         })
@@ -108,6 +132,31 @@ impl System {
         match self {
             Self::Cholesky(c) => c.set_fixed(fixed),
             Self::Cg { solver, .. } => solver.set_fixed(fixed),
+        }
+    }
+
+    /// Sets the CG limit back to the configured one (a new solve).
+    fn reset_limit(&mut self) {
+        if let Self::Cg {
+            max_iterations,
+            limit,
+            ..
+        } = self
+        {
+            *limit = *max_iterations;
+        }
+    }
+
+    /// Doubles the CG limit, up to [`MAX_LIMIT_WIDENING`] times the
+    /// configured one.
+    fn widen_limit(&mut self) {
+        if let Self::Cg {
+            max_iterations,
+            limit,
+            ..
+        } = self
+        {
+            *limit = (2 * *limit).min(MAX_LIMIT_WIDENING * *max_iterations);
         }
     }
 
@@ -192,9 +241,10 @@ impl System {
             Self::Cg {
                 solver,
                 max_forcing,
-                max_iterations,
+                limit,
+                ..
             } => {
-                let (eta, most) = (forcing.eta(*max_forcing), *max_iterations);
+                let (eta, most) = (forcing.eta(*max_forcing), *limit);
                 let cg = match radius {
                     Some(r) => solver.solve_in_trust_region(h, dir, eta, most, r)?,
                     None => solver.solve_in_place(h, dir, eta, most)?,
@@ -207,6 +257,7 @@ impl System {
                         CgEnd::Converged | CgEnd::IterationLimit => None,
                     },
                     model_decrease: Some(cg.model_decrease),
+                    at_limit: cg.end == CgEnd::IterationLimit,
                 })
             }
         }
@@ -223,6 +274,8 @@ struct Solved {
     truncated: Option<Truncation>,
     /// The quadratic model's predicted decrease of `f` (CG only).
     model_decrease: Option<f64>,
+    /// Whether CG stopped at its iteration limit.
+    at_limit: bool,
 }
 
 /// Where the solve stands, for the relative residual an inexact Newton
@@ -432,6 +485,7 @@ fn minimize_unchecked<O: Objective>(
     }
     let NewtonWorkspace { system, hess, .. } = workspace;
     system.set_fixed(fixed);
+    system.reset_limit();
     let mut grad = vec![0.0; n];
     let mut dir = vec![0.0; n];
     let mut trial = vec![0.0; n];
@@ -499,6 +553,8 @@ fn minimize_unchecked<O: Objective>(
     // Whether the last step's rate says one fresh Newton step ends the
     // solve (see `FinishingStep`).
     let mut finishing = false;
+    // Solves in a row whose CG stopped at its limit (see `LIMIT_RUN`).
+    let mut limit_run = 0usize;
     // The trust region of the exact Hessian's truncated CG, if it has one.
     let mut region = (options.negative_curvature == NegativeCurvature::TrustRegion
         && system.is_cg())
@@ -644,6 +700,11 @@ fn minimize_unchecked<O: Objective>(
         }
 
         report.linear_iterations += solved.linear_iterations;
+        limit_run = if solved.at_limit { limit_run + 1 } else { 0 };
+        if limit_run >= LIMIT_RUN {
+            system.widen_limit();
+            limit_run = 0;
+        }
         let slope: f64 = grad.iter().zip(&dir).map(|(g, d)| g * d).sum();
 
         // Armijo backtracking; NaN/+∞ never accepted. Near the minimum the

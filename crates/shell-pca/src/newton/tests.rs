@@ -1945,8 +1945,9 @@ fn issue_4_a_workspace_made_beforehand_solves_bit_for_bit_as_minimize() {
 
 /// Issue 4 (FAUST `tr_reg_063 → tr_reg_095`: one step of 163 CG
 /// iterations, then backtracked to `α = 1/4`): CG stops at the default
-/// limit of 50 iterations, its last iterate is the step, and Newton
-/// still converges, to the minimiser it reaches without the limit.
+/// limit of 50 iterations, its last iterate is the step (the limit doubles
+/// only after two such solves in a row), and Newton still converges, to
+/// the minimiser it reaches without the limit.
 #[test]
 fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
     let n = 400;
@@ -1995,9 +1996,71 @@ fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
         free.linear_iterations,
         most(&free)
     );
-    // The chain needs more than the limit somewhere, and the limit holds.
+    // The chain needs more than the limit somewhere; a solve stops at it,
+    // and the limit widens only after two in a row did.
     assert!(most(&free) > Some(50));
-    assert!(most(&capped) <= Some(50));
+    let cg: Vec<usize> = capped.history.iter().map(|i| i.linear_iterations).collect();
+    let over = cg.iter().position(|&c| c > 50).unwrap_or(cg.len());
+    assert!(cg[..over].contains(&50), "{cg:?}");
+    if over < cg.len() {
+        assert!(
+            over >= 2 && cg[over - 2] == 50 && cg[over - 1] == 50,
+            "{cg:?}"
+        );
+    }
+    let scale = free_x.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let gap = max_abs_diff(&x, &free_x);
+    assert!(gap <= 1e-6 * scale, "{gap} against {scale}");
+}
+
+/// Issue 4 (FAUST `tr_reg_003 → tr_reg_025` with `--defects repair`: CG
+/// at its limit of 50 in 90 of 115 iterations, the solve stagnating above
+/// its tolerance): after two solves in a row that stopped at the limit the
+/// limit doubles, up to 16 times the configured one, and Newton converges
+/// to the minimiser it reaches without a limit.
+#[test]
+fn issue_4_the_cg_limit_doubles_after_two_solves_in_a_row_stopped_at_it() {
+    let n = 400;
+    let chain = WellChain {
+        pattern: tridiagonal(n),
+        k: 1e-3,
+        link: 1.0,
+        pull: 1.0,
+    };
+    let solve = |max_iterations| {
+        let options = NewtonOptions {
+            linear_solver: LinearSolver::BlockJacobiCg {
+                max_forcing: 0.1,
+                max_iterations,
+                preconditioner: SolvePrecision::Single,
+                elimination: BlockElimination::AlternateBlocks,
+            },
+            ..NewtonOptions::default()
+        };
+        let mut x = vec![0.0; n];
+        let report = minimize(&chain, &mut x, &[], &options, |_| {}).unwrap();
+        assert!(report.converged(), "{:?}", report.termination);
+        (x, report)
+    };
+    let limit = 5;
+    let (x, widened) = solve(limit);
+    let (free_x, _) = solve(5000);
+    let cg: Vec<usize> = widened
+        .history
+        .iter()
+        .map(|i| i.linear_iterations)
+        .collect();
+    // The first solve beyond the configured limit follows two that
+    // stopped at it; none goes beyond 16 times the limit.
+    let first = cg.iter().position(|&c| c > limit);
+    let Some(first) = first else {
+        panic!("the limit never widened: {cg:?}")
+    };
+    assert!(
+        first >= 2 && cg[first - 2] == limit && cg[first - 1] == limit,
+        "{cg:?}"
+    );
+    assert!(cg.iter().all(|&c| c <= 16 * limit), "{cg:?}");
     let scale = free_x.iter().map(|v| v.abs()).fold(0.0, f64::max);
     let gap = max_abs_diff(&x, &free_x);
     assert!(gap <= 1e-6 * scale, "{gap} against {scale}");
