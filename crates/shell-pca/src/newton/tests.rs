@@ -1110,6 +1110,24 @@ fn inexact_newton_with_block_jacobi_cg_minimises_rosenbrock() {
     );
 }
 
+/// Rosenbrock in three unknowns from `(−0.5, 1, 1)`, solved with `options`
+/// to a relative 1e-14 (absolute 1e-12); it converges to `(1, 1, 1)`.
+fn rosenbrock_3_to_its_minimum(options: NewtonOptions) -> NewtonReport {
+    let options = NewtonOptions {
+        relative_tolerance: 1e-14,
+        absolute_tolerance: 1e-12,
+        ..options
+    };
+    let mut x = vec![-0.5, 1.0, 1.0];
+    let f = Rosenbrock(tridiagonal(3));
+    let r = minimize(&f, &mut x, &[], &options, |_| {}).unwrap();
+    assert!(r.converged(), "{r:?}");
+    for v in &x {
+        assert!((v - 1.0).abs() < 1e-8, "{x:?}");
+    }
+    r
+}
+
 /// Lazy Newton: with [`HessianReuse::AFTER_FAST_STEPS`] some steps reuse the
 /// last factorised exact Hessian (each right after a full exact step that
 /// halved the gradient), fewer factorisations are needed, and the solve
@@ -1118,21 +1136,11 @@ fn inexact_newton_with_block_jacobi_cg_minimises_rosenbrock() {
 /// fresh matrix.
 #[test]
 fn reused_hessians_save_factorisations_and_reach_the_same_minimiser() {
-    let f = Rosenbrock(tridiagonal(3));
     let solve = |reuse: HessianReuse| {
-        let opts = NewtonOptions {
-            relative_tolerance: 1e-14,
-            absolute_tolerance: 1e-12,
+        rosenbrock_3_to_its_minimum(NewtonOptions {
             hessian_reuse: reuse,
             ..Default::default()
-        };
-        let mut x = vec![-0.5, 1.0, 1.0];
-        let r = minimize(&f, &mut x, &[], &opts, |_| {}).unwrap();
-        assert!(r.converged(), "{r:?}");
-        for v in &x {
-            assert!((v - 1.0).abs() < 1e-8, "{x:?}");
-        }
-        r
+        })
     };
     let fresh = solve(HessianReuse::NEVER);
     assert_eq!(fresh.reused_hessians, 0);
@@ -1172,22 +1180,12 @@ fn reused_hessians_save_factorisations_and_reach_the_same_minimiser() {
 /// solve in no more iterations.
 #[test]
 fn issue_4_a_finishing_step_takes_a_fresh_hessian_where_a_reuse_was_earned() {
-    let f = Rosenbrock(tridiagonal(3));
     let solve = |finishing_step| {
-        let opts = NewtonOptions {
-            relative_tolerance: 1e-14,
-            absolute_tolerance: 1e-12,
+        rosenbrock_3_to_its_minimum(NewtonOptions {
             hessian_reuse: HessianReuse::AFTER_FAST_STEPS,
             finishing_step,
             ..Default::default()
-        };
-        let mut x = vec![-0.5, 1.0, 1.0];
-        let r = minimize(&f, &mut x, &[], &opts, |_| {}).unwrap();
-        assert!(r.converged(), "{r:?}");
-        for v in &x {
-            assert!((v - 1.0).abs() < 1e-8, "{x:?}");
-        }
-        r
+        })
     };
     // Whether iteration `i` (0-based) reused a matrix after a step whose
     // rate predicted the end.
@@ -1943,16 +1941,11 @@ fn issue_4_a_workspace_made_beforehand_solves_bit_for_bit_as_minimize() {
     }
 }
 
-/// Issue 4 (FAUST `tr_reg_063 → tr_reg_095`: one step of 163 CG
-/// iterations, then backtracked to `α = 1/4`): CG stops at the default
-/// limit of 50 iterations, its last iterate is the step (the limit doubles
-/// only after two such solves in a row), and Newton still converges, to
-/// the minimiser it reaches without the limit.
-#[test]
-fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
+/// The soft convex chain of the CG-limit tests (the double well's links
+/// made convex, one block per unknown), minimised from 0 with the default
+/// block CG stopped after `max_iterations`; it converges.
+fn soft_chain_solve(max_iterations: usize) -> (Vec<f64>, NewtonReport) {
     let n = 400;
-    // A soft convex chain (the double well's links made convex), one
-    // block per unknown.
     let chain = WellChain {
         pattern: tridiagonal(n),
         k: 1e-3,
@@ -1961,32 +1954,64 @@ fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
     };
     let LinearSolver::BlockJacobiCg {
         max_forcing,
-        max_iterations,
         preconditioner,
         elimination,
+        ..
     } = LinearSolver::BLOCK_JACOBI_CG
     else {
         unreachable!("the default CG is CG")
     };
-    assert_eq!(max_iterations, 50);
-    let solve = |max_iterations| {
-        let options = NewtonOptions {
-            linear_solver: LinearSolver::BlockJacobiCg {
-                max_forcing,
-                max_iterations,
-                preconditioner,
-                elimination,
-            },
-            ..NewtonOptions::default()
-        };
-        let mut x = vec![0.0; n];
-        let report = minimize(&chain, &mut x, &[], &options, |_| {}).unwrap();
-        assert!(report.converged(), "{:?}", report.termination);
-        (x, report)
+    let options = NewtonOptions {
+        linear_solver: LinearSolver::BlockJacobiCg {
+            max_forcing,
+            max_iterations,
+            preconditioner,
+            elimination,
+        },
+        ..NewtonOptions::default()
     };
+    let mut x = vec![0.0; n];
+    let report = minimize(&chain, &mut x, &[], &options, |_| {}).unwrap();
+    assert!(report.converged(), "{:?}", report.termination);
+    (x, report)
+}
+
+/// Asserts that `x` is within 1e-6 × the largest |entry| of `reference` of it.
+fn assert_same_minimiser(x: &[f64], reference: &[f64]) {
+    let scale = reference.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let gap = max_abs_diff(x, reference);
+    assert!(gap <= 1e-6 * scale, "{gap} against {scale}");
+}
+
+/// The CG iterations of each of `report`'s solves, checked against the
+/// widening of a CG `limit`: none beyond 16 × `limit`, and the first
+/// beyond `limit` (returned) right after two solves stopped at it.
+fn cg_widened_after_two_at_the_limit(report: &NewtonReport, limit: usize) -> Option<usize> {
+    let cg: Vec<usize> = report.history.iter().map(|i| i.linear_iterations).collect();
+    assert!(cg.iter().all(|&c| c <= 16 * limit), "{cg:?}");
+    let first = cg.iter().position(|&c| c > limit)?;
+    assert!(
+        first >= 2 && cg[first - 2] == limit && cg[first - 1] == limit,
+        "{cg:?}"
+    );
+    assert!(cg[..first].contains(&limit), "{cg:?}");
+    Some(first)
+}
+
+/// Issue 4 (FAUST `tr_reg_063 → tr_reg_095`: one step of 163 CG
+/// iterations, then backtracked to `α = 1/4`): CG stops at the default
+/// limit of 50 iterations, its last iterate is the step (the limit doubles
+/// only after two such solves in a row), and Newton still converges, to
+/// the minimiser it reaches without the limit.
+#[test]
+fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
+    let LinearSolver::BlockJacobiCg { max_iterations, .. } = LinearSolver::BLOCK_JACOBI_CG else {
+        unreachable!("the default CG is CG")
+    };
+    assert_eq!(max_iterations, 50);
     let most = |r: &NewtonReport| r.history.iter().map(|i| i.linear_iterations).max();
-    let (x, capped) = solve(max_iterations);
-    let (free_x, free) = solve(500);
+    let (x, capped) = soft_chain_solve(max_iterations);
+    let (free_x, free) = soft_chain_solve(500);
     eprintln!(
         "limit 50: {} iterations, CG {} (most {:?}); limit 500: {} iterations, CG {} (most {:?})",
         capped.iterations,
@@ -1999,71 +2024,25 @@ fn issue_4_cg_stops_at_its_iteration_limit_and_newton_still_converges() {
     // The chain needs more than the limit somewhere; a solve stops at it,
     // and the limit widens only after two in a row did.
     assert!(most(&free) > Some(50));
-    let cg: Vec<usize> = capped.history.iter().map(|i| i.linear_iterations).collect();
-    let over = cg.iter().position(|&c| c > 50).unwrap_or(cg.len());
-    assert!(cg[..over].contains(&50), "{cg:?}");
-    if over < cg.len() {
-        assert!(
-            over >= 2 && cg[over - 2] == 50 && cg[over - 1] == 50,
-            "{cg:?}"
-        );
-    }
-    let scale = free_x.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    let gap = max_abs_diff(&x, &free_x);
-    assert!(gap <= 1e-6 * scale, "{gap} against {scale}");
+    let stopped = capped.history.iter().any(|i| i.linear_iterations == 50);
+    assert!(stopped, "{capped:?}");
+    cg_widened_after_two_at_the_limit(&capped, 50);
+    assert_same_minimiser(&x, &free_x);
 }
 
 /// Issue 4 (FAUST `tr_reg_003 → tr_reg_025` with `--defects repair`: CG
-/// at its limit of 50 in 90 of 115 iterations, the solve stagnating above
-/// its tolerance): after two solves in a row that stopped at the limit the
-/// limit doubles, up to 16 times the configured one, and Newton converges
-/// to the minimiser it reaches without a limit.
+/// at its limit of 50 in 76 of 115 `K = 8` iterations, until the solve
+/// stagnated above its tolerance): after two solves in a row that stopped
+/// at the limit the limit doubles, up to 16 times the configured one, and
+/// Newton converges to the minimiser it reaches without a limit.
 #[test]
 fn issue_4_the_cg_limit_doubles_after_two_solves_in_a_row_stopped_at_it() {
-    let n = 400;
-    let chain = WellChain {
-        pattern: tridiagonal(n),
-        k: 1e-3,
-        link: 1.0,
-        pull: 1.0,
-    };
-    let solve = |max_iterations| {
-        let options = NewtonOptions {
-            linear_solver: LinearSolver::BlockJacobiCg {
-                max_forcing: 0.1,
-                max_iterations,
-                preconditioner: SolvePrecision::Single,
-                elimination: BlockElimination::AlternateBlocks,
-            },
-            ..NewtonOptions::default()
-        };
-        let mut x = vec![0.0; n];
-        let report = minimize(&chain, &mut x, &[], &options, |_| {}).unwrap();
-        assert!(report.converged(), "{:?}", report.termination);
-        (x, report)
-    };
     let limit = 5;
-    let (x, widened) = solve(limit);
-    let (free_x, _) = solve(5000);
-    let cg: Vec<usize> = widened
-        .history
-        .iter()
-        .map(|i| i.linear_iterations)
-        .collect();
-    // The first solve beyond the configured limit follows two that
-    // stopped at it; none goes beyond 16 times the limit.
-    let first = cg.iter().position(|&c| c > limit);
-    let Some(first) = first else {
-        panic!("the limit never widened: {cg:?}")
-    };
-    assert!(
-        first >= 2 && cg[first - 2] == limit && cg[first - 1] == limit,
-        "{cg:?}"
-    );
-    assert!(cg.iter().all(|&c| c <= 16 * limit), "{cg:?}");
-    let scale = free_x.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    let gap = max_abs_diff(&x, &free_x);
-    assert!(gap <= 1e-6 * scale, "{gap} against {scale}");
+    let (x, widened) = soft_chain_solve(limit);
+    let (free_x, _) = soft_chain_solve(5000);
+    let first = cg_widened_after_two_at_the_limit(&widened, limit);
+    assert!(first.is_some(), "the limit never widened: {widened:?}");
+    assert_same_minimiser(&x, &free_x);
 }
 
 /// Issue 4 (FAUST `K = 8`, `tr_reg_025 → tr_reg_095`: path Hessians whose
