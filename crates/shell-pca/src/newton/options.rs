@@ -226,8 +226,9 @@ impl LocalRelaxation {
 /// What an iteration does where quadratic convergence predicts that one
 /// fresh Newton step ends the solve: where the last step was a full exact
 /// step (`α = 1`) that took `|∇f|` from `g₋` to `g` with `g³ ≤ tol · g₋²`
-/// (`|∇f|` after a further step with the rate `g / g₋²` of quadratic
-/// convergence: `g · g / g₋² · g`, at most the tolerance).
+/// (quadratic convergence, `|∇f|` multiplied by `g / g₋²` times itself at
+/// each step, would take the next step to `g³ / g₋²`, at most the
+/// tolerance).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FinishingStep {
     /// Like any other iteration: the last matrix again if the last step
@@ -310,13 +311,16 @@ pub enum LinearSolver {
     /// residual
     /// `η = min(max_forcing, max(√(|∇f| / |∇f(x₀)|), tolerance / (2 |∇f|)))`
     /// (superlinear convergence as `|∇f| → 0`, but no system solved far
-    /// beyond what the stopping test needs) or after `max_iterations`
-    /// products. An objective of
+    /// beyond what the stopping test needs; a finishing step,
+    /// [`FinishingStep::FreshExact`], to `min(max_forcing, tolerance /
+    /// (2 |∇f|))`) or after `max_iterations` products (doubled, up to 16
+    /// times, after two solves in a row stopped there). An objective of
     /// one block is solved by [`LinearSolver::Cholesky`].
     BlockJacobiCg {
         /// The largest relative residual `η` accepted (`0 < η < 1`).
         max_forcing: f64,
-        /// CG iterations per Newton step at most.
+        /// CG iterations per Newton step at most (until two solves in a
+        /// row stop there).
         max_iterations: usize,
         /// The precision of the preconditioner's triangular solves.
         preconditioner: SolvePrecision,
