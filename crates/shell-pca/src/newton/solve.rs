@@ -842,8 +842,7 @@ fn minimize_unchecked<O: Objective>(
         gnorm = norm(&grad);
         // Quadratic convergence at the rate `gnorm / previous²` would take
         // the next fresh step to `gnorm³ / previous²`.
-        finishing = hessian == HessianUsed::Exact
-            && shift == 0.0
+        finishing = exact_step
             && alpha == 1.0
             && gnorm.powi(3) <= tolerance * previous_gnorm * previous_gnorm;
         reuse_run = if reused { reuse_run + 1 } else { 0 };
