@@ -1326,3 +1326,74 @@ fn issue_4_trust_region_reaches_the_faust_geodesic_in_fewer_iterations_than_the_
         stand_in.energy
     );
 }
+
+/// Issue 4 (speed, repaired ends): FAUST `tr_reg_003 → tr_reg_025`
+/// repaired against each other as `geodesic --defects repair` does. With
+/// the repair's fixed rings, four defects of `tr_reg_025` are left after
+/// the command line's 10 rounds, face 2269 collapsed among them (its
+/// umbrella patch is at its harmonic fixed point from round 6 on), and the
+/// `K = 8` geodesic's CG then needs ≈ 70 iterations a Newton step (82 s);
+/// widening the rings of a shape whose defects stopped falling leaves none
+/// (the geodesic 15 s), moving no vertex by more than a few centimetres.
+#[test]
+fn issue_4_widening_the_repair_rings_clears_the_faust_003_025_pair() {
+    use shell_pca::defects::{
+        DEFAULT_REPAIR_ROUNDS, Defect, DefectOptions, RepairRings, repair_defects,
+    };
+    let test = "issue_4_widening_the_repair_rings_clears_the_faust_003_025_pair";
+    let Some(set) = mesh_pair(
+        test,
+        "faust-registrations-subset",
+        "tr_reg_003.ply",
+        "tr_reg_025.ply",
+    ) else {
+        return;
+    };
+    let repaired = |rings| {
+        let mut shapes = set.shapes.clone();
+        let options = DefectOptions {
+            rings,
+            ..DefectOptions::default()
+        };
+        let report = repair_defects(&set.topology, &mut shapes, &options, DEFAULT_REPAIR_ROUNDS);
+        (shapes, report)
+    };
+    let (_, fixed) = repaired(RepairRings::Fixed);
+    assert!(
+        fixed.remaining.iter().any(|d| matches!(
+            d,
+            Defect::CollapsedFace {
+                shape: 1,
+                face: 2269,
+                ..
+            }
+        )),
+        "the fixed rings left {:?}",
+        fixed.remaining
+    );
+    let (shapes, widened) = repaired(RepairRings::WidenWhenStuck);
+    assert!(
+        widened.remaining.is_empty(),
+        "widened rings left {:?}",
+        widened.remaining
+    );
+    // Only the defects' neighbourhoods moved, and not far: below 5 % of the
+    // body's bounding-box diagonal (≈ 1.9 m; measured 4.3 cm).
+    let diagonal = diag(&set.shapes[0]);
+    for (s, (before, after)) in set.shapes.iter().zip(&shapes).enumerate() {
+        let moved = widened.moved[s].len();
+        assert!(
+            moved > 0 && moved < before.len() / 3 / 10,
+            "shape {s}: {moved} moved"
+        );
+        let largest = before
+            .chunks(3)
+            .zip(after.chunks(3))
+            .map(|(p, q)| norm(&[p[0] - q[0], p[1] - q[1], p[2] - q[2]]))
+            .fold(0.0, f64::max);
+        assert!(
+            largest < 0.05 * diagonal,
+            "shape {s}: moved {largest} of {diagonal}"
+        );
+    }
+}

@@ -67,6 +67,8 @@ pub struct DefectOptions {
     pub smoothing: RepairSmoothing,
     /// Whether the repair also smooths the creases it makes itself.
     pub creases: RepairCreases,
+    /// How far around a defective element the repair smooths.
+    pub rings: RepairRings,
 }
 
 impl Default for DefectOptions {
@@ -76,6 +78,7 @@ impl Default for DefectOptions {
             fold_angle: 2.6,
             smoothing: RepairSmoothing::default(),
             creases: RepairCreases::default(),
+            rings: RepairRings::default(),
         }
     }
 }
@@ -159,6 +162,47 @@ pub enum RepairSmoothing {
     /// others' local form. Keeps the triangles' areas; leaves more hinges
     /// folded where the others' detail is itself creased.
     Detail,
+}
+
+/// How far around a defective element the repair smooths.
+///
+/// A few Jacobi sweeps of umbrella smoothing over the same vertices
+/// converge to the patch's harmonic fill of its fixed boundary: where that
+/// boundary itself holds the defect, more rounds of the same patch change
+/// nothing. FAUST `tr_reg_003` → `tr_reg_025` (the pair judged against
+/// each other, as `geodesic --defects repair` does): from round 6 on the
+/// same 133 and 150 vertices moved, and four defects of `tr_reg_025` were
+/// left after 10 rounds, among them face 2269 collapsed to 4.8e-2 of its
+/// usual area, whose vertices then carried most of the geodesic's
+/// gradient (the `K = 8` level's CG ≈ 70 iterations a step, 82–88 s).
+///
+/// Measured with 10 rounds, the default thresholds and umbrella smoothing
+/// (session 37; "moved": vertices moved in both shapes or the whole set):
+///
+/// | input | `Fixed`: moved / defects left | `WidenWhenStuck` |
+/// | --- | --- | --- |
+/// | 13 FAUST pairs (`geodesic` ends) | 11 defects left in 5 pairs | 3 in 1 pair (`063 → 095`); largest move 0.031 → 0.045 m |
+/// | `003 → 025`, `K = 8` geodesic | 34 iterations, 2357 CG, 82.5 s | 24 iterations, 78 CG, 15.2 s |
+/// | the 13 pairs' `K = 8` geodesics | 222 iterations, 257.4 s | 178 iterations, 167.7 s |
+/// | FAUST set (10 shapes) | 1003 moved / 1 | 1586 / 94 |
+/// | `vlasic-crane-40` | 2905 / 313 | 9764 / 371 |
+/// | `sumner-cat-poses` | 4005 / 53 | 5000 / 65 |
+/// | `sumner-face-poses` | 7594 / 199 | 8291 / 190 |
+/// | horse, elephant, ICT faces, cactus | no defects left either way | 1.2–5.3× the vertices moved |
+///
+/// In a set every shape is judged against the median of the others, and
+/// wider umbrella patches in many shapes at once make new defects faster
+/// than they remove old ones; so `Fixed` stays the default, and
+/// `WidenWhenStuck` is for pairs (`geodesic` and `shoot` ends).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RepairRings {
+    /// The defective elements' vertices in round 1, with their 1-ring in
+    /// round 2 and their 2-ring from round 3 on.
+    #[default]
+    Fixed,
+    /// As `Fixed`, with one ring more (up to six) after each round that
+    /// did not lower the shape's number of defects.
+    WidenWhenStuck,
 }
 
 /// One defect, with the data needed to find it in the file.
@@ -511,12 +555,12 @@ fn vertex_neighbours(topology: &Topology) -> Vec<Vec<usize>> {
     neighbours
 }
 
-/// One round of repair of shape `x`: the vertices of its `defects` (in
-/// round 2 and later with their 1-ring, twice from round 3: the neighbours
-/// may hold a fold in place) moved as `smoothing` says — to the average of
-/// their neighbours, plus for [`RepairSmoothing::Detail`] the `others`'
-/// detail there ([`patch_detail`]) — a few Jacobi sweeps over those
-/// vertices only. Returns them (ascending).
+/// One round of repair of shape `x`: the vertices of its `defects` with
+/// `rings` rings of their neighbours ([`repair_rings`]) moved as
+/// `smoothing` says — to the average of their neighbours, plus for
+/// [`RepairSmoothing::Detail`] the `others`' detail there
+/// ([`patch_detail`]) — a few Jacobi sweeps over those vertices only.
+/// Returns them (ascending).
 fn smooth_round<'a>(
     topology: &Topology,
     neighbours: &[Vec<usize>],
@@ -524,10 +568,10 @@ fn smooth_round<'a>(
     others: &[&[f64]],
     smoothing: RepairSmoothing,
     defects: impl Iterator<Item = &'a Defect>,
-    round: usize,
+    rings: usize,
 ) -> Vec<usize> {
     let mut verts: Vec<usize> = defects.flat_map(|d| d.element_vertices(topology)).collect();
-    for _ in 1..round.min(3) {
+    for _ in 0..rings {
         let ring: Vec<usize> = verts.iter().flat_map(|&v| neighbours[v].clone()).collect();
         verts.extend(ring);
     }
@@ -637,8 +681,35 @@ fn merge_moved(moved: &mut Vec<usize>, verts: Vec<usize>) {
     moved.dedup();
 }
 
+/// How many of `defects` each of `shapes` shapes has.
+fn defects_per_shape(defects: &[Defect], shapes: usize) -> Vec<usize> {
+    let mut count = vec![0; shapes];
+    for d in defects {
+        count[d.shape()] += 1;
+    }
+    count
+}
+
+/// The rings of neighbours smoothed with a shape's defective elements in
+/// `round` (1-based), after `stalls` earlier rounds in which that shape's
+/// number of defects did not fall: none in round 1, the 1-ring in round 2
+/// and the 2-ring from round 3 (the neighbours may hold a fold in place),
+/// and with [`RepairRings::WidenWhenStuck`] one ring more for each stalled
+/// round, up to [`MAX_REPAIR_RINGS`].
+fn repair_rings(rings: RepairRings, round: usize, stalls: usize) -> usize {
+    let usual = round.saturating_sub(1).min(2);
+    match rings {
+        RepairRings::Fixed => usual,
+        RepairRings::WidenWhenStuck => (usual + stalls).min(MAX_REPAIR_RINGS),
+    }
+}
+
+/// The widest ring [`RepairRings::WidenWhenStuck`] smooths.
+const MAX_REPAIR_RINGS: usize = 6;
+
 /// Repairs defects in place by local smoothing: every vertex of a defective
-/// element (and, in later rounds, its 1-ring) is moved to the average of
+/// element (and, in later rounds, rings of its neighbours as
+/// `options.rings` says) is moved to the average of
 /// its neighbours in that shape (plus the other shapes' detail there with
 /// [`RepairSmoothing::Detail`], `options.smoothing`), then the set is
 /// checked again, for at most
@@ -675,6 +746,7 @@ pub fn repair_defects(
         found
     };
     let mut defects = find(shapes);
+    let mut stalls = vec![0usize; shapes.len()];
     while !defects.is_empty() && rounds < max_rounds {
         rounds += 1;
         for shape in defective_shapes(&defects) {
@@ -693,11 +765,18 @@ pub fn repair_defects(
                 &others,
                 options.smoothing,
                 mine,
-                rounds,
+                repair_rings(options.rings, rounds, stalls[shape]),
             );
             merge_moved(&mut moved[shape], verts);
         }
+        let before = defects_per_shape(&defects, shapes.len());
         defects = find(shapes);
+        let after = defects_per_shape(&defects, shapes.len());
+        for ((stall, b), a) in stalls.iter_mut().zip(before).zip(after) {
+            if b > 0 && a >= b {
+                *stall += 1;
+            }
+        }
     }
     RepairReport {
         moved,
@@ -733,6 +812,7 @@ pub fn repair_relative_to(
         found
     };
     let mut defects = find(shape);
+    let mut stalls = 0;
     while !defects.is_empty() && rounds < max_rounds {
         rounds += 1;
         let verts = smooth_round(
@@ -742,10 +822,14 @@ pub fn repair_relative_to(
             references,
             options.smoothing,
             defects.iter(),
-            rounds,
+            repair_rings(options.rings, rounds, stalls),
         );
         merge_moved(&mut moved, verts);
+        let before = defects.len();
         defects = find(shape);
+        if defects.len() >= before {
+            stalls += 1;
+        }
     }
     RepairReport {
         moved: vec![moved],
@@ -758,6 +842,22 @@ pub fn repair_relative_to(
 mod tests {
     use super::*;
     use crate::synthetic;
+
+    #[test]
+    fn the_rings_widen_only_when_asked_and_stuck() {
+        for stalls in [0, 3] {
+            let fixed: Vec<usize> = (1..=5)
+                .map(|round| repair_rings(RepairRings::Fixed, round, stalls))
+                .collect();
+            assert_eq!(fixed, [0, 1, 2, 2, 2], "{stalls} stalls");
+        }
+        let widened = |round, stalls| repair_rings(RepairRings::WidenWhenStuck, round, stalls);
+        assert_eq!(widened(1, 0), 0);
+        assert_eq!(widened(4, 0), 2);
+        assert_eq!(widened(2, 1), 2);
+        assert_eq!(widened(5, 2), 4);
+        assert_eq!(widened(10, 9), MAX_REPAIR_RINGS);
+    }
 
     fn grid() -> (Topology, Vec<f64>) {
         let (x, faces) = synthetic::grid(6, 6, 1.0, 1.0);
