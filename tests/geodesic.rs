@@ -260,10 +260,14 @@ fn exp_log_on_real_pair(dir: &str, a: &str, b: &str, segments: usize, defects: D
         return;
     };
     if let Defects::Repaired = defects {
+        let options = shell_pca::defects::DefectOptions {
+            rings: shell_pca::defects::RepairRings::WidenWhenStuck,
+            ..Default::default()
+        };
         shell_pca::defects::repair_defects(
             &set.topology,
             &mut set.shapes,
-            &Default::default(),
+            &options,
             shell_pca::defects::DEFAULT_REPAIR_ROUNDS,
         );
     }

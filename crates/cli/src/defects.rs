@@ -9,7 +9,8 @@ use anyhow::Result;
 use clap::Args;
 use shell_energy::Topology;
 use shell_pca::defects::{
-    Defect, DefectOptions, RepairCreases, RepairSmoothing, defective_shapes, find_defects,
+    Defect, DefectOptions, RepairCreases, RepairRings, RepairSmoothing, defective_shapes,
+    find_defects,
 };
 use shell_pca::io::MeshSet;
 
@@ -70,6 +71,29 @@ impl From<RepairCreasesArg> for RepairCreases {
     }
 }
 
+/// How far around a defective element `--defects repair` smooths.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RepairRingsArg {
+    /// The element's vertices, with their 1-ring in round 2 and their
+    /// 2-ring from round 3.
+    Fixed,
+    /// As fixed, one ring more (up to six) after each round that did not
+    /// lower the shape's number of defects: the default for the two ends
+    /// of a geodesic or a shooting step (FAUST `tr_reg_003 → tr_reg_025`:
+    /// no defect left instead of four, the `K = 8` geodesic 82 → 15 s); in
+    /// larger sets it leaves more defects than it removes.
+    WidenWhenStuck,
+}
+
+impl From<RepairRingsArg> for RepairRings {
+    fn from(a: RepairRingsArg) -> Self {
+        match a {
+            RepairRingsArg::Fixed => Self::Fixed,
+            RepairRingsArg::WidenWhenStuck => Self::WidenWhenStuck,
+        }
+    }
+}
+
 /// Smoothing rounds of `--defects repair`.
 const REPAIR_ROUNDS: usize = shell_pca::defects::DEFAULT_REPAIR_ROUNDS;
 
@@ -89,6 +113,11 @@ pub struct DefectThresholds {
     /// Whether `--defects repair` also smooths the creases it makes.
     #[arg(long, value_enum, default_value_t = RepairCreasesArg::Ignored)]
     pub repair_creases: RepairCreasesArg,
+    /// How far around a defective element `--defects repair` smooths.
+    /// Default: widen-when-stuck for the two ends of a geodesic or a
+    /// shooting step, fixed otherwise.
+    #[arg(long, value_enum)]
+    pub repair_rings: Option<RepairRingsArg>,
 }
 
 impl Default for DefectThresholds {
@@ -100,18 +129,20 @@ impl Default for DefectThresholds {
             fold_degrees: o.fold_angle.to_degrees().round(),
             repair_smoothing: RepairSmoothingArg::Umbrella,
             repair_creases: RepairCreasesArg::Ignored,
+            repair_rings: None,
         }
     }
 }
 
 impl DefectThresholds {
-    /// The library's options.
+    /// The library's options (the rings as given, else fixed).
     pub fn options(&self) -> DefectOptions {
         DefectOptions {
             area_ratio: self.collapse_ratio,
             fold_angle: self.fold_degrees.to_radians(),
             smoothing: self.repair_smoothing.into(),
             creases: self.repair_creases.into(),
+            rings: self.repair_rings.map(Into::into).unwrap_or_default(),
         }
     }
 }
@@ -153,6 +184,16 @@ impl DefectArgs {
 
     fn options(&self) -> DefectOptions {
         self.thresholds.options()
+    }
+
+    /// [`Self::options`] with the repair's rings, where none were given,
+    /// the default for `usage` (see [`RepairRingsArg`]).
+    fn options_for(&self, usage: SetUse) -> DefectOptions {
+        let mut options = self.options();
+        if self.thresholds.repair_rings.is_none() && usage == SetUse::Path {
+            options.rings = RepairRings::WidenWhenStuck;
+        }
+        options
     }
 }
 
@@ -240,7 +281,7 @@ pub fn apply_policy(
             let report = shell_pca::defects::repair_defects(
                 &set.topology,
                 &mut set.shapes,
-                &args.options(),
+                &args.options_for(usage),
                 REPAIR_ROUNDS,
             );
             for (s, moved) in report.moved.iter().enumerate() {

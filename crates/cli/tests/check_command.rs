@@ -87,11 +87,12 @@ fn mean_refuses_exclude_drops_and_repair_fixes_a_defective_shape() {
     );
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(v["shapes"], 4);
-    // The same with the others' detail, and with the repair's own creases
-    // smoothed.
+    // The same with the others' detail, with the repair's own creases
+    // smoothed, and with its rings widened where it is stuck.
     for (flag, value) in [
         ("--repair-smoothing", "detail"),
         ("--repair-creases", "smoothed"),
+        ("--repair-rings", "widen-when-stuck"),
     ] {
         let r = run(&[
             "mean",
