@@ -491,3 +491,35 @@ pub fn check(args: &CheckArgs) -> Result<ExitCode> {
         ExitCode::from(DEFECTS_FOUND)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_repair_widens_its_rings_by_default_only_for_a_paths_ends() {
+        let args = |rings| DefectArgs {
+            defects: Some(DefectPolicy::Repair),
+            thresholds: DefectThresholds {
+                repair_rings: rings,
+                ..Default::default()
+            },
+        };
+        let unset = args(None);
+        assert_eq!(
+            unset.options_for(SetUse::Path).rings,
+            RepairRings::WidenWhenStuck
+        );
+        for usage in [SetUse::Shell, SetUse::Euclidean] {
+            assert_eq!(unset.options_for(usage).rings, RepairRings::Fixed);
+        }
+        // A given flag wins for every use.
+        let fixed = args(Some(RepairRingsArg::Fixed));
+        assert_eq!(fixed.options_for(SetUse::Path).rings, RepairRings::Fixed);
+        let widened = args(Some(RepairRingsArg::WidenWhenStuck));
+        assert_eq!(
+            widened.options_for(SetUse::Shell).rings,
+            RepairRings::WidenWhenStuck
+        );
+    }
+}
