@@ -1994,7 +1994,6 @@ fn cg_widened_after_two_at_the_limit(report: &NewtonReport, limit: usize) -> Opt
         first >= 2 && cg[first - 2] == limit && cg[first - 1] == limit,
         "{cg:?}"
     );
-    assert!(cg[..first].contains(&limit), "{cg:?}");
     Some(first)
 }
 
