@@ -8,7 +8,7 @@
 //! triangles) can turn either way round, through flat or through the full
 //! fold; a path that turns it by nearly `π` within one segment snaps it.
 //! Measured on FAUST (session 38, README Performance): the `K = 8`
-//! geodesics that take longest are those between registrations that
+//! geodesics that take longest are mostly those between registrations that
 //! differ by more than 150° at many hinges, whose coarse levels in `K`
 //! snap hinges that the `K = 8` path turns the other way.
 //!
