@@ -8,7 +8,7 @@ use shell_pca::align::{RigidMotion, align_to, aligned_rms_distance, rms_distance
 use shell_pca::geodesic::{
     Exp2Options, Exp2Restart, Exp2Solver, Exp2Start, FinerLevelStart, GeodesicError,
     GeodesicObjective, GeodesicOptions, PinnedVertices, discrete_exp, discrete_geodesic,
-    discrete_log, shoot,
+    discrete_geodesic_from, discrete_log, shoot,
 };
 use shell_pca::newton::{HessianUsed, LinearSolver, Objective, RelaxationPoint};
 use shell_pca::synthetic::bent_tube;
@@ -1400,4 +1400,97 @@ fn issue_4_widening_the_repair_rings_clears_the_faust_003_025_pair() {
             "shape {s}: moved {largest} of {diagonal}"
         );
     }
+}
+
+/// Issue 4 (session 39): a geodesic started from a given path
+/// (`discrete_geodesic_from`). Started from its own minimum it stays there;
+/// started from that minimum's even shapes as a path of half as many
+/// segments, it reaches the same minimum again, its finest level in no
+/// more iterations than the default coarse-to-fine start needs there.
+#[test]
+fn issue_4_a_geodesic_started_from_a_given_path_reaches_the_same_minimum() {
+    let (a, faces) = tube(0.1, 0.0);
+    let (b, _) = tube(1.4, 0.9);
+    let energy = energy_for(&a, &faces);
+    let cold = discrete_geodesic(&energy, &a, &b, &options(4), |_, _| {}).unwrap();
+    let refs: Vec<&[f64]> = cold.path.iter().map(Vec::as_slice).collect();
+    let same = |g: &shell_pca::geodesic::Geodesic, what: &str| {
+        assert!(
+            (g.energy - cold.energy).abs() <= 1e-9 * cold.energy,
+            "{what}: E = {} vs {}",
+            g.energy,
+            cold.energy
+        );
+        for (p, q) in g.path.iter().zip(&cold.path) {
+            assert!(aligned_rms_distance(p, q) < 1e-5 * diag(&a), "{what}");
+        }
+    };
+
+    let warm = discrete_geodesic_from(&energy, &refs, &options(4), |_, _| {}).unwrap();
+    same(&warm, "from the minimum");
+    assert!(warm.levels.is_empty() && warm.averages.is_empty());
+
+    let halves: Vec<&[f64]> = refs.iter().step_by(2).copied().collect();
+    let mut levels_seen = Vec::new();
+    let refined = discrete_geodesic_from(&energy, &halves, &options(4), |k, _| {
+        if levels_seen.last() != Some(&k) {
+            levels_seen.push(k);
+        }
+    })
+    .unwrap();
+    same(&refined, "from the even shapes");
+    assert_eq!(levels_seen, [2, 4]);
+    assert_eq!(refined.levels.len(), 1);
+    assert_eq!(
+        refined.averages.len(),
+        2,
+        "one average inserted per segment"
+    );
+    assert!(
+        refined.report.iterations <= cold.report.iterations,
+        "level K = 4: {} iterations from the minimum's even shapes, {} by default",
+        refined.report.iterations,
+        cold.report.iterations
+    );
+}
+
+/// Issue 4 (session 39): a start path that cannot start the geodesic is a
+/// typed error saying why, never a silently different start.
+#[test]
+fn issue_4_a_start_path_that_does_not_fit_is_an_error() {
+    let (a, faces) = tube(0.1, 0.0);
+    let (b, _) = tube(1.0, 0.9);
+    let energy = energy_for(&a, &faces);
+    let mid = align_to(&b, &a)
+        .iter()
+        .zip(&a)
+        .map(|(x, y)| 0.5 * (x + y))
+        .collect::<Vec<_>>();
+    let three: [&[f64]; 3] = [&a, &mid, &b];
+    for (segments, why) in [(3, "not its 2 segments"), (6, "not its 2 segments")] {
+        match discrete_geodesic_from(&energy, &three, &options(segments), |_, _| {}) {
+            Err(GeodesicError::StartPath { reason }) => {
+                assert!(reason.contains(why), "K = {segments}: {reason}");
+            }
+            other => panic!("K = {segments}: {other:?}"),
+        }
+    }
+    match discrete_geodesic_from(&energy, &[&a], &options(2), |_, _| {}) {
+        Err(GeodesicError::StartPath { reason }) => assert!(reason.contains("two shapes")),
+        other => panic!("{other:?}"),
+    }
+    let short = &mid[..mid.len() - 3];
+    let bad: [&[f64]; 3] = [&a, short, &b];
+    assert!(matches!(
+        discrete_geodesic_from(&energy, &bad, &options(2), |_, _| {}),
+        Err(GeodesicError::Energy(_))
+    ));
+    let multires = GeodesicOptions {
+        multires: Some(shell_pca::multires::MultiresOptions::with_levels(2)),
+        ..options(2)
+    };
+    assert!(matches!(
+        discrete_geodesic_from(&energy, &three, &multires, |_, _| {}),
+        Err(GeodesicError::StartPath { .. })
+    ));
 }

@@ -9,9 +9,9 @@ use clap::Args;
 use shell_energy::ShellEnergy;
 use shell_pca::geodesic::{
     Exp2Options, Exp2Start, FinerLevelStart, GeodesicError, GeodesicInit, GeodesicOptions,
-    PinnedVertices, discrete_geodesic, path_energy, shoot,
+    PinnedVertices, discrete_geodesic, discrete_geodesic_from, path_energy, shoot,
 };
-use shell_pca::io::{LoadOptions, load_mesh_set, write_mesh};
+use shell_pca::io::{LoadOptions, list_mesh_files, load_mesh_set, write_mesh};
 use shell_pca::newton::{
     AfterDampedStep, BlockElimination, FinishingStep, LinearSolver, LocalRelaxation,
     NegativeCurvature, NewtonOptions, SolvePrecision,
@@ -236,6 +236,12 @@ pub struct GeodesicArgs {
     /// How the interior shapes start.
     #[arg(long, value_enum, default_value_t = InitArg::ElasticAverages)]
     init: InitArg,
+    /// Start from the path in this folder instead (a warm start, e.g. an
+    /// earlier `geodesic` output): its K' + 1 frames in natural order, the
+    /// first and last standing for START and END, K' dividing --steps by
+    /// a power of two; levels 2K', 4K', … start as --init says.
+    #[arg(long, value_name = "DIR")]
+    init_from: Option<PathBuf>,
     /// Relative gradient tolerance of the elastic averages that start the
     /// interior shapes (only starts: the path's own solve refines them).
     #[arg(long, default_value_t = GeodesicOptions::default().average_tolerance)]
@@ -339,6 +345,27 @@ fn load_pair(
     Ok((set, x, y))
 }
 
+/// The frames of the path in `dir` (`--init-from`), checked against the
+/// ends' triangles `faces`.
+fn load_start_path(dir: &Path, faces: &[[usize; 3]]) -> Result<Vec<Vec<f64>>> {
+    let files = list_mesh_files(dir)?;
+    anyhow::ensure!(
+        files.len() >= 2,
+        "--init-from {}: a path needs at least two frames, found {}",
+        dir.display(),
+        files.len()
+    );
+    let set = load_mesh_set(&files, &LoadOptions::default())?;
+    anyhow::ensure!(
+        set.faces == faces,
+        "--init-from {}: its frames ({} vertices, {} triangles) do not have the connectivity of START and END",
+        dir.display(),
+        set.vertex_count(),
+        set.faces.len()
+    );
+    Ok(set.shapes)
+}
+
 /// Writes `frames` as `frame_000.ext …` into `dir` (created), each
 /// atomically.
 pub(crate) fn write_frames(
@@ -408,7 +435,19 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
         finer_level_start: args.finer_level_start.into(),
         pinned_vertices: args.pinned_vertices.with_fraction(args.pinned_fraction),
     };
-    let result = discrete_geodesic(&energy, &a, &b, &options, |k, it| {
+    let given = args
+        .init_from
+        .as_deref()
+        .map(|dir| load_start_path(dir, &set.faces))
+        .transpose()?;
+    if let (Some(dir), Some(frames)) = (&args.init_from, &given) {
+        eprintln!(
+            "start: the K' = {} path in {}",
+            frames.len() - 1,
+            dir.display()
+        );
+    }
+    let progress = |k: usize, it: &shell_pca::newton::Iteration| {
         eprintln!(
             "K = {k:3}  iter {:4}  E = {:.10e}  |grad E| = {:.3e}  step = {:.3e}  shift = {:.1e}{}{}{}",
             it.iteration,
@@ -424,7 +463,17 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
                 String::new()
             }
         );
-    });
+    };
+    let result = match &given {
+        Some(frames) => {
+            let last = frames.len() - 1;
+            let mut path: Vec<&[f64]> = vec![&a];
+            path.extend(frames[1..last].iter().map(Vec::as_slice));
+            path.push(&b);
+            discrete_geodesic_from(&energy, &path, &options, progress)
+        }
+        None => discrete_geodesic(&energy, &a, &b, &options, progress),
+    };
     let g = match result {
         Ok(g) => g,
         Err(GeodesicError::NotConverged(report)) => {

@@ -361,3 +361,64 @@ fn geodesic_defects_policy_warns_by_default_and_repairs_on_request() {
         "{stderr}"
     );
 }
+
+/// Issue 4 (session 39): `--init-from` starts a geodesic from an earlier
+/// one's frames: the `K = 2` path refined to `K = 4` (one elastic average
+/// inserted per segment, none of the ends) reaches the default `K = 4`
+/// path, and a folder of other meshes is refused by name before any work.
+#[test]
+fn issue_4_geodesic_init_from_an_earlier_path() {
+    let d = tempfile::tempdir().unwrap();
+    write_tubes(d.path());
+    let (cold, _) = tube_geodesic_json(d.path(), "geo4", &[]);
+    let (t0, t1) = (d.path().join("t0.ply"), d.path().join("t1.ply"));
+    let coarse = d.path().join("geo2");
+    let (out, stderr) = run(&[
+        "geodesic",
+        t0.to_str().unwrap(),
+        t1.to_str().unwrap(),
+        "--steps",
+        "2",
+        "-o",
+        coarse.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{stderr}");
+    let (warm, stderr) =
+        tube_geodesic_json(d.path(), "warm", &["--init-from", coarse.to_str().unwrap()]);
+    assert!(stderr.contains("start: the K' = 2 path in"), "{stderr}");
+    let (e_cold, e_warm) = (
+        cold["path_energy"].as_f64().unwrap(),
+        warm["path_energy"].as_f64().unwrap(),
+    );
+    assert!(
+        (e_cold - e_warm).abs() <= 1e-9 * e_cold,
+        "E = {e_warm} vs {e_cold}"
+    );
+    assert_eq!(warm["start_averages"].as_array().unwrap().len(), 2);
+
+    let other = d.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    let (x, f) = shell_pca::synthetic::bent_tube(8, 10, 4.0, 0.4, 0.6, 0.5, 0.0);
+    for k in 0..3 {
+        shell_pca::io::write_mesh(&other.join(format!("frame_{k:03}.ply")), &x, &f).unwrap();
+    }
+    let out_dir = d.path().join("never");
+    let (out, stderr) = run(&[
+        "geodesic",
+        t0.to_str().unwrap(),
+        t1.to_str().unwrap(),
+        "--steps",
+        "4",
+        "--init-from",
+        other.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("--init-from") && stderr.contains("other"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("iter "), "{stderr}");
+    assert!(!out_dir.exists());
+}

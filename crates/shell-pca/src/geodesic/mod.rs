@@ -2,7 +2,8 @@
 //!
 //! - [`discrete_geodesic`]: the `K`-segment path of least energy
 //!   `E = K Σ_k W[y_{k−1}, y_k]` between two shapes (sparse Newton on the
-//!   block-tridiagonal Hessian, [`blocks`]), and [`discrete_log`]
+//!   block-tridiagonal Hessian, [`blocks`]), [`discrete_geodesic_from`] the
+//!   same started from a given path, and [`discrete_log`]
 //!   `LOG^K_y(z) = K (y_1 − y)`.
 //! - [`Exp2Solver`]: one shooting step `y_{k+1}` from `y_{k−1}, y_k` (Newton
 //!   on the mixed Jacobian: Cholesky-preconditioned GMRES, sparse LU as
@@ -30,7 +31,7 @@ pub use exp2::{
 };
 pub use path::{
     FinerLevelStart, Geodesic, GeodesicInit, GeodesicMeshLevel, GeodesicObjective, GeodesicOptions,
-    PinnedVertices, discrete_geodesic, discrete_log, path_energy,
+    PinnedVertices, discrete_geodesic, discrete_geodesic_from, discrete_log, path_energy,
 };
 pub use predict::repeated_face_motions;
 pub use shoot::{ShootPath, discrete_exp, shoot};
@@ -41,6 +42,13 @@ pub enum GeodesicError {
     /// A path needs at least one segment.
     #[error("a discrete path needs at least one segment")]
     NoSegments,
+    /// A path given to start a geodesic that cannot start it
+    /// ([`discrete_geodesic_from`]).
+    #[error("the start path cannot start this geodesic: {reason}")]
+    StartPath {
+        /// What is wrong with it.
+        reason: String,
+    },
     /// `PinnedVertices::LeastMoving` with a fraction outside `(0, 1]`.
     #[error("the pinned vertices' fraction must be in (0, 1], got {0}")]
     PinnedFraction(f64),

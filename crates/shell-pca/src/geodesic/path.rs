@@ -657,15 +657,76 @@ pub fn discrete_geodesic(
     options: &GeodesicOptions,
     mut progress: impl FnMut(usize, &Iteration),
 ) -> Result<Geodesic, GeodesicError> {
-    geodesic_with(energy, start, end, options, &mut progress)
+    geodesic_with(energy, start, end, None, options, &mut progress)
+}
+
+/// [`discrete_geodesic`] started from a given path (a warm start: a
+/// geodesic of fewer segments, or one solved with other settings): `path`
+/// holds `K' + 1 ≥ 2` shapes, its first and last the ends, and
+/// `options.segments` must be `K = K' · 2^m` (`m ≥ 0`). The given interior
+/// shapes (each rigidly aligned to its place on the linear blend) start
+/// level `K'`, which is solved like a coarser level in `K` (to
+/// [`GeodesicOptions::coarse_level_tolerance`] unless `K' = K`); the levels
+/// `2K', 4K', …, K` after it are started as `options.init` says (elastic
+/// averages of consecutive shapes, or midpoints for the linear starts).
+/// Level `K'`'s relative tolerance is relative to the gradient at the
+/// given path, so a start already near a minimum is solved closer to it,
+/// down to `newton.absolute_tolerance` (FAUST `K = 8`, started from its own
+/// minimum: 6 iterations, 3.9 s, the same path energy).
+///
+/// Measured (session 39, FAUST `K = 8`, the unrepaired ends): started from
+/// the `K = 8` minimum's shapes `0, 2, 4, 6, 8` as a `K' = 4` path,
+/// `tr_reg_063 → tr_reg_095` reaches the same minimum in 19 `K = 8`
+/// iterations instead of 29 and `tr_reg_003 → tr_reg_025` a lower one
+/// (0.40296 against 0.41253) in 13 instead of 32: the default coarse levels
+/// turn a few folded hinges the other way round than the `K = 8` minimum
+/// does.
+///
+/// Errors: as [`discrete_geodesic`]; [`GeodesicError::StartPath`] for a
+/// path of fewer than two shapes, a `K` that is not `K' · 2^m`, or
+/// `options.multires` with more than one level (a given path is on the
+/// input mesh).
+pub fn discrete_geodesic_from(
+    energy: &ShellEnergy,
+    path: &[&[f64]],
+    options: &GeodesicOptions,
+    mut progress: impl FnMut(usize, &Iteration),
+) -> Result<Geodesic, GeodesicError> {
+    let (k, given) = (options.segments, path.len().saturating_sub(1));
+    let reason = if given == 0 {
+        Some("it has fewer than two shapes".to_string())
+    } else if k == 0 {
+        return Err(GeodesicError::NoSegments);
+    } else if !k.is_multiple_of(given) || !(k / given).is_power_of_two() {
+        Some(format!(
+            "{k} segments are not its {given} segments times a power of two"
+        ))
+    } else if options.multires.is_some_and(|m| m.levels > 1) {
+        Some("a multiresolution geodesic cannot start from it".to_string())
+    } else {
+        None
+    };
+    if let Some(reason) = reason {
+        return Err(GeodesicError::StartPath { reason });
+    }
+    geodesic_with(
+        energy,
+        path[0],
+        path[given],
+        Some(&path[1..given]),
+        options,
+        &mut progress,
+    )
 }
 
 /// [`discrete_geodesic`] with a trait-object callback (it recurses into the
-/// coarse mesh level).
+/// coarse mesh level), and the interior shapes of a coarsest level given
+/// ([`discrete_geodesic_from`]).
 fn geodesic_with(
     energy: &ShellEnergy,
     start: &[f64],
     end: &[f64],
+    given: Option<&[&[f64]]>,
     options: &GeodesicOptions,
     progress: &mut dyn FnMut(usize, &Iteration),
 ) -> Result<Geodesic, GeodesicError> {
@@ -680,7 +741,9 @@ fn geodesic_with(
         PinnedVertices::LeastMoving { .. } | PinnedVertices::Spread => {}
     }
     let d = energy.topology().dof_count();
-    for (which, s) in [("start", start), ("end", end)] {
+    let given_shapes = given.unwrap_or_default().iter().copied();
+    let named = [("start", start), ("end", end)].into_iter();
+    for (which, s) in named.chain(given_shapes.map(|s| ("a shape of the start path", s))) {
         if s.len() != d {
             return Err(GeodesicError::Energy(EnergyError::WrongLength {
                 which,
@@ -701,10 +764,18 @@ fn geodesic_with(
 
     // Levels K_0 < K_1 < … < K (halving while even), coarsest first.
     let mut counts = vec![k];
-    if options.init != GeodesicInit::LinearBlend {
-        while counts[0] % 2 == 0 && counts[0] > 2 {
-            counts.insert(0, counts[0] / 2);
+    match given {
+        Some(interior) => {
+            while counts[0] > interior.len() + 1 {
+                counts.insert(0, counts[0] / 2);
+            }
         }
+        None if options.init != GeodesicInit::LinearBlend => {
+            while counts[0] % 2 == 0 && counts[0] > 2 {
+                counts.insert(0, counts[0] / 2);
+            }
+        }
+        None => {}
     }
     let mut averages = Vec::new();
     let average_newton = NewtonOptions {
@@ -730,7 +801,11 @@ fn geodesic_with(
     let linear_solver = options.newton.linear_solver;
     let prepare = |segments| LevelWorkspace::of_level(energy, segments, linear_solver);
     let mut workspace = None;
-    if refine_start.is_some() {
+    if let Some(interior) = given {
+        for (i, y) in interior.iter().enumerate() {
+            path[i + 1] = align_to(y, &path[i + 1]);
+        }
+    } else if refine_start.is_some() {
         // The averages are independent Newton solves whose factorisations
         // are sequential, so two at once keep both cores busy.
         let (interior, prepared) = join(
@@ -849,7 +924,7 @@ fn multires_geodesic(
                 multires: None,
                 ..options.clone()
             };
-            let g = geodesic_with(e, &starts[0], &ends[0], &coarse, progress)?;
+            let g = geodesic_with(e, &starts[0], &ends[0], None, &coarse, progress)?;
             path = g.path;
             levels = g.levels;
             report = g.report;
