@@ -676,11 +676,12 @@ pub fn discrete_geodesic(
 ///
 /// Measured (session 39, FAUST `K = 8`, the unrepaired ends): started from
 /// the `K = 8` minimum's shapes `0, 2, 4, 6, 8` as a `K' = 4` path,
-/// `tr_reg_063 → tr_reg_095` reaches the same minimum in 19 `K = 8`
-/// iterations instead of 29 and `tr_reg_003 → tr_reg_025` a lower one
-/// (0.40296 against 0.41253) in 13 instead of 32: the default coarse levels
-/// turn a few folded hinges the other way round than the `K = 8` minimum
-/// does.
+/// thirteen pairs take 178 `K = 8` iterations instead of 213, twelve to
+/// the same minimum: `tr_reg_063 → tr_reg_095` 22 instead of 29,
+/// `tr_reg_003 → tr_reg_025` 14 instead of 32 (to a lower minimum, 0.41201
+/// against 0.41253). The default coarse levels turn a few folded hinges
+/// the other way round than the `K = 8` minimum does, and that costs at
+/// most a sixth of its iterations.
 ///
 /// Errors: as [`discrete_geodesic`]; [`GeodesicError::StartPath`] for a
 /// path of fewer than two shapes, a `K` that is not `K' · 2^m`, or
