@@ -492,6 +492,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             "output": args.output,
             "frames": files,
             "segments": args.steps,
+            "init_from": args.init_from,
             "path_energy": g.energy,
             "linear_blend_energy": g.linear_energy,
             "segment_energies": g.segment_energies,

@@ -395,6 +395,8 @@ fn issue_4_geodesic_init_from_an_earlier_path() {
         "E = {e_warm} vs {e_cold}"
     );
     assert_eq!(warm["start_averages"].as_array().unwrap().len(), 2);
+    assert_eq!(warm["init_from"].as_str(), coarse.to_str());
+    assert!(cold["init_from"].is_null());
 
     let other = d.path().join("other");
     std::fs::create_dir(&other).unwrap();
