@@ -483,6 +483,10 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<ExitCode> {
             );
             return Ok(ExitCode::from(NOT_CONVERGED));
         }
+        Err(e @ GeodesicError::StartPath { .. }) => {
+            let dir = args.init_from.as_deref().unwrap_or(Path::new("?"));
+            return Err(anyhow::Error::new(e).context(format!("--init-from {}", dir.display())));
+        }
         Err(e) => return Err(e.into()),
     };
     let files = write_frames(&args.output, &g.path, &set.faces, args.format)?;

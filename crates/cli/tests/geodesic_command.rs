@@ -398,6 +398,25 @@ fn issue_4_geodesic_init_from_an_earlier_path() {
     assert_eq!(warm["init_from"].as_str(), coarse.to_str());
     assert!(cold["init_from"].is_null());
 
+    let (out, stderr) = run(&[
+        "geodesic",
+        t0.to_str().unwrap(),
+        t1.to_str().unwrap(),
+        "--steps",
+        "3",
+        "--init-from",
+        coarse.to_str().unwrap(),
+        "-o",
+        d.path().join("never3").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("--init-from")
+            && stderr.contains("not its 2 segments times a power of two"),
+        "{stderr}"
+    );
+    assert!(!d.path().join("never3").exists());
+
     let other = d.path().join("other");
     std::fs::create_dir(&other).unwrap();
     let (x, f) = shell_pca::synthetic::bent_tube(8, 10, 4.0, 0.4, 0.6, 0.5, 0.0);
