@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 
 use shell_energy::Topology;
 use shell_energy::geometry::hinge_dihedral_angles;
-use shell_pca::io::{LoadOptions, MeshSet, list_mesh_files, load_mesh_set, read_mesh};
+use shell_pca::io::{AreaCheck, LoadOptions, MeshSet, list_mesh_files, load_mesh_set};
 
 fn main() {
     let args: Vec<PathBuf> = std::env::args().skip(1).map(PathBuf::from).collect();
@@ -47,18 +47,18 @@ fn main() {
 
 /// The per-step table of `files` (a path's frames in order).
 fn steps(files: &[PathBuf]) {
-    let meshes: Vec<_> = files
+    // Every frame read as it is (no area check), its connectivity checked
+    // against the first's by the set loader.
+    let options = LoadOptions {
+        area_check: AreaCheck::Allow,
+        ..LoadOptions::default()
+    };
+    let set = load_mesh_set(files, &options).unwrap_or_else(|e| panic!("{e}"));
+    let topology = &set.topology;
+    let angles: Vec<Vec<f64>> = set
+        .shapes
         .iter()
-        .map(|f| read_mesh(f, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}")))
-        .collect();
-    let first = &meshes[0];
-    let topology = Topology::new(first.vertex_count(), &first.faces).expect("a valid topology");
-    for (f, m) in files.iter().zip(&meshes) {
-        assert_eq!(m.faces, first.faces, "{}: other connectivity", f.display());
-    }
-    let angles: Vec<Vec<f64>> = meshes
-        .iter()
-        .map(|m| hinge_dihedral_angles(&topology, &m.positions))
+        .map(|x| hinge_dihedral_angles(topology, x))
         .collect();
     println!("| step | hinges turning > 90° | > 150° | most turned (edge: vertices, degrees) |");
     println!("| --- | --- | --- | --- |");
