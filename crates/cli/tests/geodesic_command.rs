@@ -372,16 +372,16 @@ fn issue_4_geodesic_init_from_an_earlier_path() {
     write_tubes(d.path());
     let (cold, _) = tube_geodesic_json(d.path(), "geo4", &[]);
     let (t0, t1) = (d.path().join("t0.ply"), d.path().join("t1.ply"));
+    // `geodesic t0.ply t1.ply --steps <steps> <extra> -o <out>`.
+    let geodesic = |steps: &str, extra: &[&str], out: &Path| {
+        let mut args = vec!["geodesic", t0.to_str().unwrap(), t1.to_str().unwrap()];
+        args.extend(["--steps", steps]);
+        args.extend_from_slice(extra);
+        args.extend(["-o", out.to_str().unwrap()]);
+        run(&args)
+    };
     let coarse = d.path().join("geo2");
-    let (out, stderr) = run(&[
-        "geodesic",
-        t0.to_str().unwrap(),
-        t1.to_str().unwrap(),
-        "--steps",
-        "2",
-        "-o",
-        coarse.to_str().unwrap(),
-    ]);
+    let (out, stderr) = geodesic("2", &[], &coarse);
     assert!(out.status.success(), "{stderr}");
     let (warm, stderr) =
         tube_geodesic_json(d.path(), "warm", &["--init-from", coarse.to_str().unwrap()]);
@@ -398,24 +398,15 @@ fn issue_4_geodesic_init_from_an_earlier_path() {
     assert_eq!(warm["init_from"].as_str(), coarse.to_str());
     assert!(cold["init_from"].is_null());
 
-    let (out, stderr) = run(&[
-        "geodesic",
-        t0.to_str().unwrap(),
-        t1.to_str().unwrap(),
-        "--steps",
-        "3",
-        "--init-from",
-        coarse.to_str().unwrap(),
-        "-o",
-        d.path().join("never3").to_str().unwrap(),
-    ]);
+    let never3 = d.path().join("never3");
+    let (out, stderr) = geodesic("3", &["--init-from", coarse.to_str().unwrap()], &never3);
     assert!(!out.status.success());
     assert!(
         stderr.contains("--init-from")
             && stderr.contains("not its 2 segments times a power of two"),
         "{stderr}"
     );
-    assert!(!d.path().join("never3").exists());
+    assert!(!never3.exists());
 
     let other = d.path().join("other");
     std::fs::create_dir(&other).unwrap();
@@ -424,17 +415,7 @@ fn issue_4_geodesic_init_from_an_earlier_path() {
         shell_pca::io::write_mesh(&other.join(format!("frame_{k:03}.ply")), &x, &f).unwrap();
     }
     let out_dir = d.path().join("never");
-    let (out, stderr) = run(&[
-        "geodesic",
-        t0.to_str().unwrap(),
-        t1.to_str().unwrap(),
-        "--steps",
-        "4",
-        "--init-from",
-        other.to_str().unwrap(),
-        "-o",
-        out_dir.to_str().unwrap(),
-    ]);
+    let (out, stderr) = geodesic("4", &["--init-from", other.to_str().unwrap()], &out_dir);
     assert!(!out.status.success());
     assert!(
         stderr.contains("--init-from") && stderr.contains("other"),
