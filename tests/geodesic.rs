@@ -6,7 +6,7 @@ mod common;
 use shell_energy::{ShellEnergy, ShellParams, Topology};
 use shell_pca::align::{RigidMotion, align_to, aligned_rms_distance, rms_distance};
 use shell_pca::geodesic::{
-    Exp2Options, Exp2Restart, Exp2Solver, Exp2Start, FinerLevelStart, GeodesicError,
+    Exp2Options, Exp2Restart, Exp2Solver, Exp2Start, FinerLevelStart, Geodesic, GeodesicError,
     GeodesicObjective, GeodesicOptions, PinnedVertices, discrete_exp, discrete_geodesic,
     discrete_geodesic_from, discrete_log, shoot,
 };
@@ -27,6 +27,23 @@ fn energy_for(x: &[f64], faces: &[[usize; 3]]) -> ShellEnergy {
 
 fn diag(x: &[f64]) -> f64 {
     shell_energy::geometry::bounding_box_diagonal(x)
+}
+
+/// Asserts that `g` is the geodesic `reference` again: the same path
+/// energy to a relative 1e-9, and each shape within `tolerance · size`
+/// (`size` a length, e.g. the start's bounding-box diagonal) of its
+/// counterpart up to a rigid motion. `what` names the case in failures.
+fn assert_same_geodesic(g: &Geodesic, reference: &Geodesic, tolerance: f64, size: f64, what: &str) {
+    assert!(
+        (g.energy - reference.energy).abs() <= 1e-9 * reference.energy,
+        "{what}: E = {} vs {}",
+        g.energy,
+        reference.energy
+    );
+    for (k, (p, q)) in g.path.iter().zip(&reference.path).enumerate() {
+        let gap = aligned_rms_distance(p, q);
+        assert!(gap < tolerance * size, "{what}: shape {k} {gap:e} apart");
+    }
 }
 
 fn options(segments: usize) -> GeodesicOptions {
@@ -645,8 +662,7 @@ fn issue_4_loosely_solved_averages_start_the_same_geodesic() {
     };
     let (loose, tight) = (solve(1e-3), solve(1e-6));
     assert_eq!(GeodesicOptions::default().average_tolerance, 1e-3);
-    let iterations =
-        |g: &shell_pca::geodesic::Geodesic| g.averages.iter().map(|r| r.iterations).sum::<usize>();
+    let iterations = |g: &Geodesic| g.averages.iter().map(|r| r.iterations).sum::<usize>();
     eprintln!(
         "finger K = 8: averages {} / {} iterations, E = {:.12e} / {:.12e}",
         iterations(&loose),
@@ -660,11 +676,7 @@ fn issue_4_loosely_solved_averages_start_the_same_geodesic() {
         assert!(r.tolerance >= 0.9999e-3 * r.initial_gradient_norm);
     }
     assert!(iterations(&loose) < iterations(&tight));
-    assert!((loose.energy - tight.energy).abs() <= 1e-9 * tight.energy);
-    let d = diag(a);
-    for (p, q) in loose.path.iter().zip(&tight.path) {
-        assert!(aligned_rms_distance(p, q) < 1e-6 * d);
-    }
+    assert_same_geodesic(&loose, &tight, 1e-6, diag(a), "loose averages");
 }
 
 /// Issue 4 (speed): the coarser levels in `K` (here `K = 2` and `4`) are
@@ -692,7 +704,7 @@ fn issue_4_loosely_solved_coarse_levels_start_the_same_geodesic() {
     let tight_tolerance = base.newton.relative_tolerance;
     let (loose, tight) = (solve(1e-3), solve(tight_tolerance));
     assert_eq!(GeodesicOptions::default().coarse_level_tolerance, 1e-3);
-    let iterations = |g: &shell_pca::geodesic::Geodesic| {
+    let iterations = |g: &Geodesic| {
         g.levels
             .iter()
             .map(|(_, r)| r.iterations)
@@ -716,18 +728,14 @@ fn issue_4_loosely_solved_coarse_levels_start_the_same_geodesic() {
         );
         assert!(t.tolerance < 1e-4 * t.initial_gradient_norm, "K = {k}");
     }
-    let sum = |g: &shell_pca::geodesic::Geodesic| iterations(g).iter().sum::<usize>();
+    let sum = |g: &Geodesic| iterations(g).iter().sum::<usize>();
     assert!(sum(&loose) < sum(&tight));
     // The last level is solved to the geodesic's own tolerance either way.
     assert!(loose.report.converged());
     let own =
         (tight_tolerance * loose.report.initial_gradient_norm).max(base.newton.absolute_tolerance);
     assert!(loose.report.tolerance <= 1.0001 * own);
-    assert!((loose.energy - tight.energy).abs() <= 1e-9 * tight.energy);
-    let d = diag(a);
-    for (p, q) in loose.path.iter().zip(&tight.path) {
-        assert!(aligned_rms_distance(p, q) < 1e-6 * d);
-    }
+    assert_same_geodesic(&loose, &tight, 1e-6, diag(a), "loose coarse levels");
 }
 
 /// Issue 4 (speed): the Newton systems of a path solved by block-Jacobi
@@ -1046,15 +1054,7 @@ fn issue_4_averages_started_from_midpoints_reach_the_same_geodesic_sooner() {
     };
     let neighbour = solve(shell_pca::geodesic::GeodesicInit::ElasticAverages);
     let midpoint = solve(shell_pca::geodesic::GeodesicInit::ElasticAveragesFromMidpoints);
-    assert!(
-        (neighbour.energy - midpoint.energy).abs() <= 1e-9 * neighbour.energy,
-        "E = {} vs {}",
-        neighbour.energy,
-        midpoint.energy
-    );
-    for (p, q) in neighbour.path.iter().zip(&midpoint.path) {
-        assert!(aligned_rms_distance(p, q) < 1e-5 * diag(&a));
-    }
+    assert_same_geodesic(&midpoint, &neighbour, 1e-5, diag(&a), "midpoint starts");
     // K = 2 (1 average of the ends), then 2 and 4 inserted ones.
     assert_eq!(neighbour.averages.len(), 7);
     assert_eq!(midpoint.averages.len(), 7);
@@ -1062,9 +1062,7 @@ fn issue_4_averages_started_from_midpoints_reach_the_same_geodesic_sooner() {
         neighbour.averages[0].iterations,
         midpoint.averages[0].iterations
     );
-    let inserted = |g: &shell_pca::geodesic::Geodesic| {
-        g.averages[1..].iter().map(|r| r.iterations).sum::<usize>()
-    };
+    let inserted = |g: &Geodesic| g.averages[1..].iter().map(|r| r.iterations).sum::<usize>();
     eprintln!(
         "inserted averages: {} Newton iterations from the neighbour, {} from the midpoint",
         inserted(&neighbour),
@@ -1104,9 +1102,8 @@ fn issue_4_relaxing_stiff_vertices_reaches_the_same_faust_geodesic_in_fewer_iter
     after_steps.newton.local_relaxation = LocalRelaxation::STIFF_VERTICES;
     let solve = |o: &GeodesicOptions| discrete_geodesic(&energy, a, b, o, |_, _| {}).unwrap();
     let (g, g0, g1) = (solve(&relaxed), solve(&plain), solve(&after_steps));
-    let total = |g: &shell_pca::geodesic::Geodesic| {
-        g.report.iterations + g.averages.iter().map(|r| r.iterations).sum::<usize>()
-    };
+    let total =
+        |g: &Geodesic| g.report.iterations + g.averages.iter().map(|r| r.iterations).sum::<usize>();
     eprintln!(
         "faust 000 -> 003, K = 2: trial points relaxed {} path + {} average iterations ({} relaxations), E = {:.12}; plain {} + {}, E = {:.12}; accepted steps relaxed {} + {} ({} relaxations), E = {:.12}",
         g.report.iterations,
@@ -1236,7 +1233,7 @@ fn issue_4_finer_levels_start_on_the_stand_in_like_the_coarsest_level() {
     let (plain, like) = both(0.0, (2.5, 1.0));
     assert_eq!(first(&plain.levels[0].1), HessianUsed::Projected);
     assert_eq!(like.levels[0].1.history, plain.levels[0].1.history);
-    let finer = |g: &shell_pca::geodesic::Geodesic| {
+    let finer = |g: &Geodesic| {
         let mut r: Vec<_> = g.levels[1..].iter().map(|(_, r)| r.clone()).collect();
         r.push(g.report.clone());
         r
@@ -1414,20 +1411,8 @@ fn issue_4_a_geodesic_started_from_a_given_path_reaches_the_same_minimum() {
     let energy = energy_for(&a, &faces);
     let cold = discrete_geodesic(&energy, &a, &b, &options(4), |_, _| {}).unwrap();
     let refs: Vec<&[f64]> = cold.path.iter().map(Vec::as_slice).collect();
-    let same = |g: &shell_pca::geodesic::Geodesic, what: &str| {
-        assert!(
-            (g.energy - cold.energy).abs() <= 1e-9 * cold.energy,
-            "{what}: E = {} vs {}",
-            g.energy,
-            cold.energy
-        );
-        for (p, q) in g.path.iter().zip(&cold.path) {
-            assert!(aligned_rms_distance(p, q) < 1e-5 * diag(&a), "{what}");
-        }
-    };
-
     let warm = discrete_geodesic_from(&energy, &refs, &options(4), |_, _| {}).unwrap();
-    same(&warm, "from the minimum");
+    assert_same_geodesic(&warm, &cold, 1e-5, diag(&a), "from the minimum");
     assert!(warm.levels.is_empty() && warm.averages.is_empty());
 
     let halves: Vec<&[f64]> = refs.iter().step_by(2).copied().collect();
@@ -1438,7 +1423,7 @@ fn issue_4_a_geodesic_started_from_a_given_path_reaches_the_same_minimum() {
         }
     })
     .unwrap();
-    same(&refined, "from the even shapes");
+    assert_same_geodesic(&refined, &cold, 1e-5, diag(&a), "from the even shapes");
     assert_eq!(levels_seen, [2, 4]);
     assert_eq!(refined.levels.len(), 1);
     assert_eq!(
